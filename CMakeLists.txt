@@ -16,6 +16,7 @@ find_package(SUNDIALS REQUIRED)
 find_package(nlohmann_json 3.2 REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 if(ROTORSENS_SANITIZE)
@@ -46,6 +47,14 @@ add_library(rotorsens
   src/design/design_problem.cpp
   src/design/design_evaluator.cpp
   src/design/optimizer.cpp
+  src/study/sweep_plan.cpp
+  src/study/sweep.cpp
+  src/study/mode_tracking.cpp
+  src/io/sweep_spec.cpp
+  src/io/sweep_json.cpp
+  src/io/sweep_journal.cpp
+  src/io/sweep_plots.cpp
+  src/io/sweep_study.cpp
 )
 target_include_directories(rotorsens PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -56,7 +65,8 @@ target_link_libraries(rotorsens PUBLIC
   SUNDIALS::sunnonlinsolfixedpoint_shared
   nlohmann_json::nlohmann_json
   NLopt::nlopt
-  PkgConfig::IPOPT)
+  PkgConfig::IPOPT
+  Threads::Threads)
 target_compile_options(rotorsens PRIVATE -Wall -Wextra)
 
 add_executable(rotorsens_cli apps/rotorsens.cpp)

@@ -1,8 +1,12 @@
 // rotorsens: the command-line program. Thin: parse arguments, read the spec, call the library,
 // write results. Exit codes: 0 success, 2 bad input, 1 a solver or run failure.
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <cstring>
@@ -12,10 +16,14 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "rotorsens/io/atomic_file.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/spec.hpp"
+#include "rotorsens/io/sweep_plots.hpp"
+#include "rotorsens/io/sweep_study.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 
 namespace {
@@ -45,6 +53,17 @@ commands:
   check-gradients [SPEC.json] [-o RESULT.json]
       Every objective and constraint derivative at the initial design: analytic beside central
       finite differences (a sweep of steps) and the chain rule; exits 1 if any check fails.
+  sweep SPEC.json [-o DIR] [--resume] [--threads N]
+      A design-space study: at every point of a grid, explicit list or Latin hypercube over
+      named parameters, trim (the forward-flight rotor), Floquet and the requested derivatives,
+      in parallel. Each finished point is appended to DIR/points.jsonl and DIR/points.csv as it
+      completes; an interrupted study is finished by the same command with --resume (or
+      'rotorsens sweep --resume -o DIR'). Modes are tracked across points (DIR/tracks.csv,
+      DIR/sweep.json, frequency-locked regions marked) and plotted (DIR/plots/).
+  plot RESULT [-o DIR] [--optimum OPTIMIZE_RESULT.json] [--mode LABEL]
+      PNG figures of a study's sweep.json (or its directory): root locus, decay rate and
+      frequency versus the parameter, and for two parameters a contour map of the LABEL mode's
+      decay rate (default lag) with the optimizer's optimum marked.
   help
       This text.
 
@@ -56,6 +75,10 @@ struct Arguments {
   std::string spec_path;
   std::string output_path;
   bool json_to_stdout = false;
+  bool resume = false;          // sweep
+  int threads = 0;              // sweep: 0 = the spec's (or all cores)
+  std::string optimum_path;     // plot
+  std::string mode_label;       // plot
 };
 
 bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) {
@@ -74,6 +97,25 @@ bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) 
       args->output_path = argv[++i];
     } else if (a == "--json") {
       args->json_to_stdout = true;
+    } else if (a == "--resume") {
+      args->resume = true;
+    } else if (a == "--threads" || a == "--optimum" || a == "--mode") {
+      if (i + 1 >= argc) {
+        *error = a + " needs a value";
+        return false;
+      }
+      const std::string value = argv[++i];
+      if (a == "--optimum") args->optimum_path = value;
+      else if (a == "--mode") args->mode_label = value;
+      else {
+        char* end = nullptr;
+        const long n = std::strtol(value.c_str(), &end, 10);
+        if (value.empty() || *end != '\0' || n < 1 || n > 256) {
+          *error = "--threads needs a whole number from 1 to 256 (got '" + value + "')";
+          return false;
+        }
+        args->threads = static_cast<int>(n);
+      }
     } else if (!a.empty() && a[0] == '-') {
       *error = "unknown option '" + a + "'";
       return false;
@@ -411,6 +453,111 @@ int runCheckGradients(const Arguments& args) {
   return all_pass ? kSuccess : kRunFailure;
 }
 
+// Ctrl-C / SIGTERM during a sweep: finish the points already running, then write what is done.
+// A second signal kills at once (the default action is restored); the journal is still valid.
+std::atomic<bool> g_stop_requested{false};
+extern "C" void requestStop(int signal) {
+  g_stop_requested = true;
+  std::signal(signal, SIG_DFL);
+}
+
+std::string clock(double seconds) {
+  const long s = std::lround(std::max(0.0, seconds));
+  std::ostringstream out;
+  out << s / 60 << ":" << std::setw(2) << std::setfill('0') << s % 60;
+  return out.str();
+}
+
+std::string pickContourMode(const Json& summary, const std::string& wanted) {
+  if (!wanted.empty()) return wanted;
+  std::string first;
+  for (const auto& t : summary.at("tracks")) {
+    const std::string label = t.at("label").get<std::string>();
+    if (label == "lag") return label;
+    if (first.empty()) first = label;
+  }
+  return first;
+}
+
+int runSweep(const Arguments& args) {
+  rotorsens::io::SweepStudyOptions options;
+  if (!args.output_path.empty()) options.directory = args.output_path;
+  options.resume = args.resume;
+  options.threads = args.threads;
+  Json spec;
+  if (!args.spec_path.empty()) spec = rotorsens::io::readJsonFile(args.spec_path);
+  else if (args.resume) spec = rotorsens::io::readJsonFile((std::filesystem::path(options.directory) / "spec.json").string());
+  else throw rotorsens::io::SpecError({{"", "no spec", "a spec file: rotorsens sweep SPEC.json [-o DIR]"}});
+
+  const bool terminal = ::isatty(STDERR_FILENO);
+  const auto start = std::chrono::steady_clock::now();
+  int first_done = -1, done_now = 0;
+  auto progress = [&](int done, int total, int failed, const rotorsens::study::SweepPointResult& point) {
+    if (first_done < 0) first_done = done - 1;
+    ++done_now;
+    if (!point.ok) {
+      if (terminal) std::cerr << "\n";
+      std::cerr << "rotorsens: point " << point.index << " failed: " << point.failure << "\n";
+    }
+    if (!terminal) return;  // quiet when not a terminal
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double left = elapsed / done_now * (total - done);
+    const int width = 30, filled = total ? width * done / total : width;
+    std::cerr << "\r  " << done << "/" << total << " points [" << std::string(filled, '#')
+              << std::string(width - filled, '.') << "] " << failed << " failed, elapsed " << clock(elapsed)
+              << ", left ~" << clock(left) << "   " << std::flush;
+  };
+  g_stop_requested = false;
+  std::signal(SIGINT, requestStop);
+  std::signal(SIGTERM, requestStop);
+  const auto outcome = rotorsens::io::runSweepStudy(spec, options, progress, &g_stop_requested);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (terminal && outcome.finished_now > 0) std::cerr << "\n";
+
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (options.resume)
+    std::cout << "resumed: " << outcome.resumed << " points were already done"
+              << (outcome.dropped_journal_lines ? ", " + std::to_string(outcome.dropped_journal_lines) + " torn journal line(s) dropped" : "")
+              << "\n";
+  std::cout << outcome.finished << " of " << outcome.points << " points done (" << outcome.finished_now << " in this run, "
+            << std::fixed << std::setprecision(1) << elapsed << " s), " << outcome.failed << " failed, "
+            << outcome.locked_regions << " frequency-locked region(s); results in " << options.directory << "/\n";
+  if (!outcome.complete) {
+    std::cerr << "rotorsens: the sweep was interrupted; finish it with: rotorsens sweep --resume -o " << options.directory << "\n";
+    return kRunFailure;
+  }
+  try {
+    rotorsens::io::PlotOptions plot;
+    plot.directory = (std::filesystem::path(options.directory) / "plots").string();
+    plot.contour_mode = pickContourMode(outcome.summary, args.mode_label);
+    for (const auto& png : rotorsens::io::plotSweep(outcome.summary, plot)) std::cout << "  " << png << "\n";
+  } catch (const std::exception& no_plots) {
+    std::cerr << "rotorsens: no figures: " << no_plots.what() << "\n";  // the study itself is complete
+  }
+  return kSuccess;
+}
+
+int runPlot(const Arguments& args) {
+  if (args.spec_path.empty())
+    throw rotorsens::io::SpecError({{"", "no result", "a sweep result: rotorsens plot DIR/sweep.json"}});
+  std::filesystem::path result = args.spec_path;
+  if (std::filesystem::is_directory(result)) result /= "sweep.json";
+  const Json summary = rotorsens::io::readJsonFile(result.string());
+  Json optimum;
+  rotorsens::io::PlotOptions plot;
+  plot.directory = args.output_path.empty() ? (result.parent_path() / "plots").string() : args.output_path;
+  if (!args.optimum_path.empty()) {
+    optimum = rotorsens::io::readJsonFile(args.optimum_path);
+    plot.optimum = &optimum;
+  }
+  if (!summary.is_object() || !summary.contains("tracks"))
+    throw rotorsens::io::SpecError({{"", "a JSON document without \"tracks\"", "a sweep.json written by rotorsens sweep"}});
+  plot.contour_mode = pickContourMode(summary, args.mode_label);
+  for (const auto& png : rotorsens::io::plotSweep(summary, plot)) std::cout << png << "\n";
+  return kSuccess;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -429,6 +576,8 @@ int main(int argc, char** argv) {
     if (args.command == "trim") return runTrim(args);
     if (args.command == "optimize") return runOptimize(args);
     if (args.command == "check-gradients") return runCheckGradients(args);
+    if (args.command == "sweep") return runSweep(args);
+    if (args.command == "plot") return runPlot(args);
     std::cerr << "rotorsens: unknown command '" << args.command << "'\n\n" << kUsage;
     return kBadInput;
   } catch (const rotorsens::io::SpecError& bad) {

@@ -46,6 +46,14 @@ std::string formatNumber(double x) {
 
 }  // namespace
 
+std::string rangeDescription(double lower, double upper, bool open_lower) {
+  if (std::isfinite(lower) && std::isfinite(upper))
+    return std::string("a number ") + (open_lower ? "in (" : "in [") + formatNumber(lower) + ", " + formatNumber(upper) + "]";
+  if (std::isfinite(lower)) return std::string("a number ") + (open_lower ? "> " : ">= ") + formatNumber(lower);
+  if (std::isfinite(upper)) return "a number <= " + formatNumber(upper);
+  return "a finite number";
+}
+
 SpecError::SpecError(std::vector<SpecIssue> issues)
     : std::runtime_error(joinMessage(issues)), issues_(std::move(issues)) {}
 
@@ -106,14 +114,7 @@ double JsonReader::number(const std::string& key, double fallback, double lower,
   const double x = v.get<double>();
   const bool below = open_lower ? !(x > lower) : !(x >= lower);
   if (!std::isfinite(x) || below || !(x <= upper)) {
-    std::string range = "a number ";
-    if (std::isfinite(lower) && std::isfinite(upper))
-      range += std::string(open_lower ? "in (" : "in [") + formatNumber(lower) + ", " +
-               formatNumber(upper) + "]";
-    else if (std::isfinite(lower))
-      range += std::string(open_lower ? "> " : ">= ") + formatNumber(lower);
-    else
-      range += "<= " + formatNumber(upper);
+    const std::string range = rangeDescription(lower, upper, open_lower);
     issue(key, range);
     return fallback;
   }

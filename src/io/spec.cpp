@@ -7,13 +7,9 @@
 namespace rotorsens::io {
 namespace {
 
-// Physical ranges of the built-in models' parameters: (lower, upper, lower bound open).
-struct Range {
-  double lower, upper;
-  bool open_lower;
-};
+using Range = ParameterRange;
 
-Range parameterRange(const std::string& name) {
+Range periodicRange(const std::string& name) {
   const double inf = std::numeric_limits<double>::infinity();
   if (name == "lock_number") return {0.0, 50.0, false};
   if (name == "nu_beta") return {0.0, 10.0, true};
@@ -47,6 +43,16 @@ Range rotorRange(const std::string& name) {
 }
 
 }  // namespace
+
+ParameterRange parameterRange(bool rotor, const std::string& name) {
+  return rotor ? rotorRange(name) : periodicRange(name);
+}
+
+bool ParameterRange::contains(double value) const {
+  return std::isfinite(value) && (open_lower ? value > lower : value >= lower) && value <= upper;
+}
+
+std::string ParameterRange::describe() const { return rangeDescription(lower, upper, open_lower); }
 
 RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim) {
   RotorSpec rotor;
@@ -144,7 +150,7 @@ AnalyzeSpec readAnalyzeSpec(const Json& json, SpecIssues& issues, const std::vec
     parameters.rejectUnknownKeys(known);
     for (const auto& name : known) {
       if (!parameters.has(name)) continue;
-      const Range range = parameterRange(name);
+      const Range range = periodicRange(name);
       const double value = parameters.number(name, spec.system->parameter(name), range.lower,
                                              range.upper, false, range.open_lower);
       spec.system->setParameter(name, value);

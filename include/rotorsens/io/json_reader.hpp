@@ -44,6 +44,9 @@ class SpecIssues {
   std::vector<SpecIssue> issues_;
 };
 
+/// "a number in [0, 1]", "a number > 0", ... as the messages of JsonReader::number say it.
+std::string rangeDescription(double lower, double upper, bool open_lower);
+
 /// Closest candidate by edit distance, or "" if none is close.
 std::string didYouMean(const std::string& word, const std::vector<std::string>& candidates);
 

@@ -33,6 +33,16 @@ struct AnalyzeSpec {
   bool include_eigenvectors = false;       ///< write U(ψ_j) (and dU/dp if requested) to the result
 };
 
+/// The physically meaningful values of a model parameter (e.g. tip loss in (0, 1]).
+struct ParameterRange {
+  double lower, upper;
+  bool open_lower;  ///< lower bound excluded
+  bool contains(double value) const;
+  std::string describe() const;  ///< "a number > 0 and <= 1"
+};
+/// For the trimmed rotor (`rotor`) or the periodic models.
+ParameterRange parameterRange(bool rotor, const std::string& name);
+
 /// Validates and converts; throws SpecError listing every problem.
 AnalyzeSpec parseAnalyzeSpec(const Json& spec);
 

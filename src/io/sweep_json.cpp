@@ -1,0 +1,278 @@
+#include "rotorsens/io/sweep_json.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "rotorsens/io/result_json.hpp"
+
+namespace rotorsens::io {
+namespace {
+
+using study::SweepPointResult;
+using study::SweepRequest;
+
+Json finiteOrNull(double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); }
+
+double numberOrNaN(const Json& j) { return j.is_number() ? j.get<double>() : NAN; }
+
+Complex complexFrom(const Json& j) {
+  if (!j.is_array() || j.size() != 2) throw std::runtime_error("a complex number must be [re, im]");
+  return {numberOrNaN(j[0]), numberOrNaN(j[1])};
+}
+
+std::string csvNumber(double x) {
+  if (!std::isfinite(x)) return "";
+  std::ostringstream out;
+  out << std::setprecision(12) << x;
+  return out.str();
+}
+
+std::string csvText(const std::string& text) {
+  if (text.find_first_of(",\"\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) quoted += c == '"' ? std::string("\"\"") : c == '\n' ? std::string(" ") : std::string(1, c);
+  return quoted + "\"";
+}
+
+double frequencyPerRev(Complex lambda, double period) { return lambda.imag() * period / kTwoPi; }
+
+}  // namespace
+
+Json sweepPointJson(const SweepPointResult& point, const SweepRequest& request) {
+  const auto& plan = request.plan;
+  Json values = Json::object();
+  for (size_t a = 0; a < plan.axes.size(); ++a) values[plan.axes[a].name] = point.values(a);
+  Json out = {{"point", point.index}, {"values", values}, {"ok", point.ok}};
+  if (!point.ok) out["failure"] = point.failure;
+  if (point.trim)
+    out["trim"] = {{"converged", point.trim->converged}, {"reason", point.trim->reason},
+                   {"iterations", point.trim->iterations}, {"collective", point.trim->collective},
+                   {"cosine_cyclic", point.trim->cosine_cyclic}, {"sine_cyclic", point.trim->sine_cyclic},
+                   {"inflow_ratio", point.trim->inflow_ratio}};
+  if (!point.ok) return out;
+  out["max_condition_number"] = finiteOrNull(point.max_condition_number);
+  out["rhs_evaluations"] = point.rhs_evaluations;
+  Json methods = Json::object();
+  for (const auto& m : point.methods) {
+    methods[methodName(m.method)] = {{"ok", m.ok}};
+    if (!m.ok) methods[methodName(m.method)]["error"] = m.error;
+  }
+  out["methods"] = methods;
+  Json modes = Json::array();
+  const auto& parameters = request.analysis.parameters;
+  for (size_t k = 0; k < point.modes.size(); ++k) {
+    const auto& mode = point.modes[k];
+    Json d = Json::object();
+    for (const auto& m : point.methods) {
+      if (!m.ok) continue;
+      Json per = Json::object();
+      for (size_t i = 0; i < parameters.size(); ++i) per[parameters[i]] = complexJson(m.d_exponent(k, i));
+      d[methodName(m.method)] = per;
+    }
+    Json shape = Json::array();
+    for (Eigen::Index i = 0; i < mode.shape.size(); ++i) shape.push_back(complexJson(mode.shape(i)));
+    modes.push_back({{"index", k}, {"label", mode.label}, {"exponent", complexJson(mode.exponent)},
+                     {"multiplier", complexJson(mode.multiplier)},
+                     {"frequency_per_rev", finiteOrNull(frequencyPerRev(mode.exponent, request.period))},
+                     {"decay_rate", finiteOrNull(-mode.exponent.real())},
+                     {"real_multiplier", mode.real_multiplier}, {"locked", mode.locked},
+                     {"d_exponent", d}, {"shape", shape}});
+  }
+  out["modes"] = modes;
+  return out;
+}
+
+SweepPointResult sweepPointFromJson(const Json& line, const SweepRequest& request) {
+  const auto& plan = request.plan;
+  SweepPointResult point;
+  point.index = line.at("point").get<int>();
+  if (point.index < 0 || point.index >= static_cast<int>(plan.points.size()))
+    throw std::runtime_error("point " + std::to_string(point.index) + " is not in this study (it has " +
+                             std::to_string(plan.points.size()) + " points)");
+  point.values = plan.points[point.index];
+  const Json& values = line.at("values");
+  for (size_t a = 0; a < plan.axes.size(); ++a) {
+    const double v = values.at(plan.axes[a].name).get<double>();
+    if (v != point.values(a))
+      throw std::runtime_error("point " + std::to_string(point.index) + " has " + plan.axes[a].name + " = " +
+                               std::to_string(v) + ", the spec puts it at " + std::to_string(point.values(a)));
+  }
+  point.ok = line.at("ok").get<bool>();
+  if (line.contains("failure")) point.failure = line.at("failure").get<std::string>();
+  if (line.contains("trim")) {
+    const Json& t = line.at("trim");
+    point.trim = study::SweepTrim{t.at("converged").get<bool>(), t.at("reason").get<std::string>(),
+                                  t.at("iterations").get<int>(), numberOrNaN(t.at("collective")),
+                                  numberOrNaN(t.at("cosine_cyclic")), numberOrNaN(t.at("sine_cyclic")),
+                                  numberOrNaN(t.at("inflow_ratio"))};
+  }
+  if (!point.ok) return point;
+  point.max_condition_number = numberOrNaN(line.at("max_condition_number"));
+  point.rhs_evaluations = line.at("rhs_evaluations").get<long>();
+  const Json& modes = line.at("modes");
+  const auto& parameters = request.analysis.parameters;
+  for (const auto& [name, m] : line.at("methods").items()) {
+    study::SweepMethodResult method;
+    if (!parseMethod(name, &method.method)) throw std::runtime_error("unknown method \"" + name + "\"");
+    method.ok = m.at("ok").get<bool>();
+    if (m.contains("error")) method.error = m.at("error").get<std::string>();
+    if (method.ok) {
+      method.d_exponent.resize(modes.size(), parameters.size());
+      for (size_t k = 0; k < modes.size(); ++k)
+        for (size_t i = 0; i < parameters.size(); ++i)
+          method.d_exponent(k, i) = complexFrom(modes[k].at("d_exponent").at(name).at(parameters[i]));
+    }
+    point.methods.push_back(method);
+  }
+  // The JSON object orders methods by name; the study's order is the request's.
+  std::vector<study::SweepMethodResult> ordered;
+  for (SensitivityMethod wanted : request.analysis.methods)
+    for (const auto& m : point.methods)
+      if (m.method == wanted) ordered.push_back(m);
+  point.methods = ordered;
+  for (const auto& m : modes) {
+    study::SweepMode mode;
+    mode.exponent = complexFrom(m.at("exponent"));
+    mode.multiplier = complexFrom(m.at("multiplier"));
+    mode.label = m.at("label").get<std::string>();
+    mode.real_multiplier = m.at("real_multiplier").get<bool>();
+    mode.locked = m.at("locked").get<bool>();
+    const Json& shape = m.at("shape");
+    mode.shape.resize(shape.size());
+    for (size_t i = 0; i < shape.size(); ++i) mode.shape(i) = complexFrom(shape[i]);
+    point.modes.push_back(mode);
+  }
+  return point;
+}
+
+std::string sweepCsvHeader(const SweepRequest& request) {
+  std::string header = "point";
+  for (const auto& a : request.plan.axes) header += "," + a.name;
+  header += ",status,mode,label,exponent_re,exponent_im,multiplier_re,multiplier_im,frequency_per_rev,decay_rate,locked";
+  for (SensitivityMethod m : request.analysis.methods)
+    for (const auto& p : request.analysis.parameters)
+      header += ",d_" + std::string(methodName(m)) + "_" + p + "_re,d_" + methodName(m) + "_" + p + "_im";
+  return header + ",failure\n";
+}
+
+std::string sweepPointCsv(const SweepPointResult& point, const SweepRequest& request) {
+  std::string prefix = std::to_string(point.index);
+  for (Eigen::Index a = 0; a < point.values.size(); ++a) prefix += "," + csvNumber(point.values(a));
+  const size_t derivative_columns = 2 * request.analysis.methods.size() * request.analysis.parameters.size();
+  if (!point.ok) return prefix + ",failed,,,,,,,,," + std::string(derivative_columns, ',') + "," + csvText(point.failure) + "\n";
+  std::string rows;
+  for (size_t k = 0; k < point.modes.size(); ++k) {
+    const auto& mode = point.modes[k];
+    std::string row = prefix + ",ok," + std::to_string(k) + "," + csvText(mode.label) + "," +
+                      csvNumber(mode.exponent.real()) + "," + csvNumber(mode.exponent.imag()) + "," +
+                      csvNumber(mode.multiplier.real()) + "," + csvNumber(mode.multiplier.imag()) + "," +
+                      csvNumber(frequencyPerRev(mode.exponent, request.period)) + "," +
+                      csvNumber(-mode.exponent.real()) + "," + (mode.locked ? "1" : "0");
+    for (SensitivityMethod wanted : request.analysis.methods) {
+      const study::SweepMethodResult* found = nullptr;
+      for (const auto& m : point.methods)
+        if (m.method == wanted && m.ok) found = &m;
+      for (size_t i = 0; i < request.analysis.parameters.size(); ++i)
+        row += found ? "," + csvNumber(found->d_exponent(k, i).real()) + "," + csvNumber(found->d_exponent(k, i).imag())
+                     : std::string(",,");
+    }
+    rows += row + ",\n";
+  }
+  return rows;
+}
+
+std::string tracksCsv(const SweepRequest& request, const std::vector<SweepPointResult>& points,
+                      const study::ModeTracks& tracks) {
+  std::string out = "point";
+  for (const auto& a : request.plan.axes) out += "," + a.name;
+  out += ",track,label,label_at_point,mode,exponent_re,exponent_im,frequency_per_rev,decay_rate,damping_ratio,locked,branch_shift";
+  const char* method = request.analysis.methods.empty() ? "" : methodName(request.analysis.methods.front());
+  for (const auto& p : request.analysis.parameters)
+    out += std::string(",d_") + method + "_" + p + "_re,d_" + method + "_" + p + "_im";
+  out += "\n";
+  for (size_t i = 0; i < tracks.at.size(); ++i) {
+    if (tracks.at[i].empty()) continue;
+    const SweepPointResult& point = points[i];
+    std::string prefix = std::to_string(i);
+    for (Eigen::Index a = 0; a < point.values.size(); ++a) prefix += "," + csvNumber(point.values(a));
+    const study::SweepMethodResult* first = nullptr;
+    if (!point.methods.empty() && point.methods.front().ok) first = &point.methods.front();
+    for (size_t t = 0; t < tracks.at[i].size(); ++t) {
+      const auto& tm = tracks.at[i][t];
+      const Complex z = tm.exponent;
+      std::string row = prefix + "," + std::to_string(t) + "," + csvText(tracks.labels[t]) + "," +
+                        csvText(point.modes[tm.mode].label) + "," + std::to_string(tm.mode) + "," +
+                        csvNumber(z.real()) + "," + csvNumber(z.imag()) + "," +
+                        csvNumber(frequencyPerRev(z, request.period)) + "," + csvNumber(-z.real()) + "," +
+                        csvNumber(-z.real() / std::abs(z)) + "," + (tm.locked ? "1" : "0") + "," +
+                        std::to_string(tm.branch_shift);
+      for (size_t p = 0; p < request.analysis.parameters.size(); ++p)
+        row += first ? "," + csvNumber(first->d_exponent(tm.mode, p).real()) + "," + csvNumber(first->d_exponent(tm.mode, p).imag())
+                     : std::string(",,");
+      out += row + "\n";
+    }
+  }
+  return out;
+}
+
+Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::vector<SweepPointResult>& points,
+                      const study::ModeTracks& tracks, bool complete) {
+  const auto& plan = request.plan;
+  Json axes = Json::array();
+  for (const auto& a : plan.axes) {
+    Json axis = {{"name", a.name}, {"lower", a.lower}, {"upper", a.upper}};
+    if (plan.is_grid) axis["values"] = a.values;
+    axes.push_back(axis);
+  }
+  int finished = 0;
+  Json failed = Json::array();
+  Json values = Json::array();
+  for (size_t i = 0; i < plan.points.size(); ++i) {
+    values.push_back(std::vector<double>(plan.points[i].data(), plan.points[i].data() + plan.points[i].size()));
+    if (i >= points.size() || points[i].index < 0) continue;
+    ++finished;
+    if (!points[i].ok) failed.push_back({{"point", i}, {"failure", points[i].failure}});
+  }
+  Json track_list = Json::array();
+  for (size_t t = 0; t < tracks.labels.size(); ++t) {
+    Json exponent = Json::array(), locked = Json::array(), label_at_point = Json::array();
+    for (size_t i = 0; i < plan.points.size(); ++i) {
+      if (tracks.at[i].empty()) {
+        exponent.push_back(nullptr), locked.push_back(nullptr), label_at_point.push_back(nullptr);
+        continue;
+      }
+      const auto& tm = tracks.at[i][t];
+      exponent.push_back(complexJson(tm.exponent));
+      locked.push_back(tm.locked);
+      label_at_point.push_back(points[i].modes[tm.mode].label);
+    }
+    track_list.push_back({{"track", t}, {"label", tracks.labels[t]}, {"exponent", exponent}, {"locked", locked},
+                          {"label_at_point", label_at_point}});
+  }
+  Json regions = Json::array();
+  for (const auto& r : tracks.locked_regions)
+    regions.push_back({{"track", r.track}, {"label", tracks.labels[r.track]}, {"points", r.points},
+                       {"lower", std::vector<double>(r.lower.data(), r.lower.data() + r.lower.size())},
+                       {"upper", std::vector<double>(r.upper.data(), r.upper.data() + r.upper.size())}});
+  const char* design = plan.is_grid ? "grid" : "points";
+  if (spec.contains("sweep") && spec["sweep"].contains("design")) design = nullptr;
+  Json out = {{"rotorsens", {{"version", "0.1.0"}, {"command", "sweep"}}},
+              {"complete", complete},
+              {"design", design ? Json(design) : spec["sweep"]["design"]},
+              {"axes", axes},
+              {"period", request.period},
+              {"parameters", request.analysis.parameters},
+              {"points", plan.points.size()},
+              {"finished", finished},
+              {"failed", failed},
+              {"point_values", values},
+              {"tracking_parent", tracks.parent},
+              {"tracks", track_list},
+              {"locked_regions", regions},
+              {"spec", spec}};
+  return out;
+}
+
+}  // namespace rotorsens::io

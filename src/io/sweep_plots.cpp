@@ -1,0 +1,227 @@
+#include "rotorsens/io/sweep_plots.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <stdexcept>
+
+#include "rotorsens/io/atomic_file.hpp"
+
+namespace rotorsens::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TrackSeries {
+  int track;
+  std::string label;
+  std::vector<int> points;  // with an exponent
+  bool locked_only = false;  // the lower member of a pair: drawn only where locked (two decay rates)
+};
+
+double re(const Json& z) { return z[0].is_number() ? z[0].get<double>() : NAN; }
+double im(const Json& z) { return z[1].is_number() ? z[1].get<double>() : NAN; }
+
+std::string gnuplotString(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+void runGnuplot(const fs::path& script) {
+  const std::string command = "gnuplot " + gnuplotString(script.string()) + " 2> " + gnuplotString(script.string() + ".log");
+  const int status = std::system(command.c_str());
+  if (status != 0) {
+    if (std::system("command -v gnuplot > /dev/null 2>&1") != 0)
+      throw std::runtime_error("gnuplot is not installed (Debian package gnuplot-nox): no figures written");
+    throw std::runtime_error("gnuplot failed on " + script.string() + " (see " + script.string() + ".log)");
+  }
+}
+
+// The tracks drawn: the upper half-plane member of each pair at the root; the lower member only
+// where it is frequency-locked (there the pair has two real multipliers and two decay rates).
+std::vector<TrackSeries> drawnTracks(const Json& summary) {
+  std::vector<TrackSeries> out;
+  for (const auto& t : summary.at("tracks")) {
+    TrackSeries series{t.at("track").get<int>(), t.at("label").get<std::string>(), {}};
+    int root = -1;
+    const Json& exponent = t.at("exponent");
+    for (size_t i = 0; i < exponent.size(); ++i)
+      if (!exponent[i].is_null()) {
+        series.points.push_back(static_cast<int>(i));
+        if (root < 0) root = static_cast<int>(i);
+      }
+    if (root < 0) continue;
+    const bool upper = im(exponent[root]) >= -1e-12;
+    bool locked = false;
+    for (int i : series.points) locked = locked || t.at("locked")[i].get<bool>();
+    series.locked_only = !upper;
+    if (upper || locked) out.push_back(series);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& options) {
+  if (!summary.is_object() || !summary.contains("tracks") || !summary.contains("axes") ||
+      !summary.contains("point_values"))
+    throw SpecError({{"", "a JSON document without \"tracks\"/\"axes\"", "a sweep.json written by rotorsens sweep"}});
+  const fs::path dir = options.directory;
+  fs::create_directories(dir);
+  const Json& axes = summary.at("axes");
+  const Json& values = summary.at("point_values");
+  const double period = summary.value("period", 2 * M_PI);
+  const std::vector<TrackSeries> tracks = drawnTracks(summary);
+  std::vector<std::string> written;
+  std::vector<std::string> names;
+  for (const auto& a : axes) names.push_back(a.at("name").get<std::string>());
+
+  // One data file per drawn track: axis values, Re λ, Im λ (per rev), decay rate, locked.
+  for (const auto& t : tracks) {
+    std::vector<int> order = t.points;
+    if (names.size() == 1)
+      std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return values[a][0].get<double>() < values[b][0].get<double>(); });
+    std::string data;
+    const Json& track = summary.at("tracks")[t.track];
+    for (int i : order) {
+      const Json& z = track.at("exponent")[i];
+      for (size_t a = 0; a < names.size(); ++a) data += std::to_string(values[i][a].get<double>()) + " ";
+      char line[160];
+      std::snprintf(line, sizeof line, "%.10g %.10g %.10g %d\n", re(z), im(z) * period / (2 * M_PI), -re(z),
+                    track.at("locked")[i].get<bool>() ? 1 : 0);
+      data += line;
+    }
+    writeFileAtomically((dir / ("track_" + std::to_string(t.track) + ".dat")).string(), data);
+  }
+  const std::string header = "set terminal pngcairo size 900,600 enhanced font 'DejaVu Sans,11'\nset grid\nset key outside right top noenhanced\n";
+  const int n_axes = static_cast<int>(names.size());
+  auto column = [&](int offset) { return std::to_string(n_axes + offset); };
+  auto colour = [&](size_t k) {  // one colour per label: both members of a locked pair alike
+    for (size_t j = 0; j <= k; ++j)
+      if (tracks[j].label == tracks[k].label) return std::to_string(j + 1);
+    return std::to_string(k + 1);
+  };
+
+  {  // root locus
+    const fs::path script = dir / "root_locus.gp";
+    std::string gp = header + "set output " + gnuplotString((dir / "root_locus.png").string()) + "\n" +
+                     "set title 'Root locus of the tracked modes over the study (open: frequency-locked)' noenhanced\n"
+                     "set xlabel 'Re λ (per rev)'\nset ylabel 'Im λ (per rev)'\nplot ";
+    for (size_t k = 0; k < tracks.size(); ++k) {
+      const std::string file = gnuplotString((dir / ("track_" + std::to_string(tracks[k].track) + ".dat")).string());
+      const std::string c = colour(k);
+      if (!tracks[k].locked_only)
+        gp += std::string(k ? ", " : "") + file + " using " + column(1) + ":(" + "$" + column(4) + " == 0 ? $" + column(2) +
+              " : 1/0) with " + (n_axes == 1 ? "linespoints" : "points") + " pt 7 ps 0.7 lc " + c + " title " +
+              gnuplotString(tracks[k].label + " (track " + std::to_string(tracks[k].track) + ")");
+      gp += std::string(k || !tracks[k].locked_only ? ", " : "") + file + " using " +
+            column(1) + ":($" + column(4) + " == 1 ? $" + column(2) + " : 1/0) with points pt 6 ps 1.2 lc " + c + " notitle";
+    }
+    writeFileAtomically(script.string(), gp + "\n");
+    runGnuplot(script);
+    written.push_back((dir / "root_locus.png").string());
+  }
+
+  if (n_axes == 1) {  // decay rate and frequency versus the parameter
+    const fs::path script = dir / "modes_vs_parameter.gp";
+    const std::string png = (dir / ("modes_vs_" + names[0] + ".png")).string();
+    std::string gp = "set terminal pngcairo size 900,900 enhanced font 'DejaVu Sans,11'\nset grid\nset key outside right top noenhanced\n"
+                     "set output " + gnuplotString(png) + "\nset multiplot layout 2,1\n";
+    for (int panel = 0; panel < 2; ++panel) {
+      gp += std::string("set title ") + gnuplotString(panel == 0 ? "Decay rate −Re λ of the tracked modes (open: frequency-locked)"
+                                                          : "Frequency Im λ on the tracked (continuous) branch") + " noenhanced\n" +
+            "set xlabel " + gnuplotString(names[0]) + " noenhanced\nset ylabel " +
+            gnuplotString(panel == 0 ? "−Re λ (per rev)" : "Im λ (per rev)") + "\nplot ";
+      const std::string y = column(panel == 0 ? 3 : 2);
+      for (size_t k = 0; k < tracks.size(); ++k) {
+        const std::string file = gnuplotString((dir / ("track_" + std::to_string(tracks[k].track) + ".dat")).string());
+        const std::string c = colour(k);
+        if (!tracks[k].locked_only)
+          gp += std::string(k ? ", " : "") + file + " using 1:" + y + " with lines lw 2 lc " + c + " title " +
+                gnuplotString(tracks[k].label + " (track " + std::to_string(tracks[k].track) + ")");
+        gp += std::string(k || !tracks[k].locked_only ? ", " : "") + file +
+              " using 1:($" + column(4) + " == 1 ? $" + y + " : 1/0) with points pt 6 ps 1.3 lc " + c + " notitle";
+      }
+      gp += "\n";
+    }
+    writeFileAtomically(script.string(), gp + "unset multiplot\n");
+    runGnuplot(script);
+    written.push_back(png);
+  }
+
+  if (n_axes == 2) {  // contour map of one mode's decay rate
+    const TrackSeries* mapped = nullptr;
+    for (const auto& t : tracks)
+      if (t.label == options.contour_mode && !mapped) mapped = &t;
+    if (!mapped) throw SpecError({{"/tracks", "no track labelled \"" + options.contour_mode + "\"", "a mode label of the study (--mode)"}});
+    const Json& track = summary.at("tracks")[mapped->track];
+    const bool grid = summary.at("axes")[0].contains("values") && summary.at("axes")[1].contains("values");
+    std::string data, locked;
+    if (grid) {  // gnuplot's grid format: rows separated by blank lines
+      const size_t n0 = axes[0].at("values").size(), n1 = axes[1].at("values").size();
+      for (size_t a = 0; a < n0; ++a) {
+        for (size_t b = 0; b < n1; ++b) {
+          const size_t i = a * n1 + b;
+          const Json& z = track.at("exponent")[i];
+          char line[160];
+          std::snprintf(line, sizeof line, "%.10g %.10g %s\n", values[i][0].get<double>(), values[i][1].get<double>(),
+                        z.is_null() || !z[0].is_number() ? "NaN" : std::to_string(-re(z)).c_str());
+          data += line;
+        }
+        data += "\n";
+      }
+    } else {
+      for (int i : mapped->points) {
+        char line[160];
+        std::snprintf(line, sizeof line, "%.10g %.10g %.10g\n", values[i][0].get<double>(), values[i][1].get<double>(),
+                      -re(track.at("exponent")[i]));
+        data += line;
+      }
+    }
+    for (int i : mapped->points)
+      if (track.at("locked")[i].get<bool>())
+        locked += std::to_string(values[i][0].get<double>()) + " " + std::to_string(values[i][1].get<double>()) + " 0\n";
+    const std::string gridded_file = (dir / "contour_grid.dat").string();
+    const std::string map_file = (dir / "contour.dat").string(), locked_file = (dir / "contour_locked.dat").string();
+    writeFileAtomically(map_file, data);
+    writeFileAtomically(locked_file, locked.empty() ? "NaN NaN 0\n" : locked);
+    std::string optimum_plot;
+    if (options.optimum) {
+      const Json* design = nullptr;
+      if (options.optimum->contains("optimum") && (*options.optimum)["optimum"].contains("design"))
+        design = &(*options.optimum)["optimum"]["design"];
+      if (!design || !design->contains(names[0]) || !design->contains(names[1]))
+        throw SpecError({{"/optimum/design", design ? design->dump().substr(0, 60) : "missing",
+                          "an optimize result.json whose optimum has " + names[0] + " and " + names[1]}});
+      const std::string opt_file = (dir / "contour_optimum.dat").string();
+      writeFileAtomically(opt_file, std::to_string((*design)[names[0]].get<double>()) + " " +
+                                        std::to_string((*design)[names[1]].get<double>()) + " 0\n");
+      optimum_plot = ", " + gnuplotString(opt_file) + " using 1:2:3 with points pt 3 ps 3 lw 3 lc rgb 'red' nocontours title 'optimum (optimize)'";
+    }
+    const std::string png = (dir / ("contour_" + options.contour_mode + "_decay_rate.png")).string();
+    const fs::path script = dir / "contour.gp";
+    std::string gp = header + "set output " + gnuplotString(png) + "\n" +
+                     "set title " + gnuplotString("Decay rate −Re λ of the " + options.contour_mode + " mode (x: frequency-locked)") + " noenhanced\n" +
+                     "set xlabel " + gnuplotString(names[0]) + " noenhanced\nset ylabel " + gnuplotString(names[1]) + " noenhanced\n" +
+                     "set view map\nset contour base\nset cntrparam levels 12\nset cntrlabel onecolor\n" +
+                     "set pm3d at b\nset palette rgbformulae 33,13,10\nunset surface\nset style textbox opaque\n" +
+                     "splot " + gnuplotString(grid ? map_file : gridded_file) + " using 1:2:3 with pm3d notitle, '' using 1:2:3 with lines lc rgb 'black' notitle";
+    gp += ", " + gnuplotString(map_file) + " using 1:2:3 with points pt 7 ps 0.4 lc rgb 'gray30' nocontours notitle";
+    gp += ", " + gnuplotString(locked_file) + " using 1:2:3 with points pt 2 ps 1.5 lw 2 lc rgb 'black' nocontours title 'frequency-locked'" +
+          optimum_plot + "\n";
+    // Scattered points (Latin hypercube, lists) are first interpolated onto a grid.
+    if (!grid)
+      gp = "set dgrid3d 40,40 splines\nset table " + gnuplotString(gridded_file) + "\nsplot " + gnuplotString(map_file) +
+           " using 1:2:3\nunset table\nunset dgrid3d\n" + gp;
+    writeFileAtomically(script.string(), gp);
+    runGnuplot(script);
+    written.push_back(png);
+  }
+  return written;
+}
+
+}  // namespace rotorsens::io

@@ -1,0 +1,153 @@
+#include "rotorsens/io/sweep_spec.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rotorsens::io {
+namespace {
+
+// Checks a value of a swept parameter against the model's physical range.
+void checkValue(JsonReader& where, const std::string& key, bool rotor, const std::string& name, double value) {
+  const ParameterRange range = parameterRange(rotor, name);
+  if (!range.contains(value)) where.issue(key, range.describe() + " (the range of " + name + ")");
+}
+
+}  // namespace
+
+SweepSpec parseSweepSpec(const Json& json) {
+  SpecIssues issues;
+  SweepSpec spec;
+  spec.base = readAnalyzeSpec(json, issues, {"sweep"});
+  JsonReader root(json, "", issues);
+  const bool rotor = spec.base.rotor.has_value();
+  std::vector<std::string> known;
+  if (rotor) {
+    spec.request.model = design::makeRotorDesignModel(spec.base.rotor->parameters, spec.base.rotor->trim);
+    known = trim::rotorParameterNames();
+  } else if (spec.base.system) {
+    known = spec.base.system->parameterNames();
+    spec.request.model = design::makePeriodicDesignModel(spec.base.system->clone());
+    spec.request.period = spec.base.system->period();
+  }
+
+  JsonReader sweep = root.object("sweep", true);
+  sweep.rejectUnknownKeys({"design", "parameters", "points", "samples", "seed", "threads"});
+  spec.design = sweep.text("design", "grid", {"grid", "points", "latin_hypercube"});
+  spec.request.threads = static_cast<int>(sweep.integer("threads", 0, 0, 256));
+  std::vector<study::SweepAxis> axes;
+  const bool lhs = spec.design == "latin_hypercube", listed = spec.design == "points";
+  if (!sweep.has("parameters") || !sweep.raw().at("parameters").is_array() || sweep.raw().at("parameters").empty()) {
+    sweep.issue("parameters", listed ? "a non-empty array of parameter names"
+                                     : lhs ? "a non-empty array of {name, from, to}"
+                                           : "a non-empty array of {name, values} or {name, from, to, count}");
+  } else {
+    const Json& list = sweep.raw().at("parameters");
+    for (size_t i = 0; i < list.size(); ++i) {
+      const std::string path = sweep.path() + "/parameters/" + std::to_string(i);
+      study::SweepAxis axis;
+      if (list[i].is_string()) {
+        axis.name = list[i].get<std::string>();
+        if (std::find(known.begin(), known.end(), axis.name) == known.end()) {
+          const std::string close = didYouMean(axis.name, known);
+          issues.add(path, list[i].dump(), close.empty() ? "a parameter of the model" : "a parameter of the model (did you mean \"" + close + "\"?)");
+          axis.name.clear();
+        }
+        if (!listed) issues.add(path, list[i].dump(), lhs ? "an object {name, from, to}" : "an object {name, values} or {name, from, to, count}");
+      } else if (!list[i].is_object()) {
+        issues.add(path, list[i].dump(), "an object with the parameter's name");
+        continue;
+      } else {
+        JsonReader p(list[i], path, issues);
+        p.rejectUnknownKeys(listed ? std::vector<std::string>{"name"}
+                                   : lhs ? std::vector<std::string>{"name", "from", "to"}
+                                         : std::vector<std::string>{"name", "values", "from", "to", "count"});
+        axis.name = p.text("name", "", known, true);
+        if (!listed && p.has("values")) {
+          const Json& values = p.raw().at("values");
+          if (!values.is_array() || values.empty()) p.issue("values", "a non-empty array of numbers");
+          for (size_t v = 0; values.is_array() && v < values.size(); ++v) {
+            const Json wrapped = {{std::to_string(v), values[v]}};
+            JsonReader holder(wrapped, path + "/values", issues);
+            const double x = holder.number(std::to_string(v), NAN, -INFINITY, INFINITY, true);
+            if (!std::isfinite(x)) continue;
+            if (!axis.name.empty()) checkValue(holder, std::to_string(v), rotor, axis.name, x);
+            axis.values.push_back(x);
+          }
+          if (p.has("from") || p.has("to") || p.has("count")) p.issue("values", "either values or from/to/count, not both");
+        } else if (!listed) {
+          axis.lower = p.number("from", 0, -INFINITY, INFINITY, true);
+          axis.upper = p.number("to", 0, -INFINITY, INFINITY, true);
+          if (!axis.name.empty() && p.has("from")) checkValue(p, "from", rotor, axis.name, axis.lower);
+          if (!axis.name.empty() && p.has("to")) checkValue(p, "to", rotor, axis.name, axis.upper);
+          if (lhs) {
+            if (!(axis.upper > axis.lower)) p.issue("to", "a value > from (" + std::to_string(axis.lower) + ")");
+          } else {
+            const long count = p.integer("count", 0, 1, kMaxSweepPoints);
+            if (!p.has("count")) p.issue("count", "the number of values from `from` to `to` (or give values)");
+            if (count == 1 && axis.upper != axis.lower) p.issue("count", "at least 2 when from != to");
+            for (long v = 0; v < count; ++v)
+              axis.values.push_back(count == 1 ? axis.lower : axis.lower + (axis.upper - axis.lower) * v / (count - 1));
+          }
+        }
+      }
+      for (const auto& other : axes)
+        if (!axis.name.empty() && other.name == axis.name) issues.add(path + "/name", "\"" + axis.name + "\"", "a parameter not already swept");
+      axes.push_back(axis);
+    }
+  }
+
+  if (listed) {
+    if (!sweep.has("points") || !sweep.raw().at("points").is_array() || sweep.raw().at("points").empty())
+      sweep.issue("points", "a non-empty array of {parameter: value, ...} objects");
+    else {
+      const Json& list = sweep.raw().at("points");
+      std::vector<Vector> points;
+      std::vector<std::string> names;
+      for (const auto& a : axes) names.push_back(a.name);
+      for (size_t i = 0; i < list.size() && i < static_cast<size_t>(kMaxSweepPoints); ++i) {
+        JsonReader point(list[i], sweep.path() + "/points/" + std::to_string(i), issues);
+        if (!list[i].is_object()) {
+          issues.add(point.path(), list[i].dump().substr(0, 60), "an object {parameter: value, ...}");
+          continue;
+        }
+        point.rejectUnknownKeys(names);
+        Vector values(axes.size());
+        for (size_t a = 0; a < axes.size(); ++a) {
+          values(a) = point.number(axes[a].name, NAN, -INFINITY, INFINITY, true);
+          if (std::isfinite(values(a)) && !axes[a].name.empty()) checkValue(point, axes[a].name, rotor, axes[a].name, values(a));
+        }
+        points.push_back(values);
+      }
+      spec.request.plan = study::listPlan(axes, points);
+    }
+    if (sweep.has("samples") || sweep.has("seed")) sweep.issue("samples", "no samples/seed: they belong to design \"latin_hypercube\"");
+  } else if (lhs) {
+    const long samples = sweep.integer("samples", 0, 2, kMaxSweepPoints);
+    if (!sweep.has("samples")) sweep.issue("samples", "the number of Latin-hypercube points (>= 2)");
+    const long seed = sweep.integer("seed", 1, 0, std::numeric_limits<long>::max());
+    if (sweep.has("points")) sweep.issue("points", "no points: they belong to design \"points\"");
+    if (samples >= 2) spec.request.plan = study::latinHypercubePlan(axes, static_cast<int>(samples), static_cast<std::uint64_t>(seed));
+  } else {
+    if (sweep.has("points")) sweep.issue("points", "no points: they belong to design \"points\"");
+    if (sweep.has("samples") || sweep.has("seed")) sweep.issue("samples", "no samples/seed: they belong to design \"latin_hypercube\"");
+    double count = 1;
+    for (const auto& a : axes) count *= static_cast<double>(a.values.size());
+    if (count > kMaxSweepPoints)
+      sweep.issue("parameters", "at most " + std::to_string(kMaxSweepPoints) + " grid points (this grid has " +
+                                    std::to_string(static_cast<long long>(count)) + ")");
+    else
+      spec.request.plan = study::gridPlan(axes);
+  }
+
+  // The tracking predicts each mode from its derivatives along the axes: they are always computed.
+  spec.request.analysis = spec.base.request;
+  auto& parameters = spec.request.analysis.parameters;
+  for (const auto& a : axes)
+    if (!a.name.empty() && std::find(parameters.begin(), parameters.end(), a.name) == parameters.end())
+      parameters.push_back(a.name);
+  if (spec.request.analysis.methods.empty()) spec.request.analysis.methods = {SensitivityMethod::Adjoint};
+  issues.throwIfAny();
+  return spec;
+}
+
+}  // namespace rotorsens::io

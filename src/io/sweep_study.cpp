@@ -1,0 +1,44 @@
+#include "rotorsens/io/sweep_study.hpp"
+
+#include "rotorsens/io/atomic_file.hpp"
+#include "rotorsens/io/sweep_journal.hpp"
+#include "rotorsens/io/sweep_json.hpp"
+#include "rotorsens/io/sweep_spec.hpp"
+
+namespace rotorsens::io {
+
+SweepStudyOutcome runSweepStudy(const Json& spec_json, const SweepStudyOptions& options, const SweepProgress& progress,
+                                const std::atomic<bool>* stop) {
+  SweepSpec spec = parseSweepSpec(spec_json);
+  if (options.threads > 0) spec.request.threads = options.threads;
+  const study::SweepRequest& request = spec.request;
+  SweepJournal journal(options.directory, spec_json, request, options.resume);
+  SweepStudyOutcome outcome;
+  outcome.points = static_cast<int>(request.plan.points.size());
+  outcome.resumed = journal.finishedCount();
+  outcome.dropped_journal_lines = journal.droppedLines();
+  for (const auto& p : journal.points()) outcome.failed += p.index >= 0 && !p.ok;
+
+  study::runSweep(request, journal.finished(), [&](const study::SweepPointResult& point) {
+    journal.append(point);
+    ++outcome.finished_now;
+    outcome.failed += !point.ok;
+    if (progress) progress(outcome.resumed + outcome.finished_now, outcome.points, outcome.failed, point);
+  }, stop);
+
+  // Tracking over everything finished (this run's points and the resumed ones alike).
+  const std::vector<study::SweepPointResult>& points = journal.points();
+  std::vector<int> axis_columns;
+  for (const auto& axis : request.plan.axes) axis_columns.push_back(indexOf(request.analysis.parameters, axis.name));
+  const study::ModeTracks tracks = study::trackModes(request.plan, points, axis_columns, request.period);
+  outcome.finished = journal.finishedCount();
+  outcome.complete = outcome.finished == outcome.points;
+  outcome.locked_regions = static_cast<int>(tracks.locked_regions.size());
+  journal.rewriteSorted();
+  writeFileAtomically(journal.path("tracks.csv"), tracksCsv(request, points, tracks));
+  outcome.summary = sweepSummaryJson(spec_json, request, points, tracks, outcome.complete);
+  writeFileAtomically(journal.path("sweep.json"), outcome.summary.dump(2) + "\n");
+  return outcome;
+}
+
+}  // namespace rotorsens::io
