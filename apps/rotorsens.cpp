@@ -527,6 +527,11 @@ int runSweep(const Arguments& args) {
     std::cerr << "rotorsens: the sweep was interrupted; finish it with: rotorsens sweep --resume -o " << options.directory << "\n";
     return kRunFailure;
   }
+  if (outcome.failed == outcome.points) {
+    std::cerr << "rotorsens: no point of the study could be analysed (the reasons are in " << options.directory
+              << "/points.csv)\n";
+    return kRunFailure;
+  }
   try {
     rotorsens::io::PlotOptions plot;
     plot.directory = (std::filesystem::path(options.directory) / "plots").string();

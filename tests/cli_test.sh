@@ -49,5 +49,57 @@ printf '{"model": {"type": "flapping_blade"}, "design": {"variables": [{"name": 
 [ $rc = 2 ]; check "bad design spec exits 2 (got $rc)" $?
 grep -q "/design/variables/0/upper" "$work/err3.txt"; check "bad design spec names the path" $?
 
+# sweep: a failing point is recorded and the study goes on; figures are made
+printf '{"model": {"type": "constant_oscillators"}, "floquet": {"azimuth_steps": 8, "integrator": {"max_steps": 150}},
+ "sweep": {"parameters": [{"name": "frequency_1", "values": [0.5, 0.6, 60, 0.7]}]}}' > "$work/sw_fail.json"
+"$bin" sweep "$work/sw_fail.json" -o "$work/sw_fail" > "$work/sw_fail.txt" 2> "$work/sw_fail.err"; rc=$?
+check "sweep with a failing point exits 0 (got $rc)" $rc
+grep -q "point 2 failed: .*CV_TOO_MUCH_WORK" "$work/sw_fail.err"; check "the failing point is reported with its reason" $?
+grep -q '^2,60,failed,.*CV_TOO_MUCH_WORK' "$work/sw_fail/points.csv"; check "the failing point is in points.csv" $?
+[ "$(grep -c ',ok,' "$work/sw_fail/points.csv")" = 12 ]; check "the other points are in points.csv" $?
+for f in root_locus.png modes_vs_frequency_1.png; do [ -s "$work/sw_fail/plots/$f" ]; check "sweep plotted $f" $?; done
+"$bin" sweep "$work/sw_fail.json" -o "$work/sw_fail" 2> "$work/sw_again.err"; rc=$?
+[ $rc = 2 ]; check "a second sweep into a study's directory exits 2 (got $rc)" $?
+grep -q -- "--resume" "$work/sw_fail.err" "$work/sw_again.err"; check "the message points to --resume" $?
+
+# sweep: killed (SIGKILL) in the middle and resumed = uninterrupted, byte for byte
+python3 - "$problems/forward_flight_rotor.json" "$work/sw_rotor.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+s["floquet"]["azimuth_steps"] = 128
+s["sensitivity"] = {"parameters": ["precone"], "methods": ["adjoint"]}
+s["sweep"] = {"threads": 2, "parameters": [{"name": "advance_ratio", "from": 0.0, "to": 0.5, "count": 8}]}
+json.dump(s, open(sys.argv[2], "w"))
+PY
+"$bin" sweep "$work/sw_rotor.json" -o "$work/sw_whole" > /dev/null 2>&1; check "rotor sweep runs" $?
+"$bin" sweep "$work/sw_rotor.json" -o "$work/sw_killed" > /dev/null 2>&1 & pid=$!
+sleep 1.5; kill -KILL $pid 2> /dev/null; wait $pid 2> /dev/null
+"$bin" sweep --resume -o "$work/sw_killed" > "$work/sw_resume.txt" 2>&1; rc=$?
+check "the killed sweep resumes (got $rc)" $rc
+grep -q "resumed: [1-7] points" "$work/sw_resume.txt" || echo "note: the kill did not land mid-study: $(head -1 "$work/sw_resume.txt")"
+for f in points.jsonl points.csv tracks.csv sweep.json; do
+  cmp -s "$work/sw_whole/$f" "$work/sw_killed/$f"; check "resumed $f equals the uninterrupted one" $?
+done
+"$bin" sweep "$work/sw_rotor.json" -o "$work/sw_int" > /dev/null 2>&1 & pid=$!
+sleep 1.5; kill -INT $pid 2> /dev/null; wait $pid; rc=$?
+python3 -c "import json,sys; d=json.load(open('$work/sw_int/sweep.json')); sys.exit(0 if d['complete'] == ($rc == 0) else 1)"
+check "an interrupted sweep writes sweep.json marked incomplete (exit $rc)" $?
+
+# sweep spec errors and plot of a two-parameter map with an optimum
+printf '{"model": {"type": "flapping_blade"}, "sweep": {"parameters": [{"name": "lock_numbr", "values": [4]}]}}' > "$work/sw_bad.json"
+"$bin" sweep "$work/sw_bad.json" -o "$work/sw_bad" 2> "$work/sw_bad.err"; rc=$?
+[ $rc = 2 ]; check "bad sweep spec exits 2 (got $rc)" $?
+grep -q '/sweep/parameters/0/name.*did you mean "lock_number"' "$work/sw_bad.err"; check "bad sweep parameter named with a did-you-mean" $?
+[ ! -e "$work/sw_bad" ]; check "a bad sweep spec leaves no directory" $?
+printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 32},
+ "sweep": {"parameters": [{"name": "lock_number", "from": 2, "to": 14, "count": 7}, {"name": "k_beta", "values": [0.2, 0.35, 0.5]}]}}' > "$work/sw_map.json"
+"$bin" sweep "$work/sw_map.json" -o "$work/sw_map" --mode flap > /dev/null; check "two-parameter sweep runs" $?
+[ -s "$work/sw_map/plots/contour_flap_decay_rate.png" ]; check "contour map plotted" $?
+"$bin" plot "$work/sw_map/sweep.json" -o "$work/sw_map_plots" --optimum "$work/opt/result.json" --mode flap > /dev/null 2> "$work/plot.err"; rc=$?
+[ $rc = 2 ]; check "an optimum without the study's parameters exits 2 (got $rc)" $?
+grep -q "k_beta" "$work/plot.err"; check "the message names the missing parameter" $?
+"$bin" plot "$work/blade.json" 2> /dev/null; rc=$?
+[ $rc = 2 ]; check "plot of a non-sweep result exits 2 (got $rc)" $?
+
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]

@@ -27,6 +27,7 @@ void writeAll(int fd, const std::string& text, const std::string& path) {
 
 // The first JSON path where two specs differ ("" if equal).
 std::string firstDifference(const Json& a, const Json& b, const std::string& path) {
+  if (a.is_number() && b.is_number()) return a == b ? "" : (path.empty() ? "/" : path);  // 64 == 64u == 64.0
   if (a.type() != b.type()) return path.empty() ? "/" : path;
   if (a.is_object()) {
     for (const auto& [key, value] : a.items()) {

@@ -1,0 +1,352 @@
+// Design-space studies: plans, a sweep equals single analyses, mode tracking through a branch
+// wrap, a crossing and a veering (closed form / direct eigenvalues), the paper's μ sweep keeps
+// its labels, interrupted + resumed = uninterrupted (byte for byte), failing points recorded,
+// bad specs named by path.
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "rotorsens/io/sweep_spec.hpp"
+#include "rotorsens/io/sweep_study.hpp"
+#include "rotorsens/model_registry.hpp"
+#include "rotorsens/study/mode_tracking.hpp"
+#include "rotorsens/trim/trimmed_blade_system.hpp"
+
+namespace rotorsens {
+namespace {
+
+namespace fs = std::filesystem;
+using io::Json;
+
+std::string readText(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+fs::path freshDirectory(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("rotorsens_test_sweep_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+// The points of a study, tracked, straight from the library (no files).
+struct TrackedStudy {
+  io::SweepSpec spec;
+  std::vector<study::SweepPointResult> points;
+  study::ModeTracks tracks;
+};
+
+TrackedStudy runTracked(const Json& json) {
+  TrackedStudy s{io::parseSweepSpec(json), {}, {}};
+  s.points = study::runSweep(s.spec.request, {}, {});
+  std::vector<int> columns;
+  for (const auto& a : s.spec.request.plan.axes) columns.push_back(indexOf(s.spec.request.analysis.parameters, a.name));
+  s.tracks = study::trackModes(s.spec.request.plan, s.points, columns, s.spec.request.period);
+  return s;
+}
+
+// The track with `label` whose exponent at the root has Im > 0.
+int upperTrack(const TrackedStudy& s, const std::string& label) {
+  const int root = 0;
+  for (size_t t = 0; t < s.tracks.labels.size(); ++t)
+    if (s.tracks.labels[t] == label && s.tracks.at[root][t].exponent.imag() > 0) return static_cast<int>(t);
+  return -1;
+}
+
+Complex dampedRoot(double omega, double zeta) { return {-zeta * omega, omega * std::sqrt(1 - zeta * zeta)}; }
+
+TEST(SweepPlan, GridIsTheCartesianProductLastAxisFastest) {
+  const auto plan = study::gridPlan({{"a", {1, 2, 3}}, {"b", {10, 20}}});
+  ASSERT_EQ(plan.points.size(), 6u);
+  EXPECT_EQ(plan.points[1](0), 1);
+  EXPECT_EQ(plan.points[1](1), 20);
+  EXPECT_EQ(plan.points[5](0), 3);
+  EXPECT_DOUBLE_EQ(plan.axes[1].upper, 20);
+}
+
+TEST(SweepPlan, LatinHypercubeHasOnePointPerStratumOnEveryAxisAndIsReproducible) {
+  const int n = 17;
+  const auto plan = study::latinHypercubePlan({{"a", {}, 0, 1}, {"b", {}, -2, 2}}, n, 7);
+  const auto again = study::latinHypercubePlan({{"a", {}, 0, 1}, {"b", {}, -2, 2}}, n, 7);
+  const auto other = study::latinHypercubePlan({{"a", {}, 0, 1}, {"b", {}, -2, 2}}, n, 8);
+  bool differs = false;
+  for (int axis = 0; axis < 2; ++axis) {
+    std::set<int> strata;
+    const double lo = axis ? -2 : 0, width = (axis ? 4.0 : 1.0) / n;
+    for (int i = 0; i < n; ++i) {
+      strata.insert(static_cast<int>(std::floor((plan.points[i](axis) - lo) / width)));
+      EXPECT_EQ(plan.points[i](axis), again.points[i](axis));
+      differs = differs || plan.points[i](axis) != other.points[i](axis);
+    }
+    EXPECT_EQ(strata.size(), static_cast<size_t>(n)) << "axis " << axis;
+  }
+  EXPECT_TRUE(differs) << "another seed gives another design";
+}
+
+TEST(SweepPlan, TrackingTreeLinksNeighboursInValueOrderAndSkipsFailedPoints) {
+  const auto plan = study::listPlan({{"a"}}, {Vector::Constant(1, 0.4), Vector::Constant(1, 0.0), Vector::Constant(1, 0.2),
+                                              Vector::Constant(1, 0.3), Vector::Constant(1, 0.1)});
+  std::vector<int> order;
+  const auto parent = study::trackingTree(plan, {true, true, true, false, true}, &order);
+  // Rooted at the first usable point (0.4); 0.3 failed, so 0.2 hangs on 0.4.
+  EXPECT_EQ(parent[0], -1);
+  EXPECT_EQ(parent[2], 0);  // 0.2 on 0.4
+  EXPECT_EQ(parent[4], 2);  // 0.1 on 0.2
+  EXPECT_EQ(parent[1], 4);  // 0.0 on 0.1
+  EXPECT_EQ(parent[3], -1);
+  EXPECT_EQ(order.size(), 4u);
+}
+
+TEST(Sweep, EqualsSingleAnalysesAtItsPoints) {
+  const Json json = {{"model", {{"type", "flapping_blade"}, {"parameters", {{"k_beta", 0.2}}}}},
+                     {"floquet", {{"azimuth_steps", 64}}},
+                     {"sensitivity", {{"parameters", {"k_beta"}}, {"methods", {"adjoint", "finite_difference"}}}},
+                     {"sweep", {{"parameters", {{{"name", "lock_number"}, {"values", {4.0, 6.0, 9.0}}},
+                                                {{"name", "advance_ratio"}, {"from", 0.0}, {"to", 0.4}, {"count", 3}}}}}}};
+  const io::SweepSpec spec = io::parseSweepSpec(json);
+  ASSERT_EQ(spec.request.analysis.parameters, (std::vector<std::string>{"k_beta", "lock_number", "advance_ratio"}));
+  const auto points = study::runSweep(spec.request, {}, {});
+  ASSERT_EQ(points.size(), 9u);
+  for (const auto& point : points) {
+    ASSERT_TRUE(point.ok) << point.failure;
+    auto blade = makePeriodicModel("flapping_blade");
+    blade->setParameter("k_beta", 0.2);
+    blade->setParameter("lock_number", point.values(0));
+    blade->setParameter("advance_ratio", point.values(1));
+    const AnalysisReport single = runAnalysis(*blade, spec.request.analysis);
+    ASSERT_EQ(single.floquet.modes.size(), point.modes.size());
+    for (size_t k = 0; k < point.modes.size(); ++k) {
+      EXPECT_LE(std::abs(point.modes[k].exponent - single.floquet.modes[k].exponent), 1e-13);
+      EXPECT_LE(std::abs(point.modes[k].multiplier - single.floquet.modes[k].multiplier), 1e-13);
+      EXPECT_EQ(point.modes[k].label, single.floquet.modes[k].label);
+      for (size_t m = 0; m < single.methods.size(); ++m)
+        for (int i = 0; i < 3; ++i)
+          EXPECT_LE(std::abs(point.methods[m].d_exponent(k, i) - single.methods[m].exponents.d_exponent(k, i)), 1e-12);
+    }
+  }
+}
+
+TEST(Sweep, EqualsSingleTrimmedAnalysesOfTheRotor) {
+  Json json = io::readJsonFile(std::string(ROTORSENS_PROBLEMS_DIR) + "/forward_flight_rotor.json");
+  json["floquet"]["azimuth_steps"] = 256;
+  json["sensitivity"] = {{"parameters", {"precone"}}, {"methods", {"adjoint"}}};
+  json["sweep"] = {{"design", "points"}, {"parameters", {"advance_ratio", "lock_number"}},
+                   {"points", {{{"advance_ratio", 0.15}, {"lock_number", 5.0}}, {{"advance_ratio", 0.35}, {"lock_number", 6.5}}}}};
+  const io::SweepSpec spec = io::parseSweepSpec(json);
+  const auto points = study::runSweep(spec.request, {}, {});
+  for (const auto& point : points) {
+    ASSERT_TRUE(point.ok) << point.failure;
+    trim::RotorParameters p = spec.base.rotor->parameters;
+    p.advance_ratio = point.values(0);
+    p.lock_number = point.values(1);
+    const trim::TrimmedBladeSystem system(p, spec.base.rotor->trim);
+    const AnalysisReport single = runAnalysis(system, spec.request.analysis);
+    ASSERT_TRUE(point.trim && point.trim->converged);
+    EXPECT_DOUBLE_EQ(point.trim->collective, system.trim().unknowns(0));
+    for (size_t k = 0; k < point.modes.size(); ++k) {
+      EXPECT_LE(std::abs(point.modes[k].exponent - single.floquet.modes[k].exponent), 1e-12);
+      for (int i = 0; i < 3; ++i)
+        EXPECT_LE(std::abs(point.methods[0].d_exponent(k, i) - single.methods[0].exponents.d_exponent(k, i)), 1e-10);
+    }
+  }
+}
+
+TEST(ModeTracking, KeepsTheImaginaryPartContinuousThroughThePrincipalBranchWrap) {
+  // ω_d of oscillator 1 passes 1/2 per rev: the principal exponent jumps from +0.5 to −0.5.
+  const Json json = {{"model", {{"type", "constant_oscillators"}}},
+                     {"floquet", {{"azimuth_steps", 16}, {"branch", "principal"}}},
+                     {"sweep", {{"parameters", {{{"name", "frequency_1"}, {"from", 0.3}, {"to", 0.75}, {"count", 9}}}}}}};
+  const TrackedStudy s = runTracked(json);
+  const int t = upperTrack(s, "oscillator 1");
+  ASSERT_GE(t, 0);
+  for (size_t i = 0; i < s.points.size(); ++i) {
+    const double omega = s.points[i].values(0);
+    const auto& tm = s.tracks.at[i][t];
+    EXPECT_LE(std::abs(tm.exponent - dampedRoot(omega, 0.05)), 1e-8) << "omega " << omega;
+    EXPECT_EQ(s.points[i].modes[tm.mode].label, "oscillator 1");
+    if (omega > 0.51) {
+      EXPECT_LT(s.points[i].modes[tm.mode].exponent.imag(), 0) << "the raw principal exponent has wrapped";
+      EXPECT_EQ(tm.branch_shift, 1);
+    }
+  }
+}
+
+TEST(ModeTracking, FollowsACrossingOfUncoupledModes) {
+  const Json json = {{"model", {{"type", "constant_oscillators"}, {"parameters", {{"frequency_2", 0.6}}}}},
+                     {"floquet", {{"azimuth_steps", 16}}},
+                     {"sweep", {{"parameters", {{{"name", "frequency_1"}, {"from", 0.3}, {"to", 0.9}, {"count", 13}}}}}}};
+  const TrackedStudy s = runTracked(json);
+  const int one = upperTrack(s, "oscillator 1"), two = upperTrack(s, "oscillator 2");
+  ASSERT_GE(one, 0);
+  ASSERT_GE(two, 0);
+  for (size_t i = 0; i < s.points.size(); ++i) {
+    EXPECT_LE(std::abs(s.tracks.at[i][one].exponent - dampedRoot(s.points[i].values(0), 0.05)), 1e-8);
+    EXPECT_LE(std::abs(s.tracks.at[i][two].exponent - dampedRoot(0.6, 0.1)), 1e-8);
+  }
+}
+
+TEST(ModeTracking, FollowsTheSmoothCurvesThroughAVeering) {
+  // Coupled oscillators: the frequencies veer at ω₁ = ω₂ and the mode shapes exchange. The track
+  // that starts as oscillator 1 (the lower root) stays on the lower eigenvalue curve.
+  const Json json = {{"model", {{"type", "constant_oscillators"},
+                                {"parameters", {{"frequency_2", 0.6}, {"damping_1", 0.02}, {"damping_2", 0.02}, {"coupling", 0.08}}}}},
+                     {"floquet", {{"azimuth_steps", 16}}},
+                     {"sweep", {{"parameters", {{{"name", "frequency_1"}, {"from", 0.3}, {"to", 0.9}, {"count", 25}}}}}}};
+  const TrackedStudy s = runTracked(json);
+  const int lower = upperTrack(s, "oscillator 1");
+  ASSERT_GE(lower, 0);
+  for (size_t i = 0; i < s.points.size(); ++i) {
+    auto model = makePeriodicModel("constant_oscillators");
+    for (auto [name, value] : {std::pair{"frequency_2", 0.6}, {"damping_1", 0.02}, {"damping_2", 0.02}, {"coupling", 0.08}})
+      model->setParameter(name, value);
+    model->setParameter("frequency_1", s.points[i].values(0));
+    Matrix A(4, 4);
+    model->systemMatrix(0.0, A);
+    Complex lowest(0, INFINITY);
+    const Eigen::EigenSolver<Matrix> direct(A);
+    for (const Complex& z : direct.eigenvalues())
+      if (z.imag() > 0 && z.imag() < lowest.imag()) lowest = z;
+    EXPECT_LE(std::abs(s.tracks.at[i][lower].exponent - lowest), 1e-8) << "omega_1 " << s.points[i].values(0);
+  }
+  const auto& last = s.points.back();
+  EXPECT_EQ(last.modes[s.tracks.at.back()[lower].mode].label, "oscillator 2") << "the shapes have exchanged";
+  EXPECT_EQ(s.tracks.labels[lower], "oscillator 1");
+}
+
+TEST(ModeTracking, ThePapersAdvanceRatioSweepKeepsItsLabelsContinuous) {
+  const Json json = io::readJsonFile(std::string(ROTORSENS_PROBLEMS_DIR) + "/sweep_advance_ratio.json");
+  const TrackedStudy s = runTracked(json);
+  ASSERT_EQ(s.points.size(), 12u);
+  std::multiset<std::string> labels(s.tracks.labels.begin(), s.tracks.labels.end());
+  EXPECT_EQ(labels, (std::multiset<std::string>{"flap", "flap", "lag", "lag", "pitch", "pitch"}));
+  for (size_t t = 0; t < s.tracks.labels.size(); ++t)
+    for (size_t i = 0; i < s.points.size(); ++i) {
+      ASSERT_TRUE(s.points[i].ok) << s.points[i].failure;
+      const auto& tm = s.tracks.at[i][t];
+      if (!tm.locked) EXPECT_EQ(s.points[i].modes[tm.mode].label, s.tracks.labels[t]) << "track " << t << " point " << i;
+      if (i > 0) {
+        EXPECT_LT(std::abs(tm.exponent.imag() - s.tracks.at[i - 1][t].exponent.imag()), 0.1) << "track " << t << " point " << i;
+        EXPECT_LT(std::abs(tm.exponent.real() - s.tracks.at[i - 1][t].exponent.real()), 0.1) << "track " << t << " point " << i;
+      }
+    }
+}
+
+Json bladeStudy() {
+  return {{"model", {{"type", "flapping_blade"}, {"parameters", {{"advance_ratio", 0.3}}}}},
+          {"floquet", {{"azimuth_steps", 64}}},
+          {"sweep", {{"threads", 2}, {"parameters", {{{"name", "lock_number"}, {"from", 2.0}, {"to", 13.0}, {"count", 12}}}}}}};
+}
+
+TEST(SweepStudy, InterruptedAndResumedGivesTheSameFilesAsUninterrupted) {
+  const fs::path whole = freshDirectory("whole"), pieces = freshDirectory("pieces");
+  io::SweepStudyOptions options;
+  options.directory = whole.string();
+  const auto full = io::runSweepStudy(bladeStudy(), options);
+  ASSERT_TRUE(full.complete);
+
+  options.directory = pieces.string();
+  std::atomic<bool> stop{false};
+  const auto first = io::runSweepStudy(bladeStudy(), options, [&](int done, int, int, const auto&) { stop = done >= 4; }, &stop);
+  EXPECT_FALSE(first.complete);
+  EXPECT_GE(first.finished, 4);
+  EXPECT_LT(first.finished, 12);
+  EXPECT_FALSE(io::readJsonFile((pieces / "sweep.json").string())["complete"].get<bool>());
+  {  // a kill in the middle of a line
+    std::ofstream torn(pieces / "points.jsonl", std::ios::app);
+    torn << R"({"point": 11, "values": {"lock_n)";
+  }
+  options.resume = true;
+  const auto second = io::runSweepStudy(bladeStudy(), options);
+  EXPECT_TRUE(second.complete);
+  EXPECT_EQ(second.resumed, first.finished);
+  EXPECT_EQ(second.finished_now, 12 - first.finished);
+  EXPECT_EQ(second.dropped_journal_lines, 1);
+  for (const char* file : {"points.jsonl", "points.csv", "tracks.csv", "sweep.json"})
+    EXPECT_EQ(readText(whole / file), readText(pieces / file)) << file;
+  fs::remove_all(whole);
+  fs::remove_all(pieces);
+}
+
+TEST(SweepStudy, RefusesToOverwriteAStudyOrToResumeWithAnotherSpec) {
+  const fs::path dir = freshDirectory("guard");
+  io::SweepStudyOptions options;
+  options.directory = dir.string();
+  Json spec = bladeStudy();
+  spec["sweep"]["parameters"][0]["count"] = 3;
+  io::runSweepStudy(spec, options);
+  EXPECT_THROW(io::runSweepStudy(spec, options), io::SpecError);
+  options.resume = true;
+  spec["sweep"]["parameters"][0]["count"] = 4;
+  try {
+    io::runSweepStudy(spec, options);
+    ADD_FAILURE() << "a different spec was resumed";
+  } catch (const io::SpecError& e) {
+    EXPECT_EQ(e.issues().front().path, "/sweep/parameters/0/count");
+  }
+  fs::remove_all(dir);
+}
+
+TEST(SweepStudy, AFailingPointIsRecordedWithItsReasonAndTheStudyGoesOn) {
+  const fs::path dir = freshDirectory("failing");
+  io::SweepStudyOptions options;
+  options.directory = dir.string();
+  const Json spec = {{"model", {{"type", "constant_oscillators"}}},
+                     {"floquet", {{"azimuth_steps", 8}, {"integrator", {{"max_steps", 150}}}}},
+                     {"sweep", {{"parameters", {{{"name", "frequency_1"}, {"values", {0.5, 0.6, 60.0, 0.7}}}}}}}};
+  const auto outcome = io::runSweepStudy(spec, options);
+  EXPECT_TRUE(outcome.complete);
+  EXPECT_EQ(outcome.failed, 1);
+  ASSERT_EQ(outcome.summary["failed"].size(), 1u);
+  EXPECT_EQ(outcome.summary["failed"][0]["point"], 2);
+  EXPECT_NE(outcome.summary["failed"][0]["failure"].get<std::string>().find("CV_TOO_MUCH_WORK"), std::string::npos);
+  // The tracks go around the failed point: closed form at the others.
+  const Json& track = outcome.summary["tracks"][0];
+  EXPECT_TRUE(track["exponent"][2].is_null());
+  for (int i : {0, 1, 3}) {
+    const double omega = spec["sweep"]["parameters"][0]["values"][i];
+    const Complex z(track["exponent"][i][0].get<double>(), track["exponent"][i][1].get<double>());
+    const Complex expected = track["label"] == "oscillator 1" ? dampedRoot(omega, 0.05) : dampedRoot(1.9, 0.1);
+    EXPECT_LE(std::abs(z - expected), 1e-8);
+  }
+  fs::remove_all(dir);
+}
+
+// The JSON paths of the problems found in a sweep section.
+std::vector<std::string> problemPaths(const std::string& sweep, const std::string& model = "flap_lag_torsion_rotor") {
+  std::vector<std::string> out;
+  try {
+    io::parseSweepSpec(Json{{"model", {{"type", model}}}, {"sweep", Json::parse(sweep)}});
+  } catch (const io::SpecError& e) {
+    for (const auto& issue : e.issues()) out.push_back(issue.path);
+  }
+  return out;
+}
+
+TEST(SweepSpec, EveryProblemIsNamedByItsPath) {
+  using V = std::vector<std::string>;
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "advance_ration", "values": [0.1]}]})"), V{"/sweep/parameters/0/name"});
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "tip_loss", "values": [0.9, 1.2]}]})"), V{"/sweep/parameters/0/values/1"});
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "advance_ratio", "from": -0.1, "to": 0.3, "count": 4}]})"),
+            V{"/sweep/parameters/0/from"});
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "advance_ratio", "from": 0, "to": 0.3}]})"), V{"/sweep/parameters/0/count"});
+  EXPECT_EQ(problemPaths(R"({"design": "latin_hypercube", "samples": 10, "parameters": [{"name": "precone", "from": 0.1, "to": 0}]})"),
+            V{"/sweep/parameters/0/to"});
+  EXPECT_EQ(problemPaths(R"({"design": "points", "parameters": ["precone"], "points": [{"precone": 0}, {"precone": 0, "cg_ofset": 0}]})"),
+            V{"/sweep/points/1/cg_ofset"});
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "precone", "values": [0]}, {"name": "precone", "values": [0.1]}]})"),
+            V{"/sweep/parameters/1/name"});
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "lock_number", "values": [5]}], "desing": "grid"})"), V{"/sweep/desing"});
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "nu_beta", "values": [0]}]})", "rotor_body_hover"),
+            V{"/sweep/parameters/0/values/0"});
+}
+
+}  // namespace
+}  // namespace rotorsens
