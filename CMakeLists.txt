@@ -77,6 +77,8 @@ add_executable(rotorsens_paper_report tools/paper_report.cpp)
 target_link_libraries(rotorsens_paper_report PRIVATE rotorsens)
 add_executable(rotorsens_optimizer_comparison tools/optimizer_comparison.cpp)
 target_link_libraries(rotorsens_optimizer_comparison PRIVATE rotorsens)
+add_executable(rotorsens_sweep_report tools/sweep_report.cpp)
+target_link_libraries(rotorsens_sweep_report PRIVATE rotorsens)
 add_executable(rotorsens_forward_flight_report tools/forward_flight_report.cpp)
 target_link_libraries(rotorsens_forward_flight_report PRIVATE rotorsens)
 

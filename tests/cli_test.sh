@@ -63,14 +63,9 @@ for f in root_locus.png modes_vs_frequency_1.png; do [ -s "$work/sw_fail/plots/$
 grep -q -- "--resume" "$work/sw_fail.err" "$work/sw_again.err"; check "the message points to --resume" $?
 
 # sweep: killed (SIGKILL) in the middle and resumed = uninterrupted, byte for byte
-python3 - "$problems/forward_flight_rotor.json" "$work/sw_rotor.json" <<'PY'
-import json, sys
-s = json.load(open(sys.argv[1]))
-s["floquet"]["azimuth_steps"] = 128
-s["sensitivity"] = {"parameters": ["precone"], "methods": ["adjoint"]}
-s["sweep"] = {"threads": 2, "parameters": [{"name": "advance_ratio", "from": 0.0, "to": 0.5, "count": 8}]}
-json.dump(s, open(sys.argv[2], "w"))
-PY
+printf '{"model": {"type": "flap_lag_torsion_rotor"}, "floquet": {"azimuth_steps": 128},
+ "sensitivity": {"parameters": ["precone"], "methods": ["adjoint"]},
+ "sweep": {"threads": 2, "parameters": [{"name": "advance_ratio", "from": 0.0, "to": 0.5, "count": 8}]}}' > "$work/sw_rotor.json"
 "$bin" sweep "$work/sw_rotor.json" -o "$work/sw_whole" > /dev/null 2>&1; check "rotor sweep runs" $?
 "$bin" sweep "$work/sw_rotor.json" -o "$work/sw_killed" > /dev/null 2>&1 & pid=$!
 sleep 1.5; kill -KILL $pid 2> /dev/null; wait $pid 2> /dev/null
@@ -82,7 +77,8 @@ for f in points.jsonl points.csv tracks.csv sweep.json; do
 done
 "$bin" sweep "$work/sw_rotor.json" -o "$work/sw_int" > /dev/null 2>&1 & pid=$!
 sleep 1.5; kill -INT $pid 2> /dev/null; wait $pid; rc=$?
-python3 -c "import json,sys; d=json.load(open('$work/sw_int/sweep.json')); sys.exit(0 if d['complete'] == ($rc == 0) else 1)"
+if [ $rc = 0 ]; then want=true; else want=false; fi
+grep -q "\"complete\": $want" "$work/sw_int/sweep.json"
 check "an interrupted sweep writes sweep.json marked incomplete (exit $rc)" $?
 
 # sweep spec errors and plot of a two-parameter map with an optimum

@@ -10,21 +10,15 @@
 #include "rotorsens/analysis.hpp"
 #include "rotorsens/io/atomic_file.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
+#include "paper_table3.hpp"
 
 using namespace rotorsens;
 
 namespace {
 
-const double kMu[7] = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.55};
-// Table 3: (flap re, im), (pitch re, im), (lag re, im).
-const double kTable3[7][6] = {{-0.3705, 1.0770, -0.2284, 3.1680, -0.03005, 0.6798},
-                              {-0.3715, 1.1070, -0.2283, 3.1670, -0.02916, 0.6847},
-                              {-0.3691, 1.1410, -0.2282, 3.1670, -0.03166, 0.6826},
-                              {-0.3642, 1.1750, -0.2282, 3.1680, -0.03659, 0.6772},
-                              {-0.3572, 1.2100, -0.2282, 3.1680, -0.04355, 0.6711},
-                              {-0.3502, 1.2430, -0.2281, 3.1680, -0.05070, 0.6672},
-                              {-0.3482, 1.2570, -0.2280, 3.1680, -0.05271, 0.6672}};
-const char* kLabels[3] = {"flap", "pitch", "lag"};
+const auto& kMu = paper::kTable3AdvanceRatios;
+const auto& kTable3 = paper::kTable3;
+const auto& kLabels = paper::kTable3Labels;
 const std::vector<std::string> kFig4 = {"precone", "shaft_angle", "torque_offset", "lock_number",
                                         "thrust_coefficient", "cg_offset"};
 

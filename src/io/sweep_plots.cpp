@@ -200,23 +200,35 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
       const std::string opt_file = (dir / "contour_optimum.dat").string();
       writeFileAtomically(opt_file, std::to_string((*design)[names[0]].get<double>()) + " " +
                                         std::to_string((*design)[names[1]].get<double>()) + " 0\n");
-      optimum_plot = ", " + gnuplotString(opt_file) + " using 1:2:3 with points pt 3 ps 3 lw 3 lc rgb 'red' nocontours title 'optimum (optimize)'";
+      optimum_plot = ", " + gnuplotString(opt_file) + " using 1:2:(TOP) with points pt 3 ps 3 lw 3 lc rgb 'red' nocontours title 'optimum (optimize)'";
     }
     const std::string png = (dir / ("contour_" + options.contour_mode + "_decay_rate.png")).string();
     const fs::path script = dir / "contour.gp";
-    std::string gp = header + "set output " + gnuplotString(png) + "\n" +
-                     "set title " + gnuplotString("Decay rate −Re λ of the " + options.contour_mode + " mode (x: frequency-locked)") + " noenhanced\n" +
+    double low = INFINITY, high = -INFINITY;
+    for (int i : mapped->points) {
+      const double decay = -re(track.at("exponent")[i]);
+      if (std::isfinite(decay)) low = std::min(low, decay), high = std::max(high, decay);
+    }
+    if (!(high > low)) low -= 1e-6 * (1 + std::abs(low)), high += 1e-6 * (1 + std::abs(high));
+    // Markers sit at the top of the colour range so they do not widen it.
+    const std::string top = std::to_string(high), range = "[" + std::to_string(low) + ":" + top + "]";
+    const std::string surface = gnuplotString(grid ? map_file : gridded_file);
+    std::string gp = "set terminal pngcairo size 900,650 enhanced font 'DejaVu Sans,11'\nset key at screen 0.45,0.1 center horizontal maxrows 1 noenhanced\n" +
+                     ("set output " + gnuplotString(png)) + "\n" +
+                     "set title " + gnuplotString("Decay rate −Re λ of the " + options.contour_mode + " mode (per rev); x: frequency-locked") + " noenhanced\n" +
                      "set xlabel " + gnuplotString(names[0]) + " noenhanced\nset ylabel " + gnuplotString(names[1]) + " noenhanced\n" +
-                     "set view map\nset contour base\nset cntrparam levels 12\nset cntrlabel onecolor\n" +
-                     "set pm3d at b\nset palette rgbformulae 33,13,10\nunset surface\nset style textbox opaque\n" +
-                     "splot " + gnuplotString(grid ? map_file : gridded_file) + " using 1:2:3 with pm3d notitle, '' using 1:2:3 with lines lc rgb 'black' notitle";
-    gp += ", " + gnuplotString(map_file) + " using 1:2:3 with points pt 7 ps 0.4 lc rgb 'gray30' nocontours notitle";
-    gp += ", " + gnuplotString(locked_file) + " using 1:2:3 with points pt 2 ps 1.5 lw 2 lc rgb 'black' nocontours title 'frequency-locked'" +
-          optimum_plot + "\n";
+                     "set view map\nset contour base\nset cntrparam levels 12\nunset clabel\nset bmargin 6\nset pm3d interpolate 4,4\n" +
+                     "set palette rgbformulae 33,13,10\nset cbrange " + range + "\nset zrange " + range + "\n" +
+                     "splot " + surface + " using 1:2:3 with pm3d notitle, " + surface +
+                     " using 1:2:3 with lines nosurface lc rgb 'black' title 'contours', " + gnuplotString(map_file) +
+                     " using 1:2:(" + top + ") with points pt 7 ps 0.4 lc rgb 'gray30' nocontours title 'study points', " +
+                     gnuplotString(locked_file) + " using 1:2:(" + top + ") with points pt 2 ps 1.5 lw 2 lc rgb 'black' nocontours title 'frequency-locked'" +
+                     optimum_plot + "\n";
     // Scattered points (Latin hypercube, lists) are first interpolated onto a grid.
     if (!grid)
       gp = "set dgrid3d 40,40 splines\nset table " + gnuplotString(gridded_file) + "\nsplot " + gnuplotString(map_file) +
            " using 1:2:3\nunset table\nunset dgrid3d\n" + gp;
+    for (size_t at; (at = gp.find("TOP")) != std::string::npos;) gp.replace(at, 3, top);
     writeFileAtomically(script.string(), gp);
     runGnuplot(script);
     written.push_back(png);
