@@ -55,6 +55,7 @@ add_library(rotorsens
   src/io/sweep_journal.cpp
   src/io/sweep_plots.cpp
   src/io/sweep_study.cpp
+  src/io/optimization_history.cpp
 )
 target_include_directories(rotorsens PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

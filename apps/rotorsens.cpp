@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <cstring>
+#include <memory>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -21,6 +22,7 @@
 #include "rotorsens/io/atomic_file.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/io/design_spec.hpp"
+#include "rotorsens/io/optimization_history.hpp"
 #include "rotorsens/io/spec.hpp"
 #include "rotorsens/io/sweep_plots.hpp"
 #include "rotorsens/io/sweep_study.hpp"
@@ -44,12 +46,13 @@ commands:
   trim SPEC.json [-o RESULT.json] [--json]
       Newton-Raphson trim of the flap_lag_torsion_rotor model: controls, inflow, loads,
       response harmonics and the convergence history.
-  optimize [SPEC.json] [-o DIR]
+  optimize [SPEC.json] [-o DIR] [--resume]
       Maximizes a mode's damping over design variables with NLopt or Ipopt, re-trimming at every
       design point, gradients by the chosen sensitivity method. Writes DIR/spec.json,
       DIR/history.jsonl (one line per evaluation, as it happens), DIR/result.json and
       DIR/convergence.png. Without SPEC, runs the embedded default problem (lag damping of the
-      forward-flight rotor over precone, torque offset, cg offset and Lock number).
+      forward-flight rotor over precone, torque offset, cg offset and Lock number). --resume
+      continues an interrupted run recorded in DIR: its evaluations are replayed, not redone.
   check-gradients [SPEC.json] [-o RESULT.json]
       Every objective and constraint derivative at the initial design: analytic beside central
       finite differences (a sweep of steps) and the chain rule; exits 1 if any check fails.
@@ -245,23 +248,7 @@ int runAnalyze(const Arguments& args) {
   return all_ok ? kSuccess : kRunFailure;
 }
 
-Json designJson(const rotorsens::design::DesignProblem& problem, const rotorsens::Vector& x) {
-  Json out = Json::object();
-  for (size_t i = 0; i < problem.variables.size(); ++i) out[problem.variables[i].name] = x(i);
-  return out;
-}
-
-Json evaluationJson(const rotorsens::design::DesignProblem& problem, const rotorsens::design::HistoryEntry& h) {
-  Json constraints = Json::array();
-  for (Eigen::Index i = 0; i < h.constraints.size(); ++i)
-    constraints.push_back(std::isfinite(h.constraints(i)) ? Json(h.constraints(i)) : Json(nullptr));
-  Json line = {{"evaluation", h.evaluation}, {"design", designJson(problem, h.x)}, {"ok", h.ok},
-               {"objective", std::isfinite(h.objective) ? Json(h.objective) : Json(nullptr)},
-               {"constraints", constraints}, {"gradient_norm", h.gradient_norm}, {"feasible", h.feasible},
-               {"wall_seconds", h.wall_seconds}};
-  if (!h.ok) line["failure"] = h.failure;
-  return line;
-}
+using rotorsens::io::designJson;
 
 rotorsens::io::OptimizeSpec readOptimizeSpec(const Arguments& args) {
   return rotorsens::io::parseOptimizeSpec(
@@ -313,25 +300,75 @@ void plotConvergence(const std::filesystem::path& dir) {
 }
 
 int runOptimize(const Arguments& args) {
-  rotorsens::io::OptimizeSpec spec = readOptimizeSpec(args);
   const std::filesystem::path dir = args.output_path.empty() ? "rotorsens-optimize" : args.output_path;
-  std::filesystem::create_directories(dir);
-  const Json spec_json = args.spec_path.empty() ? rotorsens::io::parseJsonText(rotorsens::io::defaultOptimizeSpec(), "default")
-                                                : rotorsens::io::readJsonFile(args.spec_path);
-  rotorsens::io::writeFileAtomically((dir / "spec.json").string(), spec_json.dump(2) + "\n");
-  std::ofstream history(dir / "history.jsonl", std::ios::trunc);
-  std::ofstream convergence(dir / "convergence.dat", std::ios::trunc);
+  const std::string history_path = (dir / "history.jsonl").string();
+  Json spec_json;
+  if (!args.spec_path.empty()) spec_json = rotorsens::io::readJsonFile(args.spec_path);
+  else if (args.resume) spec_json = rotorsens::io::readJsonFile((dir / "spec.json").string());
+  else spec_json = rotorsens::io::parseJsonText(rotorsens::io::defaultOptimizeSpec(), "the default spec");
+  rotorsens::io::OptimizeSpec spec = rotorsens::io::parseOptimizeSpec(spec_json);
   rotorsens::design::DesignEvaluator evaluator(spec.problem);
+
+  // --resume: the recorded evaluations are replayed (no trims, no Floquet) until the optimizer
+  // goes beyond them; the history file keeps its lines and grows from there.
+  std::vector<Json> kept_lines;
+  if (args.resume) {
+    if (!std::filesystem::exists(dir / "spec.json") || !std::filesystem::exists(history_path))
+      throw rotorsens::io::SpecError({{"-o " + dir.string(), "no spec.json and history.jsonl there",
+                                       "the directory of an optimization started by rotorsens optimize"}});
+    const std::string difference = rotorsens::io::firstDifference(rotorsens::io::readJsonFile((dir / "spec.json").string()), spec_json);
+    if (!difference.empty())
+      throw rotorsens::io::SpecError({{difference, "a spec that differs from " + (dir / "spec.json").string() + " at this path",
+                                       "the spec the optimization was started with (or no spec: --resume alone reads it)"}});
+    int dropped = 0;
+    kept_lines = rotorsens::io::readHistoryLines(history_path, &dropped);
+    std::vector<rotorsens::design::PointEvaluation> record;
+    for (const auto& line : kept_lines) {
+      try {
+        record.push_back(rotorsens::io::historyLineEvaluation(spec.problem, line));
+      } catch (const std::exception& mismatch) {
+        throw rotorsens::io::SpecError({{history_path, mismatch.what(), "a history written by this spec's optimization"}});
+      }
+    }
+    std::cout << "resuming " << dir.string() << ": " << record.size() << " recorded evaluation(s) to replay"
+              << (dropped ? ", " + std::to_string(dropped) + " unreadable line(s) dropped" : "") << "\n";
+    evaluator.replay(std::move(record));
+  } else {
+    if (std::filesystem::exists(history_path) && std::filesystem::file_size(history_path) > 0)
+      std::cout << "starting afresh in " << dir.string() << " (rotorsens optimize --resume -o " << dir.string()
+                << " continues the run recorded there instead)\n";
+    std::filesystem::create_directories(dir);
+    rotorsens::io::writeFileAtomically((dir / "spec.json").string(), spec_json.dump(2) + "\n");
+  }
+  auto writeKeptLines = [&] {
+    std::string text;
+    for (const auto& line : kept_lines) text += line.dump() + "\n";
+    rotorsens::io::writeFileAtomically(history_path, text);
+  };
+  writeKeptLines();  // drops a torn tail before anything is appended after it
+  auto history = std::make_unique<std::ofstream>(history_path, std::ios::app);
   std::cout << "optimizing with " << rotorsens::design::algorithmName(spec.optimizer.algorithm) << ", gradients by "
             << rotorsens::methodName(spec.problem.gradient) << "\n";
   const auto result = rotorsens::design::optimize(evaluator, spec.optimizer, [&](const rotorsens::design::HistoryEntry& h) {
-    history << evaluationJson(spec.problem, h).dump() << "\n" << std::flush;  // nothing lost if interrupted
-    if (h.ok) convergence << h.evaluation << ' ' << h.objective << ' ' << (h.feasible ? 1 : 0) << "\n" << std::flush;
+    if (!h.replayed) {
+      if (h.evaluation <= static_cast<int>(kept_lines.size())) {  // the optimizer left the record early
+        kept_lines.resize(h.evaluation - 1);
+        history.reset();
+        writeKeptLines();
+        history = std::make_unique<std::ofstream>(history_path, std::ios::app);
+      }
+      *history << rotorsens::io::historyLineJson(spec.problem, h).dump() << "\n" << std::flush;  // nothing lost if killed
+    }
     std::cout << "  evaluation " << std::setw(3) << h.evaluation << "  objective " << std::setprecision(8)
-              << (h.ok ? std::to_string(h.objective) : "failed: " + h.failure) << (h.feasible ? "" : "  (infeasible)") << "\n"
-              << std::flush;
+              << (h.ok ? std::to_string(h.objective) : "failed: " + h.failure) << (h.feasible ? "" : "  (infeasible)")
+              << (h.replayed ? "  (replayed)" : "") << "\n" << std::flush;
   });
-  convergence.close();
+  history.reset();
+  {
+    std::ofstream convergence(dir / "convergence.dat", std::ios::trunc);
+    for (const auto& h : result.history)
+      if (h.ok) convergence << h.evaluation << ' ' << std::setprecision(12) << h.objective << ' ' << (h.feasible ? 1 : 0) << "\n";
+  }
   plotConvergence(dir);
   Json out;
   out["rotorsens"] = {{"version", "0.1.0"}, {"command", "optimize"}};
@@ -341,6 +378,9 @@ int runOptimize(const Arguments& args) {
                       {"evaluations", result.evaluations}, {"iterations", result.iterations},
                       {"trims", result.trims}, {"floquet_analyses", result.floquet_analyses},
                       {"wall_seconds", result.wall_seconds}};
+  if (args.resume)
+    out["optimizer"]["resumed"] = {{"replayed_evaluations", evaluator.replayed()},
+                                   {"left_the_record_early", evaluator.replayDiverged()}};
   if (!result.history.empty()) {
     out["initial"] = {{"design", designJson(spec.problem, result.history.front().x)},
                       {"objective", result.history.front().ok ? Json(result.history.front().objective) : Json(nullptr)}};

@@ -97,5 +97,18 @@ grep -q "k_beta" "$work/plot.err"; check "the message names the missing paramete
 "$bin" plot "$work/blade.json" 2> /dev/null; rc=$?
 [ $rc = 2 ]; check "plot of a non-sweep result exits 2 (got $rc)" $?
 
+# optimize --resume: a run cut after two evaluations (and a torn line) ends at the same optimum
+mkdir -p "$work/opt_cut"; cp "$work/opt/spec.json" "$work/opt_cut/"
+head -2 "$work/opt/history.jsonl" > "$work/opt_cut/history.jsonl"; printf '{"evaluation": 3, "desi' >> "$work/opt_cut/history.jsonl"
+"$bin" optimize --resume -o "$work/opt_cut" > "$work/opt_cut.txt"; rc=$?
+check "optimize --resume exits 0 (got $rc)" $rc
+[ "$(grep -c '(replayed)' "$work/opt_cut.txt")" = 2 ]; check "two evaluations replayed" $?
+[ "$(grep -c . "$work/opt_cut/history.jsonl")" = "$(grep -c . "$work/opt/history.jsonl")" ]; check "resumed history has every evaluation once" $?
+grep "^optimum" "$work/opt.txt" > "$work/opt_a"; grep "^optimum" "$work/opt_cut.txt" > "$work/opt_b"
+cmp -s "$work/opt_a" "$work/opt_b"; check "resumed optimum equals the uninterrupted one" $?
+printf '{"model": {"type": "flapping_blade"}}' > "$work/other.json"
+"$bin" optimize "$work/other.json" --resume -o "$work/opt_cut" 2> "$work/opt_other.err"; rc=$?
+[ $rc = 2 ]; check "optimize --resume with another spec exits 2 (got $rc)" $?
+
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]

@@ -7,6 +7,7 @@
 
 #include "rotorsens/design/optimizer.hpp"
 #include "rotorsens/io/design_spec.hpp"
+#include "rotorsens/io/optimization_history.hpp"
 #include "rotorsens/model_registry.hpp"
 
 namespace rotorsens::design {
@@ -189,6 +190,55 @@ TEST(ForwardFlight, SlsqpAndIpoptReachTheSameOptimumBetterThanTheStart) {
     const auto& v = spec.problem.variables[i];
     EXPECT_NEAR(results[0].x(i), results[1].x(i), 1e-4 * (v.upper - v.lower)) << v.name;
   }
+}
+
+// An interrupted run resumed from its history (through the JSON lines) retraces the recorded
+// evaluations without computing them and ends exactly where the uninterrupted run ended.
+class Resume : public ::testing::TestWithParam<Algorithm> {};
+
+TEST_P(Resume, ReplayingTheRecordedEvaluationsEndsAtTheUninterruptedOptimum) {
+  const DesignProblem problem = closedFormProblem(0.21, 0.9);
+  OptimizerOptions options;
+  options.algorithm = GetParam();
+  options.max_evaluations = 100;
+  options.relative_tolerance = 1e-10;
+  DesignEvaluator whole_evaluator(problem);
+  const OptimizationResult whole = optimize(whole_evaluator, options);
+  ASSERT_TRUE(whole.success) << whole.message;
+  ASSERT_GE(whole.history.size(), 4u);
+  for (int interrupted_after : {1, 3, static_cast<int>(whole.history.size()) - 1}) {
+    std::vector<PointEvaluation> record;
+    for (int i = 0; i < interrupted_after; ++i)
+      record.push_back(io::historyLineEvaluation(problem, io::historyLineJson(problem, whole.history[i])));
+    DesignEvaluator evaluator(problem);
+    evaluator.replay(record);
+    const OptimizationResult resumed = optimize(evaluator, options);
+    EXPECT_EQ(evaluator.replayed(), interrupted_after);
+    EXPECT_FALSE(evaluator.replayDiverged());
+    ASSERT_EQ(resumed.history.size(), whole.history.size()) << "after " << interrupted_after;
+    for (size_t i = 0; i < whole.history.size(); ++i) {
+      EXPECT_EQ(resumed.history[i].x, whole.history[i].x) << "evaluation " << i + 1;
+      EXPECT_EQ(resumed.history[i].replayed, static_cast<int>(i) < interrupted_after);
+    }
+    EXPECT_EQ(resumed.x, whole.x);
+    EXPECT_EQ(resumed.objective, whole.objective);
+    // The new evaluations, plus one that restores the state at the last recorded point.
+    EXPECT_EQ(evaluator.floquetAnalyses(), static_cast<long>(whole.history.size()) - interrupted_after + 1);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Optimizers, Resume, ::testing::Values(Algorithm::NloptSlsqp, Algorithm::Ipopt),
+                         [](const auto& info) { return std::string(algorithmName(info.param)); });
+
+TEST(ResumeRecord, AHistoryOfAnotherProblemIsRefused) {
+  const DesignProblem problem = closedFormProblem(0.21, 0.9);
+  HistoryEntry entry;
+  entry.evaluation = 1;
+  entry.x = Vector::Constant(1, 4.0);
+  entry.constraints = Vector::Zero(0);
+  DesignProblem other = problem;
+  other.variables[0].name = "k_beta";
+  EXPECT_THROW(io::historyLineEvaluation(other, io::historyLineJson(problem, entry)), std::runtime_error);
 }
 
 }  // namespace

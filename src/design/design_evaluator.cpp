@@ -66,12 +66,35 @@ Vector DesignEvaluator::upperBounds() const {
   return x;
 }
 
-const PointEvaluation& DesignEvaluator::evaluate(const Vector& x) {
-  if (!has_cache_ || cache_.x.size() != x.size() || cache_.x != x) {
-    cache_ = evaluateWith(x, problem_.gradient, true);
-    has_cache_ = true;
+const PointEvaluation& DesignEvaluator::evaluate(const Vector& x, bool gradients) {
+  const bool cached = has_cache_ && cache_.x.size() == x.size() && cache_.x == x && (cache_has_gradients_ || !gradients);
+  if (cached) return cache_;
+  last_replayed_ = false;
+  if (replay_position_ < static_cast<int>(replay_.size())) {
+    const PointEvaluation& next = replay_[replay_position_];
+    if (next.x.size() == x.size() && next.x == x) {
+      cache_ = next;
+      ++replay_position_;
+      has_cache_ = cache_has_gradients_ = last_replayed_ = true;
+      return cache_;
+    }
+    replay_diverged_ = true;
   }
+  if (!replay_.empty()) {
+    // Leaving the record: restore the state the recorded run had here (warm start, tracking).
+    if (replay_position_ > 0) evaluateWith(replay_[replay_position_ - 1].x, problem_.gradient, false);
+    replay_.clear();
+  }
+  cache_ = evaluateWith(x, problem_.gradient, gradients);
+  has_cache_ = true;
+  cache_has_gradients_ = gradients;
   return cache_;
+}
+
+void DesignEvaluator::replay(std::vector<PointEvaluation> recorded) {
+  replay_ = std::move(recorded);
+  replay_position_ = 0;
+  replay_diverged_ = false;
 }
 
 PointEvaluation DesignEvaluator::evaluateWith(const Vector& x, SensitivityMethod method, bool gradients) {

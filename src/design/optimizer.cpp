@@ -37,13 +37,7 @@ class ScaledProblem {
   /// Evaluates at y; false if the design point failed (recorded in the history).
   const PointEvaluation* evaluate(const double* y) {
     const Vector x = designOf(y);
-    const PointEvaluation* e;
-    if (gradients_) {
-      e = &evaluator_.evaluate(x);
-    } else {
-      if (!(last_.x.size() == x.size() && last_.x == x)) last_ = evaluator_.evaluateWith(x, evaluator_.problem().gradient, false);
-      e = &last_;
-    }
+    const PointEvaluation* e = &evaluator_.evaluate(x, gradients_);
     if (e->ok && expected_constraints_ >= 0 && constraintCount(*e) != expected_constraints_) {
       // The optimizers need a fixed set of constraints: a point where it changed (a mode label
       // appeared or vanished) is treated as a point that cannot be evaluated.
@@ -130,6 +124,13 @@ class ScaledProblem {
       for (const auto& c : e.conditions) norm = std::max(norm, c.measure_gradient.norm());
       h.gradient_norm = norm;
     }
+    for (const auto& c : e.conditions) {
+      h.measures.push_back(c.measure);
+      h.measure_gradients.push_back(c.measure_gradient);
+    }
+    h.constraint_names = e.constraint_names;
+    h.constraint_gradients = e.constraint_gradients;
+    h.replayed = evaluator_.lastWasReplayed();
     h.feasible = e.ok && (e.constraints.size() == 0 || e.constraints.minCoeff() >= -options_.constraint_tolerance);
     if (h.feasible && (!has_best_ || h.objective > result_.objective)) {
       has_best_ = true;
@@ -147,7 +148,6 @@ class ScaledProblem {
   bool gradients_;
   std::vector<double> scale_;
   bool epigraph_ = false;
-  PointEvaluation last_;
   Vector recorded_;
   bool has_best_ = false;
   int expected_constraints_ = -1;
@@ -439,6 +439,25 @@ const char* algorithmName(Algorithm algorithm) {
     case Algorithm::Ipopt: return "ipopt";
   }
   return "?";
+}
+
+PointEvaluation recordedEvaluation(const HistoryEntry& entry) {
+  PointEvaluation e;
+  e.ok = entry.ok;
+  e.failure = entry.failure;
+  e.x = entry.x;
+  e.objective = entry.objective;
+  e.constraints = entry.constraints;
+  e.constraint_names = entry.constraint_names;
+  e.constraint_gradients = entry.constraint_gradients;
+  e.wall_seconds = entry.wall_seconds;
+  for (size_t c = 0; c < entry.measures.size(); ++c) {
+    ConditionResult condition;
+    condition.measure = entry.measures[c];
+    condition.measure_gradient = c < entry.measure_gradients.size() ? entry.measure_gradients[c] : Vector();
+    e.conditions.push_back(std::move(condition));
+  }
+  return e;
 }
 
 bool parseAlgorithm(const std::string& name, Algorithm* algorithm) {

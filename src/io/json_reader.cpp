@@ -238,4 +238,29 @@ Json readJsonFile(const std::string& path) {
   return parseJsonText(buffer.str(), "'" + path + "'");
 }
 
+std::string firstDifference(const Json& a, const Json& b, const std::string& path) {
+  if (a.is_number() && b.is_number()) return a == b ? "" : (path.empty() ? "/" : path);  // 64 == 64u == 64.0
+  if (a.type() != b.type()) return path.empty() ? "/" : path;
+  if (a.is_object()) {
+    for (const auto& [key, value] : a.items()) {
+      if (!b.contains(key)) return path + "/" + key;
+      const std::string d = firstDifference(value, b.at(key), path + "/" + key);
+      if (!d.empty()) return d;
+    }
+    for (const auto& [key, value] : b.items())
+      if (!a.contains(key)) return path + "/" + key;
+    return "";
+  }
+  if (a.is_array()) {
+    if (a.size() != b.size()) return path.empty() ? "/" : path;
+    for (size_t i = 0; i < a.size(); ++i) {
+      const std::string d = firstDifference(a[i], b[i], path + "/" + std::to_string(i));
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  return a == b ? "" : (path.empty() ? "/" : path);
+}
+
+
 }  // namespace rotorsens::io

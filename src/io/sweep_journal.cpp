@@ -25,31 +25,6 @@ void writeAll(int fd, const std::string& text, const std::string& path) {
   }
 }
 
-// The first JSON path where two specs differ ("" if equal).
-std::string firstDifference(const Json& a, const Json& b, const std::string& path) {
-  if (a.is_number() && b.is_number()) return a == b ? "" : (path.empty() ? "/" : path);  // 64 == 64u == 64.0
-  if (a.type() != b.type()) return path.empty() ? "/" : path;
-  if (a.is_object()) {
-    for (const auto& [key, value] : a.items()) {
-      if (!b.contains(key)) return path + "/" + key;
-      const std::string d = firstDifference(value, b.at(key), path + "/" + key);
-      if (!d.empty()) return d;
-    }
-    for (const auto& [key, value] : b.items())
-      if (!a.contains(key)) return path + "/" + key;
-    return "";
-  }
-  if (a.is_array()) {
-    if (a.size() != b.size()) return path.empty() ? "/" : path;
-    for (size_t i = 0; i < a.size(); ++i) {
-      const std::string d = firstDifference(a[i], b[i], path + "/" + std::to_string(i));
-      if (!d.empty()) return d;
-    }
-    return "";
-  }
-  return a == b ? "" : (path.empty() ? "/" : path);
-}
-
 }  // namespace
 
 SweepJournal::SweepJournal(std::string directory, const Json& spec, const study::SweepRequest& request, bool resume)
@@ -71,7 +46,7 @@ SweepJournal::SweepJournal(std::string directory, const Json& spec, const study:
   if (!fs::exists(path("spec.json")))
     throw SpecError({{"-o " + directory_, "no spec.json there", "the directory of a study started by rotorsens sweep"}});
   const Json saved = readJsonFile(path("spec.json"));
-  const std::string difference = firstDifference(saved, spec, "");
+  const std::string difference = firstDifference(saved, spec);
   if (!difference.empty())
     throw SpecError({{difference, "a spec that differs from " + path("spec.json") + " at this path",
                       "the spec the study was started with (or no spec: --resume alone reads it)"}});

@@ -46,10 +46,22 @@ class DesignEvaluator {
   Vector lowerBounds() const;
   Vector upperBounds() const;
 
-  /// Evaluates at x (design variable values) with gradients by the problem's method (or
-  /// `method` if given). Results at the last x are cached. Never throws for a failing design point.
-  const PointEvaluation& evaluate(const Vector& x);
+  /// Evaluates at x (design variable values), with gradients by the problem's method unless
+  /// `gradients` is false. Results at the last x are cached. Never throws for a failing design
+  /// point. While a replay is pending, the recorded evaluations are served instead (below).
+  const PointEvaluation& evaluate(const Vector& x, bool gradients = true);
   PointEvaluation evaluateWith(const Vector& x, SensitivityMethod method, bool gradients = true);
+
+  /// Resuming an interrupted optimization: the evaluations an earlier run of the same problem
+  /// recorded, in order. evaluate() serves them while the optimizer asks for the same points (the
+  /// optimizers are deterministic, so it retraces its path at no cost); at the first point beyond
+  /// the record (or different from it) the last recorded point is evaluated once more, silently,
+  /// to restore the warm-started trim and the mode tracking, and evaluation goes on for real.
+  void replay(std::vector<PointEvaluation> recorded);
+  int replayed() const { return replay_position_; }
+  /// The optimizer asked for a point other than the recorded one (a changed problem).
+  bool replayDiverged() const { return replay_diverged_; }
+  bool lastWasReplayed() const { return last_replayed_; }
 
   long trims() const { return trims_; }
   long floquetAnalyses() const { return floquet_analyses_; }
@@ -58,6 +70,10 @@ class DesignEvaluator {
   DesignProblem problem_;
   PointEvaluation cache_;
   bool has_cache_ = false;
+  bool cache_has_gradients_ = false;
+  std::vector<PointEvaluation> replay_;
+  int replay_position_ = 0;
+  bool replay_diverged_ = false, last_replayed_ = false;
   std::vector<ComplexVector> previous_mode_vectors_;  ///< per condition: eigenvector of the tracked mode
   /// Per condition and label, the last frequency used in a constraint: the integer branch of
   /// Im λ is chosen nearest to it, so a change of the dominant harmonic does not jump the constraint.

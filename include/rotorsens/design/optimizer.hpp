@@ -38,6 +38,13 @@ struct HistoryEntry {
   double gradient_norm = 0;
   double wall_seconds = 0;
   bool feasible = false;
+  /// Everything the optimizer used, so that a resumed run can replay the evaluation exactly:
+  /// per condition the objective measure and its gradient, the constraint names and Jacobian.
+  std::vector<double> measures;
+  std::vector<Vector> measure_gradients;
+  std::vector<std::string> constraint_names;
+  Matrix constraint_gradients;
+  bool replayed = false;       ///< served from a resumed run's record, not evaluated
 };
 
 struct OptimizationResult {
@@ -52,6 +59,9 @@ struct OptimizationResult {
   double wall_seconds = 0;
   std::vector<HistoryEntry> history;
 };
+
+/// The evaluation a history entry records (for DesignEvaluator::replay).
+PointEvaluation recordedEvaluation(const HistoryEntry& entry);
 
 /// Runs the optimizer; `on_evaluation` (may be empty) sees every evaluation as it happens (the
 /// program appends it to the history file, so an interrupted run loses nothing).

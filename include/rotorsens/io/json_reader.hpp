@@ -47,6 +47,9 @@ class SpecIssues {
 /// "a number in [0, 1]", "a number > 0", ... as the messages of JsonReader::number say it.
 std::string rangeDescription(double lower, double upper, bool open_lower);
 
+/// The first JSON path where `a` and `b` differ ("" if they are equal; numbers compare by value).
+std::string firstDifference(const Json& a, const Json& b, const std::string& path = "");
+
 /// Closest candidate by edit distance, or "" if none is close.
 std::string didYouMean(const std::string& word, const std::vector<std::string>& candidates);
 
