@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "rotorsens/model_registry.hpp"
+
 #include "rotorsens/analysis.hpp"
 #include "rotorsens/io/result_json.hpp"
 
@@ -85,6 +87,41 @@ TEST(Faults, AMethodThatFailsIsReportedWhileTheOthersAreKept) {
   EXPECT_TRUE(report.methods[0].ok);
   EXPECT_FALSE(report.methods[1].ok);
   EXPECT_NE(report.methods[1].error.find("CV_TOO_MUCH_WORK"), std::string::npos) << report.methods[1].error;
+}
+
+TEST(Faults, NearlyRepeatedMultiplierIsFlaggedAndItsDerivativesStayExact) {
+  // Two uncoupled oscillators whose roots differ by ~1e-10: the multiplier is repeated to within
+  // the lock tolerance. Eq. 27a would divide by λ₁ − λ₂; the pair is flagged, the eigenvector
+  // derivatives are reported unavailable with the reason, and the exponent derivatives (degenerate
+  // perturbation theory) equal the closed form d/dω(−ζω + iω√(1−ζ²)) = −ζ + i√(1−ζ²).
+  auto system = makePeriodicModel("constant_oscillators");
+  const double zeta = 0.05;
+  for (auto [name, value] : {std::pair{"frequency_1", 1.0}, {"frequency_2", 1.0 + 1e-10}, {"damping_1", zeta},
+                             {"damping_2", zeta}, {"coupling", 0.0}})
+    system->setParameter(name, value);
+  AnalysisRequest request;
+  request.floquet.azimuth_steps = 32;
+  request.parameters = {"frequency_1", "frequency_2"};
+  request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::ChainRule};
+  request.eigenvector_derivatives = true;
+  const AnalysisReport report = runAnalysis(*system, request);
+  ASSERT_FALSE(report.floquet.locked_pairs.empty());
+  const Complex closed_form(-zeta, std::sqrt(1 - zeta * zeta));
+  for (const auto& method : report.methods) {
+    ASSERT_TRUE(method.ok) << methodName(method.method) << ": " << method.error;
+    for (size_t k = 0; k < report.floquet.modes.size(); ++k) {
+      const auto& mode = report.floquet.modes[k];
+      const int own = mode.label == "oscillator 1" ? 0 : 1;
+      const Complex expected = mode.exponent.imag() > 0 ? closed_form : std::conj(closed_form);
+      EXPECT_LE(std::abs(method.exponents.d_exponent(k, own) - expected), 1e-6) << methodName(method.method) << " mode " << k;
+      EXPECT_LE(std::abs(method.exponents.d_exponent(k, 1 - own)), 1e-6) << methodName(method.method) << " mode " << k;
+    }
+  }
+  const auto& eigenvectors = report.methods[0].eigenvectors;
+  for (size_t k = 0; k < report.floquet.modes.size(); ++k) {
+    EXPECT_FALSE(eigenvectors.available[k]);
+    EXPECT_NE(eigenvectors.unavailable_reason[k].find("repeated root"), std::string::npos) << eigenvectors.unavailable_reason[k];
+  }
 }
 
 }  // namespace
