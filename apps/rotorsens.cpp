@@ -19,6 +19,7 @@
 
 #include <unistd.h>
 
+#include "rotorsens/allocator_tuning.hpp"
 #include "rotorsens/io/atomic_file.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/io/design_spec.hpp"
@@ -606,6 +607,7 @@ int runPlot(const Arguments& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  rotorsens::retainFreedMemory();  // many analyses per run: keep their memory (allocator_tuning.hpp)
   Arguments args;
   std::string error;
   if (!parseArguments(argc, argv, &args, &error)) {

@@ -37,6 +37,7 @@
 #include <thread>
 
 #include "bench_common.hpp"
+#include "rotorsens/allocator_tuning.hpp"
 
 namespace rb = rotorsens::bench;
 using namespace rotorsens;
@@ -146,6 +147,7 @@ void adjointBody(benchmark::State& state, const SystemCase& c, int P, bool total
     parts.add("derivative_ms", 1e3 * seconds(derivative_start));
     parts.add("exponent_derivative_ms", 1e3 * d.wall_seconds);
     parts.add("quadrature_error", d.quadrature_error);
+    parts.add("quadrature_nodes", d.quadrature_nodes);
     benchmark::DoNotOptimize(d.d_exponent.data());
   }
   parts.report(state);
@@ -251,6 +253,8 @@ void registerAll() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // As the rotorsens program does: the same allocator setting for every method timed.
+  rotorsens::retainFreedMemory();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   try {
@@ -260,6 +264,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   benchmark::AddCustomContext("nproc", std::to_string(std::thread::hardware_concurrency()));
+  benchmark::AddCustomContext("allocator", "rotorsens::retainFreedMemory (glibc trim threshold 256 MB, mmap threshold 64 MB)");
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -430,7 +430,11 @@ int main(int argc, char** argv) {
   md << ". All times are wall clock, single thread, from the same run; Release build (-O3 per CMake "
         "Release). Google Benchmark with `MinTime(0.2)` (`MinTime(1)` for the Floquet analyses that are the "
         "unit): cheap cases are averaged over many iterations, the expensive forward-flight cases run once. "
-        "The machine is shared (other sessions may run): the load average is the one at the start.\n\n";
+        "The machine is shared (other sessions may run): the load average is the one at the start. "
+        "The benchmark, like the `rotorsens` program, calls `rotorsens::retainFreedMemory()` at start-up "
+        "(glibc keeps freed memory instead of returning it to the kernel: on this virtual machine a page "
+        "fault costs microseconds, and every analysis frees and re-allocates about 0.5 MB); the setting is "
+        "the same for every method timed.\n\n";
   md << "**Method.** Each time is divided by one plain Floquet analysis of the same system "
         "(`analyzeFloquet`, `modal_matrices = false`, default options: CVODES Adams, rtol 1e-12, atol 1e-14, "
         "N = 128 azimuth nodes). Columns:\n\n"
@@ -489,27 +493,30 @@ int main(int argc, char** argv) {
         "one Floquet analysis.\n\n";
 
   md << "### Where the time goes (this run)\n\n";
-  md << "| system | µs per RHS in one Floquet analysis | µs per AD node, P = 1 | µs per AD node, P max | modal "
-        "matrices (extra, ms) |\n|---|---|---|---|---|\n";
+  md << "| system | µs per RHS in one Floquet analysis | Eq. 24 nodes used (of 128) | µs per AD node, P = 1 | "
+        "µs per AD node, P max | modal matrices (extra, ms) |\n|---|---|---|---|---|---|\n";
   for (const std::string& s : kSystems) {
     const auto counts = t.counts(s);
     if (counts.empty()) continue;
     const double rhs = t.counter(s, "floquet_plain", 0, "rhs");
-    md << "| " << s << " | " << fixed(1e3 * t.unit(s) / rhs, 1) << " | "
-       << fixed(1e3 * t.ms(s, "adjoint_derivative", counts.front()) / 128, 1) << " | "
-       << fixed(1e3 * t.ms(s, "adjoint_derivative", counts.back()) / 128, 1) << " (P = " << counts.back() << ") | "
+    const double nodes_first = t.counter(s, "adjoint_derivative", counts.front(), "quadrature_nodes");
+    const double nodes_last = t.counter(s, "adjoint_derivative", counts.back(), "quadrature_nodes");
+    md << "| " << s << " | " << fixed(1e3 * t.unit(s) / rhs, 1) << " | " << fmt(nodes_first, 3)
+       << (nodes_last != nodes_first ? "–" + fmt(nodes_last, 3) : std::string()) << " | "
+       << fixed(1e3 * t.ms(s, "adjoint_derivative", counts.front()) / nodes_first, 1) << " | "
+       << fixed(1e3 * t.ms(s, "adjoint_derivative", counts.back()) / nodes_last, 1) << " (P = " << counts.back() << ") | "
        << fixed(t.ms(s, "floquet_modal", 0) - t.unit(s), 2) << " |\n";
   }
-  md << "\nThe adjoint derivative is N = 128 evaluations of A(ψ_j) and ∂A/∂p by automatic differentiation "
-        "(`systemMatrixDerivatives`) plus n³-size products per node and parameter. Its cost is the AD "
-        "scalar's: the gradient has a fixed capacity (no heap allocation per intermediate, since the "
-        "first benchmark run: 2.5–4.6× faster there), but every unselected parameter still carries a zero "
-        "gradient of length P, and the trimmed blade nests it (∂D/∂p needs second derivatives: 6 inner "
-        "scalars per operation). On hover the modal matrices (U, V at every node) cost about half an "
-        "analysis, and N = 128 nodes are 4× more than this smooth model needs; both limit the P = 4 "
-        "ratios. The chain rule calls the same `systemMatrixDerivatives` at every CVODES "
-        "sensitivity right-hand side, so for the trimmed blade it is dominated by the nested AD. "
-        "The finite differences of the forward-flight blade are dominated by the re-trims.\n\n";
+  md << "\nThe adjoint derivative evaluates A(ψ_j) and ∂A/∂p by automatic differentiation "
+        "(`systemMatrixDerivatives`) at the quadrature nodes of Eq. 24 and forms v_kᵀ(∂A/∂p)u_k with real "
+        "products. The nodes are nested trapezoid levels (16, 32, …, 128) that stop when two agree to 1e-13: "
+        "the smooth hover and blade integrands stop early, the forward-flight one (reverse flow) needs all "
+        "128. The AD scalar's gradient has an inline capacity chosen per call (8, 16 or 64 directions), and "
+        "M⁻¹K, M⁻¹C in the first-order form are differentiated by the solve rule d(M⁻¹K) = M⁻¹(dK − dM·M⁻¹K) "
+        "on one real LU instead of taping an AD LU. The modal matrices are Φ(ψ_j)S (two real products per "
+        "node) and V(ψ_j) = Φ(ψ_j)⁻ᵀS⁻ᵀD_j⁻¹ (a real LU per node). The trimmed blade nests the AD (∂D/∂p "
+        "needs second derivatives of the blade equations), which dominates both its adjoint and its "
+        "chain rule; its finite differences are dominated by the re-trims.\n\n";
 
   if (accuracy) {
     md << "## Accuracy\n\nReference: the same system with CVODES rtol 1e-13, atol 1e-15 and N = 256 nodes "

@@ -12,16 +12,18 @@ namespace {
 
 const Complex kI(0.0, 1.0);
 
-// Harmonic m (of the N-point DFT) with the largest vector magnitude in u(ψ_j) (dim n × N):
+// The samples of one periodic eigenvector: column j is u(ψ_j) (n × samples).
+using Samples = ComplexMatrix;
+
+// Harmonic m (of the N-point DFT) with the largest vector magnitude in u(ψ_j), j < N:
 // the dominant frequency of x(t) = u(t)e^{λt} = Σ u_m e^{(λ + i m ω)t} (Table 4 discussion).
-int dominantHarmonic(const std::vector<ComplexVector>& u, double* fraction) {
-  const int N = static_cast<int>(u.size());
-  const int n = static_cast<int>(u.front().size());
+int dominantHarmonic(const Samples& u, int N, double* fraction) {
+  const int n = static_cast<int>(u.rows());
   Eigen::FFT<double> fft;
   std::vector<double> power(N, 0.0);
   std::vector<Complex> series(N), spectrum(N);
   for (int state = 0; state < n; ++state) {
-    for (int j = 0; j < N; ++j) series[j] = u[j](state);
+    for (int j = 0; j < N; ++j) series[j] = u(state, j);
     fft.fwd(spectrum, series);
     for (int k = 0; k < N; ++k) power[k] += std::norm(spectrum[k]);
   }
@@ -40,54 +42,52 @@ int dominantHarmonic(const std::vector<ComplexVector>& u, double* fraction) {
   return best < (N + 1) / 2 ? best : best - N;
 }
 
-std::vector<ComplexVector> periodicEigenvector(const std::vector<Matrix>& phi,
-                                               const std::vector<double>& azimuths,
-                                               const ComplexVector& s, Complex exponent) {
+Samples periodicEigenvector(const std::vector<Matrix>& phi, const std::vector<double>& azimuths,
+                            const ComplexVector& s, Complex exponent) {
   const int N = static_cast<int>(azimuths.size());
-  std::vector<ComplexVector> u(N);
-  for (int j = 0; j < N; ++j)
-    u[j] = (phi[j].cast<Complex>() * s) * std::exp(-exponent * azimuths[j]);
+  const Matrix s_re = s.real(), s_im = s.imag();
+  Samples u(s.size(), N);
+  for (int j = 0; j < N; ++j) {
+    u.col(j).real() = phi[j] * s_re;
+    u.col(j).imag() = phi[j] * s_im;
+    u.col(j) *= std::exp(-exponent * azimuths[j]);
+  }
   return u;
 }
 
-// (1/N) Σ_j u_jᵀ u_j over `stride`-spaced nodes: the periodic trapezoid rule for (1/T)∫uᵀu.
-Complex meanSquare(const std::vector<ComplexVector>& u, int stride) {
+// (1/M) Σ u_jᵀ u_j over the `stride`-spaced nodes among the first `count`: the periodic
+// trapezoid rule for (1/T)∫uᵀu.
+Complex meanSquare(const Samples& u, int count, int stride) {
   Complex sum = 0.0;
-  int count = 0;
-  for (size_t j = 0; j < u.size(); j += stride, ++count) sum += u[j].cwiseProduct(u[j]).sum();
-  return sum / double(count);
+  int used = 0;
+  for (int j = 0; j < count; j += stride, ++used) sum += u.col(j).cwiseProduct(u.col(j)).sum();
+  return sum / double(used);
 }
 
-// Scales u (samples over one period in its first `period_nodes` entries) by `normalization`.
-void normalizeEigenvector(std::vector<ComplexVector>& u, double period, int period_nodes,
-                          const EigenvectorNormalization& normalization) {
-  const std::vector<ComplexVector> nodes(u.begin(), u.begin() + period_nodes);
+// Scales u (samples over one period in its first `period_nodes` columns) by `normalization`;
+// returns the scale factor.
+Complex normalizeEigenvector(Samples& u, double period, int period_nodes, const EigenvectorNormalization& normalization) {
   Complex scale;
   if (normalization.kind == EigenvectorNormalization::Kind::Transpose) {
-    scale = 1.0 / std::sqrt(period * meanSquare(nodes, 1));  // Eq. 28: T·mean(uᵀu) = 1
+    scale = 1.0 / std::sqrt(period * meanSquare(u, period_nodes, 1));  // Eq. 28: T·mean(uᵀu) = 1
   } else {
-    double power = 0.0;
-    Complex mean = 0.0;
-    for (const auto& column : nodes) {
-      power += column.squaredNorm();
-      mean += column(normalization.phase_state);
-    }
+    const auto nodes = u.leftCols(period_nodes);
+    const double power = nodes.squaredNorm();
+    const Complex mean = nodes.row(normalization.phase_state).sum();
     scale = std::polar(1.0 / std::sqrt(period * power / period_nodes), -std::arg(mean));
   }
-  for (auto& column : u) column *= scale;
+  u *= scale;
+  return scale;
 }
 
 // Eq. 28 unless degenerate (∫uᵀu ≈ 0 while ∫uᴴu is not), else ∫uᴴu = 1 with the phase fixed by
 // the state whose mean is largest (the dominant harmonic makes that mean non-zero).
-EigenvectorNormalization chooseNormalization(const std::vector<ComplexVector>& u, NormalizationRule rule) {
+EigenvectorNormalization chooseNormalization(const Samples& u, int N, NormalizationRule rule) {
   EigenvectorNormalization normalization;
-  double power = 0.0;
-  ComplexVector mean = ComplexVector::Zero(u.front().size());
-  for (const auto& column : u) {
-    power += column.squaredNorm();
-    mean += column;
-  }
-  const bool degenerate = std::abs(meanSquare(u, 1)) * u.size() < 1e-6 * power;
+  const auto nodes = u.leftCols(N);
+  const double power = nodes.squaredNorm();
+  const ComplexVector mean = nodes.rowwise().sum();
+  const bool degenerate = std::abs(meanSquare(u, N, 1)) * N < 1e-6 * power;
   if (rule == NormalizationRule::Hermitian || (rule == NormalizationRule::Automatic && degenerate)) {
     normalization.kind = EigenvectorNormalization::Kind::Hermitian;
     Eigen::Index state = 0;
@@ -140,9 +140,11 @@ std::vector<ComplexVector> normalizedPeriodicEigenvector(const std::vector<Matri
                                                          const ComplexVector& s, Complex exponent,
                                                          double period, int period_nodes,
                                                          const EigenvectorNormalization& normalization) {
-  auto u = periodicEigenvector(phi, azimuths, s, exponent);
+  Samples u = periodicEigenvector(phi, azimuths, s, exponent);
   normalizeEigenvector(u, period, period_nodes, normalization);
-  return u;
+  std::vector<ComplexVector> columns(u.cols());
+  for (Eigen::Index j = 0; j < u.cols(); ++j) columns[j] = u.col(j);
+  return columns;
 }
 
 std::vector<int> matchModes(const FloquetAnalysis& reference, const FloquetAnalysis& other) {
@@ -204,6 +206,22 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   const ComplexVector multipliers = eigen.eigenvalues();
   const ComplexMatrix S = eigen.eigenvectors();
 
+  // Φ(ψ_j)S once per node, as two real products: every periodic eigenvector is a column of it
+  // times e^(−λψ_j) (Eq. 13), on any branch.
+  std::vector<ComplexMatrix> phiS(history.phi.size(), ComplexMatrix(n, n));
+  {
+    const Matrix S_re = S.real(), S_im = S.imag();
+    for (size_t j = 0; j < history.phi.size(); ++j) {
+      phiS[j].real().noalias() = history.phi[j] * S_re;
+      phiS[j].imag().noalias() = history.phi[j] * S_im;
+    }
+  }
+  auto eigenvectorSamples = [&](int column, Complex exponent, int count) {
+    Samples u(n, count);
+    for (int j = 0; j < count; ++j) u.col(j) = phiS[j].col(column) * std::exp(-exponent * history.azimuths[j]);
+    return u;
+  };
+
   // Exponents on the principal branch, then the chosen branch (Eq. 11).
   std::vector<FloquetMode> modes(n);
   std::vector<double> quadrature_error(n, 0.0);
@@ -212,12 +230,11 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     mode.multiplier = multipliers(k);
     mode.principal_exponent = std::log(mode.multiplier) / T;
     mode.real_multiplier = std::abs(mode.multiplier.imag()) <= 1e-14 * std::abs(mode.multiplier);
-    const auto principal = periodicEigenvector(history.phi, result.azimuths, S.col(k),
-                                               mode.principal_exponent);
+    const Samples principal = eigenvectorSamples(k, mode.principal_exponent, N);
     if (options.branch == BranchRule::Dominant)
-      mode.branch_shift = dominantHarmonic(principal, &mode.dominant_harmonic_fraction);
+      mode.branch_shift = dominantHarmonic(principal, N, &mode.dominant_harmonic_fraction);
     mode.exponent = mode.principal_exponent + kI * (mode.branch_shift * omega);
-    const Complex full = meanSquare(principal, 1), half = meanSquare(principal, 2);
+    const Complex full = meanSquare(principal, N, 1), half = meanSquare(principal, N, 2);
     quadrature_error[k] = std::abs(full - half) / std::max(std::abs(full), 1e-300);
   }
 
@@ -267,24 +284,37 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     result.U.assign(N, ComplexMatrix(n, n));
     result.V.resize(N);
     double residual = 0.0, largest = 0.0;
+    std::vector<Complex> scale(n);
     for (int k = 0; k < n; ++k) {
       FloquetMode& mode = result.modes[k];
       // Samples 0..T (N+1) to measure periodicity; U keeps the first N.
-      auto u = periodicEigenvector(history.phi, history.azimuths, result.eigenvectors.col(k), mode.exponent);
-      mode.normalization =
-          chooseNormalization(std::vector<ComplexVector>(u.begin(), u.end() - 1), options.normalization);
-      normalizeEigenvector(u, T, N, mode.normalization);  // once: no second pass over Φ(ψ_j)
-      Vector participation = Vector::Zero(n);
-      for (int j = 0; j < N; ++j) {
-        result.U[j].col(k) = u[j];
-        participation += u[j].cwiseAbs();
-        largest = std::max(largest, u[j].norm());
-      }
-      residual = std::max(residual, (u.back() - u.front()).norm());
+      Samples u = eigenvectorSamples(order[k], mode.exponent, N + 1);
+      mode.normalization = chooseNormalization(u, N, options.normalization);
+      scale[k] = normalizeEigenvector(u, T, N, mode.normalization);
+      for (int j = 0; j < N; ++j) result.U[j].col(k) = u.col(j);
+      const Vector participation = u.leftCols(N).cwiseAbs2().cwiseSqrt().rowwise().sum();  // |·| without hypot
+      largest = std::max(largest, u.leftCols(N).colwise().norm().maxCoeff());
+      residual = std::max(residual, (u.col(N) - u.col(0)).norm());
       mode.participation = participation / participation.sum();
     }
     result.diagnostics.periodicity_residual = largest > 0 ? residual / largest : 0.0;
-    for (int j = 0; j < N; ++j) result.V[j] = result.U[j].partialPivLu().inverse().transpose();
+    // V(ψ_j) = U(ψ_j)^(−T) with U(ψ_j) = Φ(ψ_j) S D_j, D_j = diag(c_k e^(−λ_k ψ_j)):
+    // V(ψ_j) = Φ(ψ_j)^(−T) S^(−T) D_j^(−1), from a real LU of Φ(ψ_j) and W = S⁻¹ computed once.
+    Matrix Wt(n, 2 * n), X(n, 2 * n);  // [Re Wᵀ, Im Wᵀ]: one solve for both parts
+    Wt << W.transpose().real(), W.transpose().imag();
+    Eigen::PartialPivLU<Matrix> lu(n);
+    Matrix phi_t(n, n);
+    for (int j = 0; j < N; ++j) {
+      phi_t = history.phi[j].transpose();
+      lu.compute(phi_t);
+      X.noalias() = lu.solve(Wt);
+      ComplexMatrix& V = result.V[j];
+      V.resize(n, n);
+      for (int k = 0; k < n; ++k) {
+        const Complex inverse_d = 1.0 / (scale[k] * std::exp(-result.modes[k].exponent * history.azimuths[j]));
+        for (int r = 0; r < n; ++r) V(r, k) = Complex(X(r, k), X(r, n + k)) * inverse_d;
+      }
+    }
   } else {
     for (int k = 0; k < n; ++k) {
       Vector participation = S.col(order[k]).cwiseAbs();

@@ -47,51 +47,66 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   ExponentSensitivity out;
   out.method = SensitivityMethod::Adjoint;
   out.parameters = parameters.names;
-  ComplexMatrix sum_all = ComplexMatrix::Zero(n, P), sum_even = ComplexMatrix::Zero(n, P);
+  // Repeated multipliers: the full cluster block of (1/T)∫VᵀA′U is needed, not only its
+  // diagonal; its entries are accumulated in the same pass over the nodes.
+  const auto clusters = repeatedMultiplierClusters(analysis);
+  std::vector<std::vector<ComplexMatrix>> blocks(clusters.size()), previous_blocks;
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    const int m = static_cast<int>(clusters[c].size());
+    blocks[c].assign(P, ComplexMatrix::Zero(m, m));
+  }
   Matrix A;
   std::vector<Matrix> dA;
   ComplexMatrix dAU(n, n);
   Matrix U_re(n, n), U_im(n, n);
-  for (int j = 0; j < N; ++j) {
+  ComplexMatrix sum = ComplexMatrix::Zero(n, P);
+  auto addNode = [&](int j) {
     system.systemMatrixDerivatives(analysis.azimuths[j], parameters.indices, A, dA);
     U_re = analysis.U[j].real();
     U_im = analysis.U[j].imag();
+    const ComplexMatrix& V = analysis.V[j];
     for (int i = 0; i < P; ++i) {
       // Real ∂A/∂p times complex U as two real products (no complex cast per parameter).
       dAU.real().noalias() = dA[i] * U_re;
       dAU.imag().noalias() = dA[i] * U_im;
-      for (int k = 0; k < n; ++k) {
-        // v_kᵀ (∂A/∂p) u_k: plain transpose (Eq. 24).
-        const Complex integrand = analysis.V[j].col(k).cwiseProduct(dAU.col(k)).sum();
-        sum_all(k, i) += integrand;
-        if (j % 2 == 0) sum_even(k, i) += integrand;
-      }
+      // v_kᵀ (∂A/∂p) u_k: plain transpose (Eq. 24).
+      for (int k = 0; k < n; ++k) sum(k, i) += V.col(k).cwiseProduct(dAU.col(k)).sum();
+      for (size_t c = 0; c < clusters.size(); ++c)
+        for (size_t a = 0; a < clusters[c].size(); ++a)
+          for (size_t b = 0; b < clusters[c].size(); ++b)
+            blocks[c][i](a, b) += V.col(clusters[c][a]).cwiseProduct(dAU.col(clusters[c][b])).sum();
     }
+  };
+  // (1/T)∫₀ᵀ f dψ by the periodic trapezoid rule, which converges exponentially for a smooth
+  // periodic integrand: nested node sets M = 16, 32, …, N (every N/M-th node; each level adds
+  // the nodes between the previous ones), stopping once two levels agree to
+  // kAdjointQuadratureTolerance. The forward-flight integrand (reverse flow: only algebraically
+  // smooth) needs all N; the hover rotor-body's converges at 32.
+  int stride = 1;
+  while (N % (2 * stride) == 0 && N / (2 * stride) >= 16) stride *= 2;
+  for (int j = 0; j < N; j += stride) addNode(j);
+  int nodes = N / stride;
+  ComplexMatrix estimate = sum / double(nodes);
+  double change = INFINITY;
+  while (stride > 1) {
+    stride /= 2;
+    for (int j = stride; j < N; j += 2 * stride) addNode(j);
+    nodes *= 2;
+    const ComplexMatrix refined = sum / double(nodes);
+    change = 0;
+    for (int k = 0; k < n; ++k)
+      for (int i = 0; i < P; ++i)
+        change = std::max(change, std::abs(refined(k, i) - estimate(k, i)) / std::max(1.0, std::abs(refined(k, i))));
+    estimate = refined;
+    if (change <= kAdjointQuadratureTolerance) break;
   }
-  // (1/T)∫₀ᵀ f dψ = mean over the N equally spaced nodes (periodic trapezoid rule).
-  out.d_exponent = sum_all / double(N);
-  const ComplexMatrix coarse = sum_even / double((N + 1) / 2);
-  for (int k = 0; k < n; ++k)
-    for (int i = 0; i < P; ++i)
-      out.quadrature_error =
-          std::max(out.quadrature_error, std::abs(out.d_exponent(k, i) - coarse(k, i)) /
-                                             std::max(1.0, std::abs(out.d_exponent(k, i))));
-  out.rhs_evaluations = N;  // one AD evaluation of A and ∂A/∂p per node
-  const auto clusters = repeatedMultiplierClusters(analysis);
-  if (!clusters.empty()) {
-    // Repeated multipliers: the full cluster block of (1/T)∫VᵀA′U, not only its diagonal.
-    const auto G = modalForcing(system, analysis, parameters);
-    for (const auto& cluster : clusters) {
-      const int m = static_cast<int>(cluster.size());
-      for (int i = 0; i < P; ++i) {
-        ComplexMatrix block = ComplexMatrix::Zero(m, m);
-        for (int j = 0; j < N; ++j)
-          for (int a = 0; a < m; ++a)
-            for (int b = 0; b < m; ++b) block(a, b) += G[i][j](cluster[a], cluster[b]);
-        applyDegenerateBlock(cluster, block / double(N), out.d_exponent, i);
-      }
-      out.notes.push_back(degenerateClusterNote(cluster));
-    }
+  out.d_exponent = estimate;
+  out.quadrature_error = std::isfinite(change) ? change : 0.0;
+  out.quadrature_nodes = nodes;
+  out.rhs_evaluations = nodes;  // one AD evaluation of A and ∂A/∂p per node
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    for (int i = 0; i < P; ++i) applyDegenerateBlock(clusters[c], blocks[c][i] / double(nodes), out.d_exponent, i);
+    out.notes.push_back(degenerateClusterNote(clusters[c]));
   }
   out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return out;

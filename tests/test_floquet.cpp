@@ -1,6 +1,7 @@
 // Floquet analysis against independent numbers: the paper's Table 1 (constant-system column, as
 // ERRATA 4 says to assert), closed-form constant systems, and an independent RK4 integration.
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -219,6 +220,46 @@ TEST(FloquetDiagnostics, PeriodicityQuadratureAndConditioning) {
     integral *= kTwoPi / analysis.U.size();
     EXPECT_LE(std::abs(integral - 1.0), 1e-12);
   }
+}
+
+TEST(FloquetDiagnostics, BiorthogonalModalMatricesOnTheHoverRotorBody) {
+  // V(ψ_j) comes from a real LU of Φ(ψ_j) and S⁻¹ (not from inverting U): check Eq. 20 directly.
+  AutoDiffSystem<RotorBodyHover> rotor;
+  const FloquetAnalysis analysis = analyzeFloquet(rotor);
+  for (size_t j = 0; j < analysis.U.size(); ++j)
+    EXPECT_LE((analysis.V[j].transpose() * analysis.U[j] - ComplexMatrix::Identity(10, 10)).norm(), 1e-9) << "node " << j;
+}
+
+TEST(AdjointQuadrature, NestedLevelsStopEarlyOnlyWhereTheFullRuleAgrees) {
+  // Eq. 24 by the plain periodic trapezoid rule over all N nodes, written out here, against the
+  // library's nested levels, which stop when two agree: the hover integrand is smooth, so fewer
+  // nodes suffice, and the answer must not change.
+  AutoDiffSystem<RotorBodyHover> rotor;
+  const FloquetAnalysis analysis = analyzeFloquet(rotor);
+  const ParameterSelection all = selectParameters(rotor, rotor.parameterNames());
+  const ExponentSensitivity adaptive = adjointExponentSensitivity(rotor, analysis, all);
+  const int N = static_cast<int>(analysis.azimuths.size());
+  EXPECT_LT(adaptive.quadrature_nodes, N);
+  ComplexMatrix full = ComplexMatrix::Zero(10, all.size());
+  Matrix A;
+  std::vector<Matrix> dA;
+  for (int j = 0; j < N; ++j) {
+    rotor.systemMatrixDerivatives(analysis.azimuths[j], all.indices, A, dA);
+    for (int i = 0; i < all.size(); ++i)
+      full.col(i) += (analysis.V[j].transpose() * (dA[i].cast<Complex>() * analysis.U[j])).diagonal() / double(N);
+  }
+  const auto clusters = repeatedMultiplierClusters(analysis);
+  int checked = 0;
+  for (int k = 0; k < 10; ++k) {
+    bool clustered = false;
+    for (const auto& c : clusters) clustered |= std::find(c.begin(), c.end(), k) != c.end();
+    if (clustered) continue;  // repeated roots: the library diagonalizes the cluster block
+    ++checked;
+    for (int i = 0; i < all.size(); ++i)
+      EXPECT_LE(std::abs(adaptive.d_exponent(k, i) - full(k, i)), 1e-12 * std::max(1.0, std::abs(full(k, i))))
+          << "mode " << k << " " << all.names[i];
+  }
+  EXPECT_GE(checked, 6);
 }
 
 TEST(FrequencyLock, ConstantSystemWithIntegerFrequencyDifferenceIsFlagged) {

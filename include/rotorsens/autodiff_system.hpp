@@ -11,6 +11,7 @@
 ///   template <class S> static void systemMatrix(const S& psi, const Parameters<S>& p, MatrixX<S>& A);
 ///   static std::string modeLabel(const Vector& participation);     (optional via default)
 
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,7 +24,6 @@ template <class Model>
 class AutoDiffSystem final : public PeriodicSystem {
  public:
   using Parameters = typename Model::template Parameters<double>;
-  using AutoDiffParameters = typename Model::template Parameters<AutoDiff>;
 
   explicit AutoDiffSystem(Parameters parameters = Parameters{}) : parameters_(parameters) {}
 
@@ -57,22 +57,37 @@ class AutoDiffSystem final : public PeriodicSystem {
 
   void systemMatrixDerivatives(double psi, const std::vector<int>& selected, Matrix& A,
                                std::vector<Matrix>& dA) const override {
-    const int n = Model::kDimension;
     const int count = static_cast<int>(selected.size());
     requireDerivativeCapacity(count, "systemMatrixDerivatives");
+    if (count <= 8) return derivativesWith<8>(psi, selected, A, dA);
+    if (count <= 16) return derivativesWith<16>(psi, selected, A, dA);
+    derivativesWith<kMaxDerivativeDirections>(psi, selected, A, dA);
+  }
+
+  std::string modeLabel(const Vector& participation) const override {
+    return Model::modeLabel(participation);
+  }
+
+ private:
+  template <int Capacity>
+  void derivativesWith(double psi, const std::vector<int>& selected, Matrix& A, std::vector<Matrix>& dA) const {
+    using Scalar = AutoDiffWith<Capacity>;
+    using Derivatives = typename Scalar::DerType;
+    const int n = Model::kDimension;
+    const int count = static_cast<int>(selected.size());
     // Seed: every parameter carries a gradient of length `count`; the selected ones a unit vector.
-    AutoDiffParameters seeded;
-    std::vector<AutoDiff*> targets;
-    Model::visit(seeded, [&](const char*, AutoDiff& field) { targets.push_back(&field); });
+    typename Model::template Parameters<Scalar> seeded;
+    std::vector<Scalar*> targets;
+    Model::visit(seeded, [&](const char*, Scalar& field) { targets.push_back(&field); });
     int index = 0;
     Model::visit(parameters_, [&](const char*, const double& value) {
-      *targets[index] = AutoDiff(value, Gradient::Zero(count));
+      *targets[index] = Scalar(value, Derivatives::Zero(count));
       ++index;
     });
     for (int j = 0; j < count; ++j) targets[selected[j]]->derivatives()(j) = 1.0;
 
-    MatrixX<AutoDiff> a(n, n);
-    Model::systemMatrix(AutoDiff(psi, Gradient::Zero(count)), seeded, a);
+    MatrixX<Scalar> a(n, n);
+    Model::systemMatrix(Scalar(psi, Derivatives::Zero(count)), seeded, a);
 
     A.resize(n, n);
     dA.assign(count, Matrix::Zero(n, n));
@@ -85,11 +100,6 @@ class AutoDiffSystem final : public PeriodicSystem {
       }
   }
 
-  std::string modeLabel(const Vector& participation) const override {
-    return Model::modeLabel(participation);
-  }
-
- private:
   const double* fieldPointer(const std::string& name) const {
     const double* found = nullptr;
     Model::visit(parameters_, [&](const char* field, const double& value) {
@@ -113,6 +123,50 @@ void secondOrderToFirstOrder(const MatrixX<S>& M, const MatrixX<S>& C, const Mat
   A.topRightCorner(dofs, dofs).setIdentity();
   A.bottomLeftCorner(dofs, dofs) = -lu.solve(K);
   A.bottomRightCorner(dofs, dofs) = -lu.solve(C);
+}
+
+/// The same for automatic-differentiation scalars, differentiating the solve by its rule instead
+/// of taping it: with X = M⁻¹K, dX = M⁻¹(dK − dM X) per direction (likewise for C), one real LU
+/// of M shared by the value and every direction. M, C and K themselves still come from the
+/// model by AD; only the linear algebra's derivative is applied in closed form, which makes each
+/// extra direction cost two small real solves instead of an AD-scalar LU.
+template <int Capacity>
+void secondOrderToFirstOrder(const MatrixX<AutoDiffWith<Capacity>>& M, const MatrixX<AutoDiffWith<Capacity>>& C,
+                             const MatrixX<AutoDiffWith<Capacity>>& K, MatrixX<AutoDiffWith<Capacity>>& A) {
+  using Scalar = AutoDiffWith<Capacity>;
+  const int dofs = static_cast<int>(M.rows());
+  Eigen::Index directions = 0;
+  for (const auto* X : {&M, &C, &K})
+    for (Eigen::Index i = 0; i < X->size(); ++i) directions = std::max(directions, (*X)(i).derivatives().size());
+  auto value = [&](const MatrixX<Scalar>& X) {
+    Matrix v(X.rows(), X.cols());
+    for (Eigen::Index i = 0; i < X.size(); ++i) v(i) = X(i).value();
+    return v;
+  };
+  auto derivative = [&](const MatrixX<Scalar>& X, Eigen::Index d) {
+    Matrix v(X.rows(), X.cols());
+    for (Eigen::Index i = 0; i < X.size(); ++i) v(i) = d < X(i).derivatives().size() ? X(i).derivatives()(d) : 0.0;
+    return v;
+  };
+  const Matrix M0 = value(M);
+  const Eigen::PartialPivLU<Matrix> lu(M0);
+  const Matrix XK = lu.solve(value(K)), XC = lu.solve(value(C));
+  std::vector<Matrix> dXK(directions), dXC(directions);
+  for (Eigen::Index d = 0; d < directions; ++d) {
+    const Matrix dM = derivative(M, d);
+    dXK[d] = lu.solve(derivative(K, d) - dM * XK);
+    dXC[d] = lu.solve(derivative(C, d) - dM * XC);
+  }
+  A.setZero(2 * dofs, 2 * dofs);
+  A.topRightCorner(dofs, dofs).setIdentity();
+  using Derivatives = typename Scalar::DerType;
+  for (int c = 0; c < dofs; ++c)
+    for (int r = 0; r < dofs; ++r) {
+      Derivatives gK(directions), gC(directions);
+      for (Eigen::Index d = 0; d < directions; ++d) gK(d) = -dXK[d](r, c), gC(d) = -dXC[d](r, c);
+      A(dofs + r, c) = Scalar(-XK(r, c), gK);
+      A(dofs + r, dofs + c) = Scalar(-XC(r, c), gC);
+    }
 }
 
 }  // namespace rotorsens

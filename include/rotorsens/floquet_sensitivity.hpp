@@ -9,8 +9,13 @@
 
 namespace rotorsens {
 
-/// dλ_k/dp = (1/T) ∫₀ᵀ v_kᵀ (∂A/∂p) u_k dψ (Eq. 24) by the periodic trapezoid rule on the analysis
-/// azimuths. `analysis` must have modal matrices.
+/// Two successive trapezoid levels of Eq. 24 that agree to this (relative to max(1, |dλ|)) end
+/// the refinement: the integral is then resolved far below the transition matrix's own accuracy.
+constexpr double kAdjointQuadratureTolerance = 1e-13;
+
+/// dλ_k/dp = (1/T) ∫₀ᵀ v_kᵀ (∂A/∂p) u_k dψ (Eq. 24) by the periodic trapezoid rule on nested
+/// subsets of the analysis azimuths (16, 32, … up to all N nodes, stopping when two levels agree
+/// to kAdjointQuadratureTolerance). `analysis` must have modal matrices.
 ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
                                                const FloquetAnalysis& analysis,
                                                const ParameterSelection& parameters);

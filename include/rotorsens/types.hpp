@@ -25,10 +25,16 @@ using MatrixX = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
 /// shooting, 9 trim unknowns plus the parameters). A fixed capacity keeps every intermediate's
 /// gradient off the heap: 2.5–4.6× faster than a heap-allocated VectorXd gradient.
 constexpr int kMaxDerivativeDirections = 64;
-using Gradient = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDerivativeDirections, 1>;
 
-/// The automatic-differentiation scalar: value plus a dense gradient over the selected parameters.
-using AutoDiff = Eigen::AutoDiffScalar<Gradient>;
+/// The automatic-differentiation scalar with room for `Capacity` directions: value plus a dense
+/// gradient over the selected parameters, stored inline. Each scalar occupies 8·(Capacity + 2)
+/// bytes whatever the directions in use, so evaluations with few directions use a small capacity
+/// (AutoDiffSystem picks 8, 16 or 64): a 10×10 matrix of 64-capacity scalars is 52 kB, and the
+/// allocator churn of such temporaries dominated the hover model's ∂A/∂p.
+template <int Capacity>
+using AutoDiffWith = Eigen::AutoDiffScalar<Eigen::Matrix<double, Eigen::Dynamic, 1, 0, Capacity, 1>>;
+using Gradient = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDerivativeDirections, 1>;
+using AutoDiff = AutoDiffWith<kMaxDerivativeDirections>;
 
 /// Throws std::invalid_argument if `count` directions exceed kMaxDerivativeDirections.
 void requireDerivativeCapacity(int count, const char* what);
