@@ -264,7 +264,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   benchmark::AddCustomContext("nproc", std::to_string(std::thread::hardware_concurrency()));
-  benchmark::AddCustomContext("allocator", "rotorsens::retainFreedMemory (glibc trim threshold 256 MB, mmap threshold 64 MB)");
+  benchmark::AddCustomContext("allocator", "rotorsens::retainFreedMemory (glibc trim threshold 256 MB, top pad 64 MB, mmap threshold 32 MB)");
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

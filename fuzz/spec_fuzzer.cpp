@@ -1,4 +1,4 @@
-// libFuzzer target over the spec reader and validator (analyze, trim and optimize specs): any
+// libFuzzer target over the spec reader and validator (analyze, trim, optimize and sweep specs): any
 // input must end in a parsed spec or a SpecError / UnknownParameterError, never a crash, a
 // sanitizer report or another exception. Run: bash scripts/run_fuzzer.sh [SECONDS].
 
@@ -8,6 +8,7 @@
 
 #include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/spec.hpp"
+#include "rotorsens/io/sweep_spec.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
@@ -24,6 +25,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   try {
     rotorsens::io::parseOptimizeSpec(json);
+  } catch (const rotorsens::io::SpecError&) {
+  } catch (const rotorsens::UnknownParameterError&) {
+  }
+  try {
+    rotorsens::io::parseSweepSpec(json);
   } catch (const rotorsens::io::SpecError&) {
   } catch (const rotorsens::UnknownParameterError&) {
   }

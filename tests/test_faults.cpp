@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
+#include "rotorsens/allocator_tuning.hpp"
+
 #include "rotorsens/model_registry.hpp"
 
 #include "rotorsens/analysis.hpp"
@@ -122,6 +126,29 @@ TEST(Faults, NearlyRepeatedMultiplierIsFlaggedAndItsDerivativesStayExact) {
     EXPECT_FALSE(eigenvectors.available[k]);
     EXPECT_NE(eigenvectors.unavailable_reason[k].find("repeated root"), std::string::npos) << eigenvectors.unavailable_reason[k];
   }
+}
+
+TEST(AllocatorTuning, FreedMemoryIsKeptAndReusedWithoutPageFaults) {
+  // What the programs set at start-up (allocator_tuning.hpp): a block freed and allocated again,
+  // as every Floquet analysis does with its modal matrices, must not be faulted in again.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "a sanitizer replaces the C library's allocator";
+#endif
+  retainFreedMemory();
+  auto churn = [] {
+    // Like U(ψ_j), V(ψ_j): many small matrices (below any mmap threshold), 0.8 MB in all.
+    for (int round = 0; round < 40; ++round) {
+      std::vector<std::vector<double>> blocks(400, std::vector<double>(256, 1.0));
+      volatile double sink = blocks[123][45];
+      (void)sink;
+    }
+  };
+  churn();  // the first round may grow the heap
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);
+  churn();
+  getrusage(RUSAGE_SELF, &after);
+  EXPECT_LT(after.ru_minflt - before.ru_minflt, 200) << "freed memory went back to the kernel";
 }
 
 }  // namespace

@@ -9,8 +9,8 @@
 
 namespace rotorsens {
 
-/// Keeps freed memory in the process (glibc mallopt: trim threshold 256 MB, mmap threshold
-/// 64 MB). A no-op where the C library has no mallopt.
+/// Keeps freed memory in the process (glibc mallopt: trim threshold 256 MB, top pad 64 MB, mmap
+/// threshold 32 MB). A no-op where the C library has no mallopt.
 void retainFreedMemory();
 
 }  // namespace rotorsens
