@@ -223,7 +223,7 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
   Json axes = Json::array();
   for (const auto& a : plan.axes) {
     Json axis = {{"name", a.name}, {"lower", a.lower}, {"upper", a.upper}};
-    if (plan.is_grid) axis["values"] = a.values;
+    if (plan.design == study::SweepDesign::Grid) axis["values"] = a.values;
     axes.push_back(axis);
   }
   int finished = 0;
@@ -256,11 +256,9 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
     regions.push_back({{"track", r.track}, {"label", tracks.labels[r.track]}, {"points", r.points},
                        {"lower", std::vector<double>(r.lower.data(), r.lower.data() + r.lower.size())},
                        {"upper", std::vector<double>(r.upper.data(), r.upper.data() + r.upper.size())}});
-  const char* design = plan.is_grid ? "grid" : "points";
-  if (spec.contains("sweep") && spec["sweep"].contains("design")) design = nullptr;
   Json out = {{"rotorsens", {{"version", "0.1.0"}, {"command", "sweep"}}},
               {"complete", complete},
-              {"design", design ? Json(design) : spec["sweep"]["design"]},
+              {"design", study::sweepDesignName(plan.design)},
               {"axes", axes},
               {"period", request.period},
               {"parameters", request.analysis.parameters},

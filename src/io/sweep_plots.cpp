@@ -159,7 +159,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
       if (t.label == options.contour_mode && !mapped) mapped = &t;
     if (!mapped) throw SpecError({{"/tracks", "no track labelled \"" + options.contour_mode + "\"", "a mode label of the study (--mode)"}});
     const Json& track = summary.at("tracks")[mapped->track];
-    const bool grid = summary.at("axes")[0].contains("values") && summary.at("axes")[1].contains("values");
+    const bool grid = summary.value("design", "") == "grid";
     std::string data, locked;
     if (grid) {  // gnuplot's grid format: rows separated by blank lines
       const size_t n0 = axes[0].at("values").size(), n1 = axes[1].at("values").size();

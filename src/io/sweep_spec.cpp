@@ -32,10 +32,10 @@ SweepSpec parseSweepSpec(const Json& json) {
 
   JsonReader sweep = root.object("sweep", true);
   sweep.rejectUnknownKeys({"design", "parameters", "points", "samples", "seed", "threads"});
-  spec.design = sweep.text("design", "grid", {"grid", "points", "latin_hypercube"});
+  const std::string design = sweep.text("design", "grid", {"grid", "points", "latin_hypercube"});
   spec.request.threads = static_cast<int>(sweep.integer("threads", 0, 0, 256));
   std::vector<study::SweepAxis> axes;
-  const bool lhs = spec.design == "latin_hypercube", listed = spec.design == "points";
+  const bool lhs = design == "latin_hypercube", listed = design == "points";
   if (!sweep.has("parameters") || !sweep.raw().at("parameters").is_array() || sweep.raw().at("parameters").empty()) {
     sweep.issue("parameters", listed ? "a non-empty array of parameter names"
                                      : lhs ? "a non-empty array of {name, from, to}"

@@ -9,7 +9,7 @@ namespace rotorsens::study {
 
 SweepPlan gridPlan(std::vector<SweepAxis> axes) {
   SweepPlan plan;
-  plan.is_grid = true;
+  plan.design = SweepDesign::Grid;
   size_t count = axes.empty() ? 0 : 1;
   for (auto& axis : axes) {
     count *= axis.values.size();
@@ -64,7 +64,17 @@ SweepPlan latinHypercubePlan(std::vector<SweepAxis> axes, int samples, std::uint
   SweepPlan plan;
   plan.axes = std::move(axes);
   plan.points = std::move(points);
+  plan.design = SweepDesign::LatinHypercube;
   return plan;
+}
+
+const char* sweepDesignName(SweepDesign design) {
+  switch (design) {
+    case SweepDesign::Grid: return "grid";
+    case SweepDesign::Points: return "points";
+    case SweepDesign::LatinHypercube: return "latin_hypercube";
+  }
+  return "?";
 }
 
 std::vector<int> trackingTree(const SweepPlan& plan, const std::vector<bool>& usable, std::vector<int>* order) {

@@ -5,10 +5,57 @@
 namespace rotorsens::trim {
 namespace {
 
-using OuterGradient = Eigen::Matrix<AutoDiff, Eigen::Dynamic, 1, 0, kStates, 1>;
-using Outer = Eigen::AutoDiffScalar<OuterGradient>;
+// dD/dp at ψ by nested AD: the outer level differentiates f by x (D), the inner level carries the
+// P directions (dx₀/dp, du/dp, dp/dp). The inner capacity is a template argument so that a few
+// directions make small scalars (an outer scalar holds 1 + kStates inner ones).
+template <int Capacity>
+void nestedDerivatives(double psi, const RotorParameters& parameters, const std::vector<int>& selected,
+                       const Vector& x0, const models::BladeControls<double>& u, const Matrix& dx, const Matrix& du,
+                       Matrix& A, std::vector<Matrix>& dA) {
+  using Inner = AutoDiffWith<Capacity>;
+  using InnerGradient = typename Inner::DerType;
+  using OuterGradient = Eigen::Matrix<Inner, Eigen::Dynamic, 1, 0, kStates, 1>;
+  using Outer = Eigen::AutoDiffScalar<OuterGradient>;
+  const int P = static_cast<int>(selected.size());
+  auto innerConstant = [&](double value) { return Inner(value, InnerGradient::Zero(P)); };
+  auto outerConstant = [&](const Inner& inner) {
+    OuterGradient zero(kStates);
+    for (int c = 0; c < kStates; ++c) zero(c) = innerConstant(0.0);
+    return Outer(inner, zero);
+  };
+  Eigen::Matrix<Outer, kStates, 1> x;
+  for (int r = 0; r < kStates; ++r) {
+    OuterGradient e(kStates);
+    for (int c = 0; c < kStates; ++c) e(c) = innerConstant(r == c ? 1.0 : 0.0);
+    x(r) = Outer(Inner(x0(r), InnerGradient(dx.row(r).transpose())), e);
+  }
+  const models::BladeControls<Outer> controls{outerConstant(Inner(u.collective, InnerGradient(du.row(0).transpose()))),
+                                              outerConstant(Inner(u.cosine_cyclic, InnerGradient(du.row(1).transpose()))),
+                                              outerConstant(Inner(u.sine_cyclic, InnerGradient(du.row(2).transpose())))};
+  auto p = models::castParameters<Outer>(parameters);
+  std::vector<Outer*> fields;
+  models::forEachParameter(p, [&](const char*, Outer& field) { fields.push_back(&field); });
+  std::vector<double> values;
+  models::forEachParameter(parameters, [&](const char*, const double& v) { values.push_back(v); });
+  for (size_t k = 0; k < fields.size(); ++k) *fields[k] = outerConstant(innerConstant(values[k]));
+  for (int i = 0; i < P; ++i) fields[selected[i]]->value().derivatives()(i) = 1.0;
+  // The inflow follows C_T, μ, α through momentum theory (it is not a trim unknown).
+  const Outer inflow = models::momentumInflow(p.thrust_coefficient, p.advance_ratio, p.shaft_angle);
+  const auto f = models::bladeStateDerivative(outerConstant(innerConstant(psi)), x, controls, inflow, p);
 
-AutoDiff constant(double value, int count) { return AutoDiff(value, Gradient::Zero(count)); }
+  A.resize(kStates, kStates);
+  dA.assign(P, Matrix::Zero(kStates, kStates));
+  for (int r = 0; r < kStates; ++r)
+    for (int c = 0; c < kStates; ++c) {
+      if (f(r).derivatives().size() <= c) {
+        A(r, c) = 0.0;
+        continue;
+      }
+      const Inner& entry = f(r).derivatives()(c);
+      A(r, c) = entry.value();
+      for (int i = 0; i < P && i < entry.derivatives().size(); ++i) dA[i](r, c) = entry.derivatives()(i);
+    }
+}
 
 }  // namespace
 
@@ -51,19 +98,19 @@ std::unique_ptr<PeriodicSystem> TrimmedBladeSystem::clone() const {
 }
 
 void TrimmedBladeSystem::systemMatrix(double psi, Eigen::Ref<Matrix> A) const {
-  // D(ψ) = ∂f/∂x at the trimmed response (Eq. 37): six AD directions, one per state.
+  // D(ψ) = ∂f/∂x at the trimmed response (Eq. 37): six AD directions, one per state, in a
+  // scalar sized for exactly those six (this runs at every right-hand side of the Floquet
+  // integration).
+  using StateAutoDiff = AutoDiffWith<kStates>;
+  using StateGradient = StateAutoDiff::DerType;
   const Vector x0 = response_(psi);
-  Eigen::Matrix<AutoDiff, kStates, 1> x;
-  for (int r = 0; r < kStates; ++r) {
-    Gradient e = Gradient::Zero(kStates);
-    e(r) = 1.0;
-    x(r) = AutoDiff(x0(r), e);
-  }
+  Eigen::Matrix<StateAutoDiff, kStates, 1> x;
+  for (int r = 0; r < kStates; ++r) x(r) = StateAutoDiff(x0(r), StateGradient::Unit(kStates, r));
   const auto u = trim_.controls();
-  const models::BladeControls<AutoDiff> controls{AutoDiff(u.collective), AutoDiff(u.cosine_cyclic),
-                                                 AutoDiff(u.sine_cyclic)};
-  const auto p = models::castParameters<AutoDiff>(parameters_);
-  const auto f = models::bladeStateDerivative(AutoDiff(psi), x, controls, AutoDiff(trim_.inflow_ratio), p);
+  const models::BladeControls<StateAutoDiff> controls{StateAutoDiff(u.collective), StateAutoDiff(u.cosine_cyclic),
+                                                      StateAutoDiff(u.sine_cyclic)};
+  const auto p = models::castParameters<StateAutoDiff>(parameters_);
+  const auto f = models::bladeStateDerivative(StateAutoDiff(psi), x, controls, StateAutoDiff(trim_.inflow_ratio), p);
   for (int r = 0; r < kStates; ++r)
     for (int c = 0; c < kStates; ++c)
       A(r, c) = f(r).derivatives().size() > c ? f(r).derivatives()(c) : 0.0;
@@ -96,45 +143,10 @@ void TrimmedBladeSystem::systemMatrixDerivatives(double psi, const std::vector<i
     du = s.dunknowns_dp.topRows(3);
   }
   const Vector x0 = response_(psi);
-  // Nested AD: the outer level differentiates f by x (D), the inner level by the P directions.
-  Eigen::Matrix<Outer, kStates, 1> x;
-  for (int r = 0; r < kStates; ++r) {
-    OuterGradient e(kStates);
-    for (int c = 0; c < kStates; ++c) e(c) = constant(r == c ? 1.0 : 0.0, P);
-    x(r) = Outer(AutoDiff(x0(r), Gradient(dx.row(r).transpose())), e);
-  }
-  auto outerConstant = [&](const AutoDiff& inner) {
-    OuterGradient zero(kStates);
-    for (int c = 0; c < kStates; ++c) zero(c) = constant(0.0, P);
-    return Outer(inner, zero);
-  };
   const auto u = trim_.controls();
-  const models::BladeControls<Outer> controls{outerConstant(AutoDiff(u.collective, Gradient(du.row(0).transpose()))),
-                                              outerConstant(AutoDiff(u.cosine_cyclic, Gradient(du.row(1).transpose()))),
-                                              outerConstant(AutoDiff(u.sine_cyclic, Gradient(du.row(2).transpose())))};
-  auto p = models::castParameters<Outer>(parameters_);
-  std::vector<Outer*> fields;
-  models::forEachParameter(p, [&](const char*, Outer& field) { fields.push_back(&field); });
-  std::vector<double> values;
-  models::forEachParameter(parameters_, [&](const char*, const double& v) { values.push_back(v); });
-  for (size_t k = 0; k < fields.size(); ++k) *fields[k] = outerConstant(constant(values[k], P));
-  for (int i = 0; i < P; ++i) fields[selected[i]]->value().derivatives()(i) = 1.0;
-  // The inflow follows C_T, μ, α through momentum theory (it is not a trim unknown).
-  const Outer inflow = models::momentumInflow(p.thrust_coefficient, p.advance_ratio, p.shaft_angle);
-  const auto f = models::bladeStateDerivative(outerConstant(constant(psi, P)), x, controls, inflow, p);
-
-  A.resize(kStates, kStates);
-  dA.assign(P, Matrix::Zero(kStates, kStates));
-  for (int r = 0; r < kStates; ++r)
-    for (int c = 0; c < kStates; ++c) {
-      if (f(r).derivatives().size() <= c) {
-        A(r, c) = 0.0;
-        continue;
-      }
-      const AutoDiff& entry = f(r).derivatives()(c);
-      A(r, c) = entry.value();
-      for (int i = 0; i < P && i < entry.derivatives().size(); ++i) dA[i](r, c) = entry.derivatives()(i);
-    }
+  if (P <= 8) return nestedDerivatives<8>(psi, parameters_, selected, x0, u, dx, du, A, dA);
+  if (P <= 16) return nestedDerivatives<16>(psi, parameters_, selected, x0, u, dx, du, A, dA);
+  nestedDerivatives<kMaxDerivativeDirections>(psi, parameters_, selected, x0, u, dx, du, A, dA);
 }
 
 std::string TrimmedBladeSystem::modeLabel(const Vector& participation) const {

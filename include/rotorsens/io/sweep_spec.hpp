@@ -12,7 +12,6 @@ namespace rotorsens::io {
 struct SweepSpec {
   AnalyzeSpec base;
   study::SweepRequest request;
-  std::string design;  ///< "grid", "points" or "latin_hypercube"
 };
 
 /// Validates and converts; throws SpecError listing every problem.

@@ -20,10 +20,20 @@ struct SweepAxis {
   double lower = 0, upper = 0;
 };
 
+/// How the points were laid out.
+enum class SweepDesign {
+  Grid,            ///< the Cartesian product of the axes' values, row-major (last axis fastest)
+  Points,          ///< an explicit list
+  LatinHypercube,  ///< one point per stratum of every axis range
+};
+
+/// "grid", "points", "latin_hypercube" (the spec's names).
+const char* sweepDesignName(SweepDesign design);
+
 struct SweepPlan {
   std::vector<SweepAxis> axes;
   std::vector<Vector> points;  ///< points[i](a) = value of axes[a] at point i
-  bool is_grid = false;        ///< points are the grid in row-major order (last axis fastest)
+  SweepDesign design = SweepDesign::Points;
 };
 
 /// The Cartesian product of the axes' values, last axis fastest.
