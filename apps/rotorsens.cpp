@@ -335,10 +335,14 @@ int runOptimize(const Arguments& args) {
               << (dropped ? ", " + std::to_string(dropped) + " unreadable line(s) dropped" : "") << "\n";
     evaluator.replay(std::move(record));
   } else {
-    if (std::filesystem::exists(history_path) && std::filesystem::file_size(history_path) > 0)
-      std::cout << "starting afresh in " << dir.string() << " (rotorsens optimize --resume -o " << dir.string()
-                << " continues the run recorded there instead)\n";
     std::filesystem::create_directories(dir);
+    if (std::filesystem::exists(history_path) && std::filesystem::file_size(history_path) > 0) {
+      // Never lose a recorded run: the previous history is kept beside the new one.
+      const auto kept = dir / "history.previous.jsonl";
+      std::filesystem::rename(history_path, kept);
+      std::cout << "starting afresh in " << dir.string() << "; the previous history is kept in " << kept.string()
+                << " (rotorsens optimize --resume -o " << dir.string() << " continues a recorded run instead)\n";
+    }
     rotorsens::io::writeFileAtomically((dir / "spec.json").string(), spec_json.dump(2) + "\n");
   }
   auto writeKeptLines = [&] {

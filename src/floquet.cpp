@@ -234,8 +234,9 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     if (options.branch == BranchRule::Dominant)
       mode.branch_shift = dominantHarmonic(principal, N, &mode.dominant_harmonic_fraction);
     mode.exponent = mode.principal_exponent + kI * (mode.branch_shift * omega);
-    const Complex full = meanSquare(principal, N, 1), half = meanSquare(principal, N, 2);
-    quadrature_error[k] = std::abs(full - half) / std::max(std::abs(full), 1e-300);
+    // The half rule needs equally spaced nodes over the period: N even (else no estimate, NaN).
+    const Complex full = meanSquare(principal, N, 1);
+    quadrature_error[k] = N % 2 == 0 ? std::abs(full - meanSquare(principal, N, 2)) / std::max(std::abs(full), 1e-300) : NAN;
   }
 
   // Sort: |Im λ| descending, +Im before −Im, then Re descending.
@@ -254,7 +255,8 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     result.modes.push_back(modes[order[k]]);
     result.eigenvectors.col(k) = S.col(order[k]);
     result.diagnostics.normalization_quadrature =
-        std::max(result.diagnostics.normalization_quadrature, quadrature_error[order[k]]);
+        std::isnan(quadrature_error[order[k]]) ? NAN
+                                               : std::max(result.diagnostics.normalization_quadrature, quadrature_error[order[k]]);
   }
 
   // Multiplier condition numbers from the left eigenvectors W = S⁻¹ (rows).

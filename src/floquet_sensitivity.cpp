@@ -83,29 +83,44 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   // kAdjointQuadratureTolerance. The forward-flight integrand (reverse flow: only algebraically
   // smooth) needs all N; the hover rotor-body's converges at 32.
   int stride = 1;
-  while (N % (2 * stride) == 0 && N / (2 * stride) >= 16) stride *= 2;
+  while (N % (2 * stride) == 0 && N / (2 * stride) >= std::min(16, N / 2)) stride *= 2;
   for (int j = 0; j < N; j += stride) addNode(j);
   int nodes = N / stride;
   ComplexMatrix estimate = sum / double(nodes);
-  double change = INFINITY;
+  auto blockEstimates = [&] {
+    std::vector<std::vector<ComplexMatrix>> scaled = blocks;
+    for (auto& per_parameter : scaled)
+      for (auto& block : per_parameter) block /= double(nodes);
+    return scaled;
+  };
+  std::vector<std::vector<ComplexMatrix>> block_estimate = blockEstimates();
+  double change = NAN;  // no second level to compare with (N odd or too small)
   while (stride > 1) {
     stride /= 2;
     for (int j = stride; j < N; j += 2 * stride) addNode(j);
     nodes *= 2;
     const ComplexMatrix refined = sum / double(nodes);
+    const auto refined_blocks = blockEstimates();
+    // Relative to each parameter's largest derivative (a parameter in large units has small ones).
     change = 0;
-    for (int k = 0; k < n; ++k)
-      for (int i = 0; i < P; ++i)
-        change = std::max(change, std::abs(refined(k, i) - estimate(k, i)) / std::max(1.0, std::abs(refined(k, i))));
+    for (int i = 0; i < P; ++i) {
+      double scale = refined.col(i).cwiseAbs().maxCoeff();
+      for (const auto& per_parameter : refined_blocks) scale = std::max(scale, per_parameter[i].cwiseAbs().maxCoeff());
+      double difference = (refined.col(i) - estimate.col(i)).cwiseAbs().maxCoeff();
+      for (size_t c = 0; c < blocks.size(); ++c)
+        difference = std::max(difference, (refined_blocks[c][i] - block_estimate[c][i]).cwiseAbs().maxCoeff());
+      if (difference > 0) change = std::max(change, difference / scale);
+    }
     estimate = refined;
+    block_estimate = refined_blocks;
     if (change <= kAdjointQuadratureTolerance) break;
   }
   out.d_exponent = estimate;
-  out.quadrature_error = std::isfinite(change) ? change : 0.0;
+  out.quadrature_error = change;
   out.quadrature_nodes = nodes;
   out.rhs_evaluations = nodes;  // one AD evaluation of A and ∂A/∂p per node
   for (size_t c = 0; c < clusters.size(); ++c) {
-    for (int i = 0; i < P; ++i) applyDegenerateBlock(clusters[c], blocks[c][i] / double(nodes), out.d_exponent, i);
+    for (int i = 0; i < P; ++i) applyDegenerateBlock(clusters[c], block_estimate[c][i], out.d_exponent, i);
     out.notes.push_back(degenerateClusterNote(clusters[c]));
   }
   out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();

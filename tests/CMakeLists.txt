@@ -16,6 +16,7 @@ add_test(NAME cli_end_to_end
 rotorsens_add_test(test_flap_lag_torsion_blade)
 rotorsens_add_test(test_forward_flight)
 rotorsens_add_test(test_design)
+target_compile_definitions(test_design PRIVATE ROTORSENS_PROBLEMS_DIR="${PROJECT_SOURCE_DIR}/problems")
 rotorsens_add_test(test_faults)
 rotorsens_add_test(test_sweep)
 target_compile_definitions(test_sweep PRIVATE ROTORSENS_PROBLEMS_DIR="${PROJECT_SOURCE_DIR}/problems")

@@ -222,13 +222,43 @@ TEST_P(Resume, ReplayingTheRecordedEvaluationsEndsAtTheUninterruptedOptimum) {
     }
     EXPECT_EQ(resumed.x, whole.x);
     EXPECT_EQ(resumed.objective, whole.objective);
-    // The new evaluations, plus one that restores the state at the last recorded point.
-    EXPECT_EQ(evaluator.floquetAnalyses(), static_cast<long>(whole.history.size()) - interrupted_after + 1);
+    // Only the evaluations beyond the record are computed (the state comes with the record).
+    EXPECT_EQ(evaluator.floquetAnalyses(), static_cast<long>(whole.history.size()) - interrupted_after);
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Optimizers, Resume, ::testing::Values(Algorithm::NloptSlsqp, Algorithm::Ipopt),
                          [](const auto& info) { return std::string(algorithmName(info.param)); });
+
+TEST(ResumeRecord, TheTrimmedRotorResumesBitForBitWithItsWarmStartsAndTracking) {
+  // The forward-flight problem warm-starts every trim from the previous one and tracks the lag
+  // mode and the frequency branches: all of it travels in the history, so a run cut in the middle
+  // and resumed evaluates exactly the points, and gets exactly the numbers, of the uninterrupted run.
+  const io::Json spec = io::readJsonFile(std::string(ROTORSENS_PROBLEMS_DIR) + "/optimize_precone_torque_offset.json");
+  const io::OptimizeSpec parsed = io::parseOptimizeSpec(spec);
+  auto fresh = [&] {
+    DesignProblem problem = parsed.problem;
+    problem.model = parsed.problem.model->clone();  // no warm start shared between runs
+    return problem;
+  };
+  DesignEvaluator whole_evaluator(fresh());
+  const OptimizationResult whole = optimize(whole_evaluator, parsed.optimizer);
+  ASSERT_GE(whole.history.size(), 3u);
+  const int cut = static_cast<int>(whole.history.size()) / 2;
+  std::vector<PointEvaluation> record;
+  for (int i = 0; i < cut; ++i)
+    record.push_back(io::historyLineEvaluation(parsed.problem, io::historyLineJson(parsed.problem, whole.history[i])));
+  DesignEvaluator evaluator(fresh());
+  evaluator.replay(record);
+  const OptimizationResult resumed = optimize(evaluator, parsed.optimizer);
+  ASSERT_EQ(resumed.history.size(), whole.history.size());
+  for (size_t i = 0; i < whole.history.size(); ++i) {
+    EXPECT_EQ(resumed.history[i].x, whole.history[i].x) << "evaluation " << i + 1;
+    EXPECT_EQ(resumed.history[i].objective, whole.history[i].objective) << "evaluation " << i + 1;
+  }
+  EXPECT_EQ(resumed.x, whole.x);
+  EXPECT_EQ(evaluator.trims(), static_cast<long>(whole.history.size()) - cut);
+}
 
 TEST(ResumeRecord, AHistoryOfAnotherProblemIsRefused) {
   const DesignProblem problem = closedFormProblem(0.21, 0.9);

@@ -105,6 +105,20 @@ TEST(SweepPlan, TrackingTreeLinksNeighboursInValueOrderAndSkipsFailedPoints) {
   EXPECT_EQ(order.size(), 4u);
 }
 
+TEST(SweepPlan, ACompleteGridIsTrackedAlongItsLines) {
+  // 3 × 2 grid, last axis fastest: (0,0) (0,1) (1,0) (1,1) (2,0) (2,1).
+  const auto plan = study::gridPlan({{"a", {1, 2, 3}}, {"b", {10, 20}}});
+  std::vector<int> order;
+  const auto parent = study::trackingTree(plan, std::vector<bool>(6, true), &order);
+  EXPECT_EQ(parent, (std::vector<int>{-1, 0, 0, 2, 2, 4}));
+  for (size_t i = 1; i < order.size(); ++i)
+    EXPECT_LT(std::find(order.begin(), order.end(), parent[order[i]]) - order.begin(), static_cast<long>(i));
+  // With a failed point the general tree connects around it.
+  const auto around = study::trackingTree(plan, {true, true, false, true, true, true}, nullptr);
+  EXPECT_EQ(around[2], -1);
+  EXPECT_NE(around[4], 2);
+}
+
 TEST(Sweep, EqualsSingleAnalysesAtItsPoints) {
   const Json json = {{"model", {{"type", "flapping_blade"}, {"parameters", {{"k_beta", 0.2}}}}},
                      {"floquet", {{"azimuth_steps", 64}}},

@@ -75,16 +75,13 @@ const PointEvaluation& DesignEvaluator::evaluate(const Vector& x, bool gradients
     if (next.x.size() == x.size() && next.x == x) {
       cache_ = next;
       ++replay_position_;
+      restore(cache_.carried);  // the warm start and tracking the recorded run had after it
       has_cache_ = cache_has_gradients_ = last_replayed_ = true;
       return cache_;
     }
     replay_diverged_ = true;
   }
-  if (!replay_.empty()) {
-    // Leaving the record: restore the state the recorded run had here (warm start, tracking).
-    if (replay_position_ > 0) evaluateWith(replay_[replay_position_ - 1].x, problem_.gradient, false);
-    replay_.clear();
-  }
+  replay_.clear();
   cache_ = evaluateWith(x, problem_.gradient, gradients);
   has_cache_ = true;
   cache_has_gradients_ = gradients;
@@ -98,6 +95,33 @@ void DesignEvaluator::replay(std::vector<PointEvaluation> recorded) {
 }
 
 PointEvaluation DesignEvaluator::evaluateWith(const Vector& x, SensitivityMethod method, bool gradients) {
+  PointEvaluation out = evaluatePoint(x, method, gradients);
+  out.carried = carriedState();
+  return out;
+}
+
+std::vector<CarriedState> DesignEvaluator::carriedState() const {
+  std::vector<CarriedState> state(problem_.conditions.size());
+  for (size_t c = 0; c < state.size(); ++c) {
+    state[c].trim_unknowns = problem_.model->warmStart(static_cast<int>(c));
+    if (c < previous_mode_vectors_.size()) state[c].mode_vector = previous_mode_vectors_[c];
+    if (c < previous_frequencies_.size()) state[c].frequencies = previous_frequencies_[c];
+  }
+  return state;
+}
+
+void DesignEvaluator::restore(const std::vector<CarriedState>& state) {
+  if (state.empty()) return;
+  previous_mode_vectors_.resize(state.size());
+  previous_frequencies_.resize(state.size());
+  for (size_t c = 0; c < state.size(); ++c) {
+    problem_.model->setWarmStart(static_cast<int>(c), state[c].trim_unknowns);
+    previous_mode_vectors_[c] = state[c].mode_vector;
+    previous_frequencies_[c] = state[c].frequencies;
+  }
+}
+
+PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMethod method, bool gradients) {
   const auto start = Clock::now();
   PointEvaluation out;
   out.x = x;

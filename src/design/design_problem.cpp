@@ -45,6 +45,15 @@ class RotorDesignModel final : public DesignModel {
     return std::make_unique<trim::TrimmedBladeSystem>(p, options_, std::move(result));
   }
   bool isTrimmed() const override { return true; }
+  Vector warmStart(int condition) const override {
+    if (condition >= static_cast<int>(warm_.size()) || !warm_[condition]) return {};
+    return *warm_[condition];
+  }
+  void setWarmStart(int condition, const Vector& unknowns) override {
+    if (static_cast<int>(warm_.size()) <= condition) warm_.resize(condition + 1);
+    if (unknowns.size() == trim::kUnknowns) warm_[condition] = unknowns;
+    else warm_[condition].reset();
+  }
   std::vector<std::string> parameterNames() const override { return trim::rotorParameterNames(); }
   double parameter(const std::string& name) const override { return trim::rotorParameter(base_, name); }
   std::unique_ptr<DesignModel> clone() const override { return std::make_unique<RotorDesignModel>(*this); }

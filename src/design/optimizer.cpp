@@ -130,6 +130,7 @@ class ScaledProblem {
     }
     h.constraint_names = e.constraint_names;
     h.constraint_gradients = e.constraint_gradients;
+    h.carried = e.carried;
     h.replayed = evaluator_.lastWasReplayed();
     h.feasible = e.ok && (e.constraints.size() == 0 || e.constraints.minCoeff() >= -options_.constraint_tolerance);
     if (h.feasible && (!has_best_ || h.objective > result_.objective)) {
@@ -451,6 +452,7 @@ PointEvaluation recordedEvaluation(const HistoryEntry& entry) {
   e.constraint_names = entry.constraint_names;
   e.constraint_gradients = entry.constraint_gradients;
   e.wall_seconds = entry.wall_seconds;
+  e.carried = entry.carried;
   for (size_t c = 0; c < entry.measures.size(); ++c) {
     ConditionResult condition;
     condition.measure = entry.measures[c];

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <stdexcept>
 
 namespace rotorsens::io {
@@ -42,6 +43,15 @@ Json historyLineJson(const design::DesignProblem& problem, const design::History
   Json jacobian = Json::array();
   for (Eigen::Index i = 0; i < h.constraint_gradients.rows(); ++i) jacobian.push_back(vectorJson(h.constraint_gradients.row(i).transpose()));
   line["conditions"] = measures;
+  Json carried = Json::array();
+  for (const auto& state : h.carried) {
+    Json mode = Json::array();
+    for (Eigen::Index i = 0; i < state.mode_vector.size(); ++i)
+      mode.push_back({finiteOrNull(state.mode_vector(i).real()), finiteOrNull(state.mode_vector(i).imag())});
+    carried.push_back({{"trim_unknowns", vectorJson(state.trim_unknowns)}, {"mode_vector", mode},
+                       {"frequencies", state.frequencies}});
+  }
+  line["carried"] = carried;
   line["constraint_names"] = h.constraint_names;
   line["constraint_gradients"] = jacobian;
   return line;
@@ -68,6 +78,15 @@ design::PointEvaluation historyLineEvaluation(const design::DesignProblem& probl
   const Json& jacobian = line.at("constraint_gradients");
   e.constraint_gradients.resize(jacobian.size(), problem.variables.size());
   for (size_t i = 0; i < jacobian.size(); ++i) e.constraint_gradients.row(i) = vectorFrom(jacobian[i]).transpose();
+  for (const auto& state : line.at("carried")) {
+    design::CarriedState carried;
+    carried.trim_unknowns = vectorFrom(state.at("trim_unknowns"));
+    const Json& mode = state.at("mode_vector");
+    carried.mode_vector.resize(mode.size());
+    for (size_t i = 0; i < mode.size(); ++i) carried.mode_vector(i) = {numberOrNaN(mode[i][0]), numberOrNaN(mode[i][1])};
+    carried.frequencies = state.at("frequencies").get<std::map<std::string, double>>();
+    e.carried.push_back(std::move(carried));
+  }
   for (const auto& c : line.at("conditions")) {
     design::ConditionResult condition;
     condition.measure = numberOrNaN(c.at("measure"));

@@ -17,10 +17,15 @@ namespace {
 namespace fs = std::filesystem;
 
 void writeAll(int fd, const std::string& text, const std::string& path) {
+  const off_t start = ::lseek(fd, 0, SEEK_END);
   size_t written = 0;
   while (written < text.size()) {
     const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
-    if (n < 0) throw std::runtime_error("cannot append to '" + path + "'");
+    if (n < 0) {
+      // Disk full or the like: cut the partial record off, so the journal stays whole lines.
+      if (start >= 0 && ::ftruncate(fd, start) != 0) {}
+      throw std::runtime_error("cannot append to '" + path + "'");
+    }
     written += static_cast<size_t>(n);
   }
 }

@@ -31,8 +31,21 @@ std::string gnuplotString(const std::string& s) {
   return out + "'";
 }
 
+// A word for the shell (single quotes; a quote inside becomes '\'').
+std::string shellWord(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string number(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.10g", x);
+  return text;
+}
+
 void runGnuplot(const fs::path& script) {
-  const std::string command = "gnuplot " + gnuplotString(script.string()) + " 2> " + gnuplotString(script.string() + ".log");
+  const std::string command = "gnuplot " + shellWord(script.string()) + " 2> " + shellWord(script.string() + ".log");
   const int status = std::system(command.c_str());
   if (status != 0) {
     if (std::system("command -v gnuplot > /dev/null 2>&1") != 0)
@@ -89,7 +102,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
     const Json& track = summary.at("tracks")[t.track];
     for (int i : order) {
       const Json& z = track.at("exponent")[i];
-      for (size_t a = 0; a < names.size(); ++a) data += std::to_string(values[i][a].get<double>()) + " ";
+      for (size_t a = 0; a < names.size(); ++a) data += number(values[i][a].get<double>()) + " ";
       char line[160];
       std::snprintf(line, sizeof line, "%.10g %.10g %.10g %d\n", re(z), im(z) * period / (2 * M_PI), -re(z),
                     track.at("locked")[i].get<bool>() ? 1 : 0);
@@ -169,7 +182,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
           const Json& z = track.at("exponent")[i];
           char line[160];
           std::snprintf(line, sizeof line, "%.10g %.10g %s\n", values[i][0].get<double>(), values[i][1].get<double>(),
-                        z.is_null() || !z[0].is_number() ? "NaN" : std::to_string(-re(z)).c_str());
+                        z.is_null() || !z[0].is_number() ? "NaN" : number(-re(z)).c_str());
           data += line;
         }
         data += "\n";
@@ -184,7 +197,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
     }
     for (int i : mapped->points)
       if (track.at("locked")[i].get<bool>())
-        locked += std::to_string(values[i][0].get<double>()) + " " + std::to_string(values[i][1].get<double>()) + " 0\n";
+        locked += number(values[i][0].get<double>()) + " " + number(values[i][1].get<double>()) + " 0\n";
     const std::string gridded_file = (dir / "contour_grid.dat").string();
     const std::string map_file = (dir / "contour.dat").string(), locked_file = (dir / "contour_locked.dat").string();
     writeFileAtomically(map_file, data);
@@ -198,8 +211,8 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
         throw SpecError({{"/optimum/design", design ? design->dump().substr(0, 60) : "missing",
                           "an optimize result.json whose optimum has " + names[0] + " and " + names[1]}});
       const std::string opt_file = (dir / "contour_optimum.dat").string();
-      writeFileAtomically(opt_file, std::to_string((*design)[names[0]].get<double>()) + " " +
-                                        std::to_string((*design)[names[1]].get<double>()) + " 0\n");
+      writeFileAtomically(opt_file, number((*design)[names[0]].get<double>()) + " " +
+                                        number((*design)[names[1]].get<double>()) + " 0\n");
       optimum_plot = ", " + gnuplotString(opt_file) + " using 1:2:(TOP) with points pt 3 ps 3 lw 3 lc rgb 'red' nocontours title 'optimum (optimize)'";
     }
     const std::string png = (dir / ("contour_" + options.contour_mode + "_decay_rate.png")).string();
@@ -211,7 +224,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
     }
     if (!(high > low)) low -= 1e-6 * (1 + std::abs(low)), high += 1e-6 * (1 + std::abs(high));
     // Markers sit at the top of the colour range so they do not widen it.
-    const std::string top = std::to_string(high), range = "[" + std::to_string(low) + ":" + top + "]";
+    const std::string top = number(high), range = "[" + number(low) + ":" + top + "]";
     const std::string surface = gnuplotString(grid ? map_file : gridded_file);
     std::string gp = "set terminal pngcairo size 900,650 enhanced font 'DejaVu Sans,11'\nset key at screen 0.45,0.1 center horizontal maxrows 1 noenhanced\n" +
                      ("set output " + gnuplotString(png)) + "\n" +

@@ -101,6 +101,9 @@ SweepSpec parseSweepSpec(const Json& json) {
       sweep.issue("points", "a non-empty array of {parameter: value, ...} objects");
     else {
       const Json& list = sweep.raw().at("points");
+      if (list.size() > static_cast<size_t>(kMaxSweepPoints))
+        sweep.issue("points", "at most " + std::to_string(kMaxSweepPoints) + " points (this list has " +
+                                  std::to_string(list.size()) + ")");
       std::vector<Vector> points;
       std::vector<std::string> names;
       for (const auto& a : axes) names.push_back(a.name);

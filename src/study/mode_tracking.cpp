@@ -34,6 +34,7 @@ std::vector<TrackedMode> followTracks(const std::vector<TrackedMode>& tracked, c
         const Complex d = derivatives->d_exponent(m.mode, axis_columns[a]);
         if (std::isfinite(d.real()) && std::isfinite(d.imag())) change += d * step(a);
       }
+    if (!std::isfinite(change.real()) || !std::isfinite(change.imag())) change = 0;  // no usable prediction
     prediction[t] = m.exponent + change;
     // Distances are measured in units of the predicted move: a first-order prediction misses by
     // O(Δp²), a wrong mode by the gap between roots.
@@ -45,7 +46,8 @@ std::vector<TrackedMode> followTracks(const std::vector<TrackedMode>& tracked, c
     for (int j = 0; j < candidates; ++j) {
       const double distance = distanceModuloHarmonics(prediction[t], to.modes[j].exponent, period);
       const double overlap = shape.size() == to.modes[j].shape.size() ? std::abs(shape.dot(to.modes[j].shape)) : 0.0;
-      pairs.emplace_back(distance / scale[t] + (1 - std::min(overlap, 1.0)), t, j);
+      const double cost = distance / scale[t] + (1 - std::min(overlap, 1.0));
+      pairs.emplace_back(std::isfinite(cost) ? cost : INFINITY, t, j);  // a NaN would break the sort
     }
   }
   std::sort(pairs.begin(), pairs.end());

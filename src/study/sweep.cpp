@@ -68,27 +68,37 @@ std::vector<SweepPointResult> runSweep(const SweepRequest& request, const std::v
   std::atomic<size_t> next{0};
   std::atomic<bool> abort{false};
   std::mutex mutex;
-  std::exception_ptr callback_failure;
+  std::exception_ptr failure;  // the first exception any worker met (a callback's, bad_alloc, …)
   auto worker = [&] {
-    while (!abort && !(stop && *stop)) {
-      const size_t slot = next++;
-      if (slot >= todo.size()) return;
-      SweepPointResult result = analyzeSweepPoint(request, todo[slot]);
-      std::lock_guard<std::mutex> lock(mutex);
-      try {
+    try {
+      while (!abort && !(stop && *stop)) {
+        const size_t slot = next++;
+        if (slot >= todo.size()) return;
+        SweepPointResult result = analyzeSweepPoint(request, todo[slot]);
+        std::lock_guard<std::mutex> lock(mutex);
+        if (abort) return;  // after a failed callback nothing more is written
         if (finished) finished(result);  // e.g. appends to the journal: serialized here
-      } catch (...) {
-        if (!callback_failure) callback_failure = std::current_exception();
-        abort = true;
+        results.push_back(std::move(result));
       }
-      results.push_back(std::move(result));
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!failure) failure = std::current_exception();
+      abort = true;
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
-  if (callback_failure) std::rethrow_exception(callback_failure);
+  {
+    std::vector<std::thread> pool;
+    struct Joiner {  // joins on every exit path, so no thread outlives the shared state
+      std::vector<std::thread>& threads;
+      ~Joiner() {
+        for (auto& t : threads)
+          if (t.joinable()) t.join();
+      }
+    } joiner{pool};
+    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+  }
+  if (failure) std::rethrow_exception(failure);
   std::sort(results.begin(), results.end(), [](const auto& a, const auto& b) { return a.index < b.index; });
   return results;
 }

@@ -77,8 +77,35 @@ const char* sweepDesignName(SweepDesign design) {
   return "?";
 }
 
+namespace {
+
+// A complete grid: each point hangs on its predecessor along the last axis, the first point of a
+// line on the first point of the previous line (along the axis before). Linear in the points.
+std::vector<int> gridTree(const SweepPlan& plan, std::vector<int>* order) {
+  const int n = static_cast<int>(plan.points.size());
+  std::vector<int> parent(n, -1);
+  std::vector<int> stride(plan.axes.size(), 1);
+  for (int a = static_cast<int>(plan.axes.size()) - 2; a >= 0; --a)
+    stride[a] = stride[a + 1] * static_cast<int>(plan.axes[a + 1].values.size());
+  for (int i = 1; i < n; ++i)
+    for (int a = static_cast<int>(plan.axes.size()) - 1; a >= 0; --a)
+      if ((i / stride[a]) % static_cast<int>(plan.axes[a].values.size()) != 0) {
+        parent[i] = i - stride[a];
+        break;
+      }
+  if (order) {
+    order->resize(n);
+    for (int i = 0; i < n; ++i) (*order)[i] = i;
+  }
+  return parent;
+}
+
+}  // namespace
+
 std::vector<int> trackingTree(const SweepPlan& plan, const std::vector<bool>& usable, std::vector<int>* order) {
   const int n = static_cast<int>(plan.points.size());
+  if (plan.design == SweepDesign::Grid && std::all_of(usable.begin(), usable.end(), [](bool u) { return u; }) && n > 0)
+    return gridTree(plan, order);
   std::vector<int> parent(n, -1);
   std::vector<double> best(n, std::numeric_limits<double>::infinity());
   std::vector<bool> joined(n, false);

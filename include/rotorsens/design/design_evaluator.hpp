@@ -24,6 +24,16 @@ struct ConditionResult {
   std::optional<trim::TrimResult> trim;
 };
 
+/// What the evaluator carries from one design point to the next, per condition: the trim unknowns
+/// that warm-start the next trim, the tracked mode's eigenvector, and the frequencies on their
+/// continuous branch. Recorded with every evaluation so that a resumed optimization continues
+/// from exactly the state the interrupted one had.
+struct CarriedState {
+  Vector trim_unknowns;                        ///< empty: none (the next trim starts cold)
+  ComplexVector mode_vector;                   ///< empty: none yet
+  std::map<std::string, double> frequencies;   ///< label → last frequency used in a constraint
+};
+
 struct PointEvaluation {
   bool ok = false;
   std::string failure;               ///< why the point could not be evaluated
@@ -34,6 +44,7 @@ struct PointEvaluation {
   Matrix constraint_gradients;       ///< rows: dg_i/dx
   double objective = 0;              ///< min over conditions of the measure
   double wall_seconds = 0;
+  std::vector<CarriedState> carried; ///< the evaluator's state after this point, per condition
 };
 
 class DesignEvaluator {
@@ -54,9 +65,9 @@ class DesignEvaluator {
 
   /// Resuming an interrupted optimization: the evaluations an earlier run of the same problem
   /// recorded, in order. evaluate() serves them while the optimizer asks for the same points (the
-  /// optimizers are deterministic, so it retraces its path at no cost); at the first point beyond
-  /// the record (or different from it) the last recorded point is evaluated once more, silently,
-  /// to restore the warm-started trim and the mode tracking, and evaluation goes on for real.
+  /// optimizers are deterministic, so it retraces its path at no cost), restoring the carried
+  /// state recorded with each; at the first point beyond the record (or different from it)
+  /// evaluation goes on for real from exactly the state the recorded run had there.
   void replay(std::vector<PointEvaluation> recorded);
   int replayed() const { return replay_position_; }
   /// The optimizer asked for a point other than the recorded one (a changed problem).
@@ -67,6 +78,10 @@ class DesignEvaluator {
   long floquetAnalyses() const { return floquet_analyses_; }
 
  private:
+  PointEvaluation evaluatePoint(const Vector& x, SensitivityMethod method, bool gradients);
+  std::vector<CarriedState> carriedState() const;
+  void restore(const std::vector<CarriedState>& state);
+
   DesignProblem problem_;
   PointEvaluation cache_;
   bool has_cache_ = false;

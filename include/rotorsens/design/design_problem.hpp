@@ -62,6 +62,10 @@ class DesignModel {
   virtual std::unique_ptr<PeriodicSystem> build(const std::vector<std::pair<std::string, double>>& values,
                                                 int condition, std::string* failure) = 0;
   virtual bool isTrimmed() const = 0;
+  /// The trim unknowns the next build of `condition` starts from (empty: a cold start), and
+  /// setting them (a resumed optimization restores them). No-ops for untrimmed models.
+  virtual Vector warmStart(int /*condition*/) const { return {}; }
+  virtual void setWarmStart(int /*condition*/, const Vector& /*unknowns*/) {}
   virtual std::vector<std::string> parameterNames() const = 0;
   virtual double parameter(const std::string& name) const = 0;
   virtual std::unique_ptr<DesignModel> clone() const = 0;

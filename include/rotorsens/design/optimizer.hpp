@@ -44,6 +44,7 @@ struct HistoryEntry {
   std::vector<Vector> measure_gradients;
   std::vector<std::string> constraint_names;
   Matrix constraint_gradients;
+  std::vector<CarriedState> carried;  ///< the evaluator's state after it (for a resume)
   bool replayed = false;       ///< served from a resumed run's record, not evaluated
 };
 
