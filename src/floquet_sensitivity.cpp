@@ -60,6 +60,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   ComplexMatrix dAU(n, n);
   Matrix U_re(n, n), U_im(n, n);
   ComplexMatrix sum = ComplexMatrix::Zero(n, P);
+  Vector magnitude = Vector::Zero(P);  // Σ_j max_k |integrand|: the size round-off is relative to
   auto addNode = [&](int j) {
     system.systemMatrixDerivatives(analysis.azimuths[j], parameters.indices, A, dA);
     U_re = analysis.U[j].real();
@@ -70,7 +71,13 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
       dAU.real().noalias() = dA[i] * U_re;
       dAU.imag().noalias() = dA[i] * U_im;
       // v_kᵀ (∂A/∂p) u_k: plain transpose (Eq. 24).
-      for (int k = 0; k < n; ++k) sum(k, i) += V.col(k).cwiseProduct(dAU.col(k)).sum();
+      double largest = 0;
+      for (int k = 0; k < n; ++k) {
+        const Complex integrand = V.col(k).cwiseProduct(dAU.col(k)).sum();
+        sum(k, i) += integrand;
+        largest = std::max(largest, std::abs(integrand));
+      }
+      magnitude(i) += largest;
       for (size_t c = 0; c < clusters.size(); ++c)
         for (size_t a = 0; a < clusters[c].size(); ++a)
           for (size_t b = 0; b < clusters[c].size(); ++b)
@@ -101,10 +108,12 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
     nodes *= 2;
     const ComplexMatrix refined = sum / double(nodes);
     const auto refined_blocks = blockEstimates();
-    // Relative to each parameter's largest derivative (a parameter in large units has small ones).
+    // Relative to each parameter's own size (a parameter in large units has small derivatives):
+    // its largest derivative, or the integrand's mean magnitude where the integral cancels to
+    // round-off (a derivative that vanishes by symmetry).
     change = 0;
     for (int i = 0; i < P; ++i) {
-      double scale = refined.col(i).cwiseAbs().maxCoeff();
+      double scale = std::max(refined.col(i).cwiseAbs().maxCoeff(), magnitude(i) / nodes);
       for (const auto& per_parameter : refined_blocks) scale = std::max(scale, per_parameter[i].cwiseAbs().maxCoeff());
       double difference = (refined.col(i) - estimate.col(i)).cwiseAbs().maxCoeff();
       for (size_t c = 0; c < blocks.size(); ++c)

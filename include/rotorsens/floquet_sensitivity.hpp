@@ -10,8 +10,9 @@
 namespace rotorsens {
 
 /// Two successive trapezoid levels of Eq. 24 that agree to this (relative to each parameter's
-/// largest derivative over the modes, repeated-root blocks included) end the refinement: the
-/// integral is then resolved far below the transition matrix's own accuracy.
+/// own size: its largest derivative over the modes, or the integrand's mean magnitude where the
+/// integral cancels; repeated-root blocks included) end the refinement: the integral is then
+/// resolved far below the transition matrix's own accuracy.
 constexpr double kAdjointQuadratureTolerance = 1e-13;
 
 /// dλ_k/dp = (1/T) ∫₀ᵀ v_kᵀ (∂A/∂p) u_k dψ (Eq. 24) by the periodic trapezoid rule on nested

@@ -24,7 +24,7 @@ struct ExponentSensitivity {
   ComplexMatrix d_exponent;         ///< (modes × parameters)
   double wall_seconds = 0;          ///< this method's own cost (excluding the base analysis)
   long rhs_evaluations = 0;         ///< right-hand-side / model evaluations it used
-  double quadrature_error = 0;      ///< adjoint: max_i |Q_M − Q_{M/2}| / max_k |Q_M| per parameter i (Eq. 24); NaN if N allows no check
+  double quadrature_error = 0;      ///< adjoint: max_i |Q_M − Q_{M/2}| / size_i per parameter i (Eq. 24; size: the largest derivative or the integrand's mean magnitude); NaN if N allows no check
   int quadrature_nodes = 0;         ///< adjoint: M, the nodes Eq. 24's quadrature used (≤ N)
   std::vector<std::string> notes;   ///< caveats (repeated roots, …)
 };

@@ -11,6 +11,6 @@ unset clabel
 set bmargin 6
 set pm3d interpolate 4,4
 set palette rgbformulae 33,13,10
-set cbrange [0.023982:0.024503]
-set zrange [0.023982:0.024503]
-splot 'results/sweep_precone_torque_offset/plots/contour.dat' using 1:2:3 with pm3d notitle, 'results/sweep_precone_torque_offset/plots/contour.dat' using 1:2:3 with lines nosurface lc rgb 'black' title 'contours', 'results/sweep_precone_torque_offset/plots/contour.dat' using 1:2:(0.024503) with points pt 7 ps 0.4 lc rgb 'gray30' nocontours title 'study points', 'results/sweep_precone_torque_offset/plots/contour_locked.dat' using 1:2:(0.024503) with points pt 2 ps 1.5 lw 2 lc rgb 'black' nocontours title 'frequency-locked', 'results/sweep_precone_torque_offset/plots/contour_optimum.dat' using 1:2:(0.024503) with points pt 3 ps 3 lw 3 lc rgb 'red' nocontours title 'optimum (optimize)'
+set cbrange [0.02398188315:0.02450305367]
+set zrange [0.02398188315:0.02450305367]
+splot 'results/sweep_precone_torque_offset/plots/contour.dat' using 1:2:3 with pm3d notitle, 'results/sweep_precone_torque_offset/plots/contour.dat' using 1:2:3 with lines nosurface lc rgb 'black' title 'contours', 'results/sweep_precone_torque_offset/plots/contour.dat' using 1:2:(0.02450305367) with points pt 7 ps 0.4 lc rgb 'gray30' nocontours title 'study points', 'results/sweep_precone_torque_offset/plots/contour_locked.dat' using 1:2:(0.02450305367) with points pt 2 ps 1.5 lw 2 lc rgb 'black' nocontours title 'frequency-locked', 'results/sweep_precone_torque_offset/plots/contour_optimum.dat' using 1:2:(0.02450305367) with points pt 3 ps 3 lw 3 lc rgb 'red' nocontours title 'optimum (optimize)'
