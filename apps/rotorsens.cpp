@@ -506,7 +506,7 @@ extern "C" void requestStop(int signal) {
   std::signal(signal, SIG_DFL);
 }
 
-std::string clock(double seconds) {
+std::string minutesAndSeconds(double seconds) {
   const long s = std::lround(std::max(0.0, seconds));
   std::ostringstream out;
   out << s / 60 << ":" << std::setw(2) << std::setfill('0') << s % 60;
@@ -536,9 +536,8 @@ int runSweep(const Arguments& args) {
 
   const bool terminal = ::isatty(STDERR_FILENO);
   const auto start = std::chrono::steady_clock::now();
-  int first_done = -1, done_now = 0;
+  int done_now = 0;  // points finished in this run (the rate behind "time left")
   auto progress = [&](int done, int total, int failed, const rotorsens::study::SweepPointResult& point) {
-    if (first_done < 0) first_done = done - 1;
     ++done_now;
     if (!point.ok) {
       if (terminal) std::cerr << "\n";
@@ -549,8 +548,8 @@ int runSweep(const Arguments& args) {
     const double left = elapsed / done_now * (total - done);
     const int width = 30, filled = total ? width * done / total : width;
     std::cerr << "\r  " << done << "/" << total << " points [" << std::string(filled, '#')
-              << std::string(width - filled, '.') << "] " << failed << " failed, elapsed " << clock(elapsed)
-              << ", left ~" << clock(left) << "   " << std::flush;
+              << std::string(width - filled, '.') << "] " << failed << " failed, elapsed " << minutesAndSeconds(elapsed)
+              << ", left ~" << minutesAndSeconds(left) << "   " << std::flush;
   };
   g_stop_requested = false;
   std::signal(SIGINT, requestStop);
