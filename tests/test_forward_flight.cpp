@@ -134,6 +134,41 @@ TEST(Linearization, TotalDerivativeOfDEqualsFiniteDifferencesWithRetrim) {
   }
 }
 
+TEST(Linearization, PartialDerivativeOfDAtAFrozenTrimEqualsFiniteDifferencesForEveryParameter) {
+  // Nested AD at a frozen trim (controls, response and inflow held) against D rebuilt about the
+  // same trim at p ± h; every parameter alone and all 25 at once, so that each seeding pattern of
+  // the nested scalars (one direction among constants, all directions) is exercised.
+  TrimmedBladeSystem system(rotorAt(0.3), TrimOptions{});
+  system.setTotalDerivatives(false);
+  const std::vector<std::string> names = system.parameterNames();
+  std::vector<std::vector<std::string>> selections;
+  for (const std::string& name : names) selections.push_back({name});
+  selections.push_back(names);
+  for (const auto& selected : selections) {
+    const auto selection = selectParameters(system, selected);
+    const double psi = 2.3;
+    Matrix A;
+    std::vector<Matrix> dA;
+    system.systemMatrixDerivatives(psi, selection.indices, A, dA);
+    Matrix D(6, 6);
+    system.systemMatrix(psi, D);
+    EXPECT_LE((A - D).lpNorm<Eigen::Infinity>(), 1e-12 * D.lpNorm<Eigen::Infinity>());
+    for (size_t i = 0; i < selected.size(); ++i) {
+      const double value = system.parameter(selected[i]);
+      const double h = 1e-5 * std::max(std::abs(value), system.parameterScale(selected[i]));
+      RotorParameters plus = system.rotorParameters(), minus = system.rotorParameters();
+      setRotorParameter(plus, selected[i], value + h);
+      setRotorParameter(minus, selected[i], value - h);
+      Matrix Dp(6, 6), Dm(6, 6);
+      TrimmedBladeSystem(plus, TrimOptions{}, system.trim()).systemMatrix(psi, Dp);
+      TrimmedBladeSystem(minus, TrimOptions{}, system.trim()).systemMatrix(psi, Dm);
+      const Matrix fd = (Dp - Dm) / (2 * h);
+      EXPECT_LE((dA[i] - fd).lpNorm<Eigen::Infinity>(), 1e-5 * std::max(1.0, fd.lpNorm<Eigen::Infinity>()))
+          << selected[i] << " of " << selected.size();
+    }
+  }
+}
+
 TEST(Stability, HoverExponentsAreTheEigenvaluesOfTheTimeInvariantLinearization) {
   const TrimmedBladeSystem hover(rotorAt(0.0), TrimOptions{});
   Matrix D0(6, 6), D1(6, 6);

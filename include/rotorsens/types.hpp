@@ -36,6 +36,37 @@ using AutoDiffWith = Eigen::AutoDiffScalar<Eigen::Matrix<double, Eigen::Dynamic,
 using Gradient = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDerivativeDirections, 1>;
 using AutoDiff = AutoDiffWith<kMaxDerivativeDirections>;
 
+/// The automatic-differentiation scalar with exactly `Size` directions, fixed at compile time.
+/// Its operations are unrolled and vectorized and copy no size field, with no per-operation
+/// reconciliation of empty and non-empty gradients: 5–7× faster than AutoDiffWith<Size> on the
+/// forward-flight blade equations. The price is that every constant carries `Size` zeros, so the
+/// parameter-only part of a model is best computed once (models::BladeProperties) and the
+/// size is chosen per call as the smallest of a few that holds the directions in use
+/// (withFixedAutoDiff).
+template <int Size>
+using FixedAutoDiff = Eigen::AutoDiffScalar<Eigen::Matrix<double, Size, 1>>;
+
+/// Calls body(FixedAutoDiff<N>{}) with the smallest N of 2, 4, 8, 16, 32 that holds `directions`,
+/// or body(AutoDiff{}) beyond 32 directions.
+template <class Body>
+decltype(auto) withFixedAutoDiff(int directions, Body&& body) {
+  if (directions <= 2) return body(FixedAutoDiff<2>());
+  if (directions <= 4) return body(FixedAutoDiff<4>());
+  if (directions <= 8) return body(FixedAutoDiff<8>());
+  if (directions <= 16) return body(FixedAutoDiff<16>());
+  if (directions <= 32) return body(FixedAutoDiff<32>());
+  return body(AutoDiff());
+}
+
+/// The gradient of `Scalar` for `directions` directions in use: those directions first, zeros in
+/// the rest of a fixed-size gradient.
+template <class Scalar>
+typename Scalar::DerType zeroGradient(int directions) {
+  using Derivatives = typename Scalar::DerType;
+  if constexpr (Derivatives::RowsAtCompileTime == Eigen::Dynamic) return Derivatives::Zero(directions);
+  else return Derivatives::Zero();
+}
+
 /// Throws std::invalid_argument if `count` directions exceed kMaxDerivativeDirections.
 void requireDerivativeCapacity(int count, const char* what);
 

@@ -25,19 +25,47 @@ struct Shooting {
   long rhs_evaluations = 0;
 };
 
+// What the right-hand sides need besides the state: the parameters and everything computed from
+// them alone (blade properties, inflow), once per shooting instead of once per evaluation.
 struct ShootingData {
   const RotorParameters* parameters;
   BladeControls<double> controls;
   double inflow;
-  const std::vector<int>* selected;  // parameter indices differentiated besides z
+  models::BladeProperties<double> properties;
+  const void* seeded = nullptr;  // the SeededBlade<Scalar> of the sensitivity right-hand side
   long evaluations = 0;
 };
 
+// The same in the sensitivities' AD scalar, seeded uniformly: every parameter carries all
+// `count` directions, the selected ones a unit vector after the 9 trim unknowns.
+template <class Scalar>
+struct SeededBlade {
+  FlapLagTorsionParameters<Scalar> parameters;
+  models::BladeProperties<Scalar> properties;
+  Scalar inflow;
+};
+
+template <class Scalar>
+SeededBlade<Scalar> seedBlade(const RotorParameters& parameters, const std::vector<int>& selected, int count) {
+  SeededBlade<Scalar> seeded;
+  seeded.parameters = models::castParameters<Scalar>(parameters);
+  std::vector<Scalar*> fields;
+  models::forEachParameter(seeded.parameters, [&](const char*, Scalar& field) { fields.push_back(&field); });
+  for (Scalar* field : fields) field->derivatives() = zeroGradient<Scalar>(count);
+  for (size_t k = 0; k < selected.size(); ++k)
+    fields[selected[k]]->derivatives()(kUnknowns + static_cast<int>(k)) = 1.0;
+  seeded.properties = models::bladeProperties(seeded.parameters);
+  const FlapLagTorsionParameters<Scalar>& p = seeded.parameters;
+  seeded.inflow = models::momentumInflow(p.thrust_coefficient, p.advance_ratio, p.shaft_angle);
+  return seeded;
+}
+
 template <class S>
 void augmentedRhs(const S& psi, const Eigen::Matrix<S, kStates, 1>& x, const BladeControls<S>& u,
-                  const S& inflow, const FlapLagTorsionParameters<S>& p, Eigen::Matrix<S, kAugmented, 1>& out) {
+                  const S& inflow, const FlapLagTorsionParameters<S>& p, const models::BladeProperties<S>& properties,
+                  Eigen::Matrix<S, kAugmented, 1>& out) {
   models::HubLoads<S> loads;
-  const auto xdot = models::bladeStateDerivativeAndHubLoads(psi, x, u, inflow, p, loads);
+  const auto xdot = models::bladeStateDerivativeAndHubLoads(psi, x, u, inflow, p, properties, loads);
   const S scale = p.number_of_blades / S(kTwoPi);
   out.template head<kStates>() = xdot;
   out(6) = scale * loads.thrust;
@@ -50,41 +78,39 @@ int shootingRhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
   ++data->evaluations;
   const Eigen::Map<const Eigen::Matrix<double, kAugmented, 1>> state(N_VGetArrayPointer(y));
   Eigen::Matrix<double, kAugmented, 1> out;
-  augmentedRhs<double>(t, state.head<kStates>(), data->controls, data->inflow, *data->parameters, out);
+  augmentedRhs<double>(t, state.head<kStates>(), data->controls, data->inflow, *data->parameters, data->properties,
+                       out);
   Eigen::Map<Eigen::Matrix<double, kAugmented, 1>>(N_VGetArrayPointer(ydot)) = out;
   return out.allFinite() ? 0 : 1;
 }
 
 // All sensitivities in one forward-mode AD evaluation: seeding x with the current sensitivities
 // and (z, p) with unit directions gives J·s_i + ∂f/∂(z, p)_i directly.
+template <class Scalar>
 int shootingSensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector* yS, N_Vector* ySdot,
                            void* user, N_Vector, N_Vector) {
   auto* data = static_cast<ShootingData*>(user);
+  const auto& seeded = *static_cast<const SeededBlade<Scalar>*>(data->seeded);
   ++data->evaluations;
+  using Derivatives = typename Scalar::DerType;
   const double* state = N_VGetArrayPointer(y);
-  Eigen::Matrix<AutoDiff, kStates, 1> x;
+  Eigen::Matrix<Scalar, kStates, 1> x;
   for (int r = 0; r < kStates; ++r) {
-    Gradient seed(count);
+    Derivatives seed = zeroGradient<Scalar>(count);
     for (int i = 0; i < count; ++i) seed(i) = N_VGetArrayPointer(yS[i])[r];
-    x(r) = AutoDiff(state[r], seed);
+    x(r) = Scalar(state[r], seed);
   }
   auto unit = [count](int i) {
-    Gradient e = Gradient::Zero(count);
+    Derivatives e = zeroGradient<Scalar>(count);
     e(i) = 1.0;
     return e;
   };
-  const BladeControls<AutoDiff> u{AutoDiff(data->controls.collective, unit(0)),
-                                  AutoDiff(data->controls.cosine_cyclic, unit(1)),
-                                  AutoDiff(data->controls.sine_cyclic, unit(2))};
-  auto p = models::castParameters<AutoDiff>(*data->parameters);
-  std::vector<AutoDiff*> fields;
-  models::forEachParameter(p, [&](const char*, AutoDiff& field) { fields.push_back(&field); });
-  for (AutoDiff* field : fields) field->derivatives() = Gradient::Zero(count);
-  for (size_t k = 0; k < data->selected->size(); ++k)
-    fields[(*data->selected)[k]]->derivatives() = unit(kUnknowns + static_cast<int>(k));
-  const AutoDiff inflow = models::momentumInflow(p.thrust_coefficient, p.advance_ratio, p.shaft_angle);
-  Eigen::Matrix<AutoDiff, kAugmented, 1> out;
-  augmentedRhs<AutoDiff>(AutoDiff(t, Gradient::Zero(count)), x, u, inflow, p, out);
+  const BladeControls<Scalar> u{Scalar(data->controls.collective, unit(0)),
+                                Scalar(data->controls.cosine_cyclic, unit(1)),
+                                Scalar(data->controls.sine_cyclic, unit(2))};
+  Eigen::Matrix<Scalar, kAugmented, 1> out;
+  augmentedRhs<Scalar>(Scalar(t, zeroGradient<Scalar>(count)), x, u, seeded.inflow, seeded.parameters,
+                       seeded.properties, out);
   for (int i = 0; i < count; ++i) {
     double* target = N_VGetArrayPointer(ySdot[i]);
     for (int r = 0; r < kAugmented; ++r)
@@ -93,17 +119,19 @@ int shootingSensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector
   return 0;
 }
 
-Shooting shoot(const RotorParameters& parameters, const Vector9& z, double inflow,
-               const std::vector<int>& selected, const TrimOptions& options, bool sample_sensitivities) {
+// One revolution of the blade with the sensitivities to (z, p_selected) in the AD scalar `Scalar`.
+template <class Scalar>
+Shooting shootWith(const RotorParameters& parameters, const Vector9& z, double inflow,
+                   const std::vector<int>& selected, const TrimOptions& options, bool sample_sensitivities) {
   const int count = kUnknowns + static_cast<int>(selected.size());
-  requireDerivativeCapacity(count, "trim shooting (9 trim unknowns + parameters)");
   ContextOwner context;
   VectorOwner y(kAugmented, context.ctx);
   double* y0 = N_VGetArrayPointer(y.v);
   for (int r = 0; r < kStates; ++r) y0[r] = z(3 + r);
   for (int r = kStates; r < kAugmented; ++r) y0[r] = 0.0;
 
-  ShootingData data{&parameters, {z(0), z(1), z(2)}, inflow, &selected, 0};
+  const SeededBlade<Scalar> seeded = seedBlade<Scalar>(parameters, selected, count);
+  ShootingData data{&parameters, {z(0), z(1), z(2)}, inflow, models::bladeProperties(parameters), &seeded};
   const IntegratorOptions& io = options.integrator;
   CvodeOwner cvode(CV_ADAMS, context.ctx);
   check(CVodeInit(cvode.mem, shootingRhs, 0.0, y.v), "CVodeInit");
@@ -120,7 +148,7 @@ Shooting shoot(const RotorParameters& parameters, const Vector9& z, double inflo
     N_VConst(0.0, yS.v[i]);
     if (i >= 3 && i < kUnknowns) N_VGetArrayPointer(yS.v[i])[i - 3] = 1.0;  // ∂x(0)/∂x₀ = I
   }
-  check(CVodeSensInit(cvode.mem, count, CV_SIMULTANEOUS, shootingSensitivityRhs, yS.v), "CVodeSensInit");
+  check(CVodeSensInit(cvode.mem, count, CV_SIMULTANEOUS, shootingSensitivityRhs<Scalar>, yS.v), "CVodeSensInit");
   std::vector<realtype> abstol(count, io.absolute_tolerance);
   check(CVodeSensSStolerances(cvode.mem, io.relative_tolerance, abstol.data()), "CVodeSensSStolerances");
   check(CVodeSetSensErrCon(cvode.mem, SUNTRUE), "CVodeSetSensErrCon");
@@ -166,6 +194,15 @@ Shooting shoot(const RotorParameters& parameters, const Vector9& z, double inflo
     out.sensitivities_end.col(i) = Eigen::Map<const Vector>(N_VGetArrayPointer(yS.v[i]), kAugmented);
   out.rhs_evaluations = data.evaluations;
   return out;
+}
+
+Shooting shoot(const RotorParameters& parameters, const Vector9& z, double inflow,
+               const std::vector<int>& selected, const TrimOptions& options, bool sample_sensitivities) {
+  const int count = kUnknowns + static_cast<int>(selected.size());
+  requireDerivativeCapacity(count, "trim shooting (9 trim unknowns + parameters)");
+  return withFixedAutoDiff(count, [&](auto scalar) {
+    return shootWith<decltype(scalar)>(parameters, z, inflow, selected, options, sample_sensitivities);
+  });
 }
 
 Vector9 residualOf(const Shooting& s, const Vector9& z, double target_thrust) {

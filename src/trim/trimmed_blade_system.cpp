@@ -6,42 +6,63 @@ namespace rotorsens::trim {
 namespace {
 
 // dD/dp at ψ by nested AD: the outer level differentiates f by x (D), the inner level carries the
-// P directions (dx₀/dp, du/dp, dp/dp). The inner capacity is a template argument so that a few
-// directions make small scalars (an outer scalar holds 1 + kStates inner ones).
-template <int Capacity>
+// P directions (dx₀/dp, du/dp, dp/dp). The inner scalar is a template argument: a fixed-size
+// gradient just large enough for P (withFixedAutoDiff), as an outer scalar holds 1 + kStates
+// inner ones.
+//
+// Everything that does not depend on the state (parameters, the blade's properties, the inflow,
+// the controls, ψ) is computed at the inner level only and enters the outer level as a constant
+// (an empty outer gradient): only the state-dependent part of the equations pays for the nested
+// scalar. At each level the seeding is uniform (every inner scalar of a parameter carries P
+// directions), which the model's evaluation discipline requires.
+template <class Inner>
 void nestedDerivatives(double psi, const RotorParameters& parameters, const std::vector<int>& selected,
                        const Vector& x0, const models::BladeControls<double>& u, const Matrix& dx, const Matrix& du,
-                       Matrix& A, std::vector<Matrix>& dA) {
-  using Inner = AutoDiffWith<Capacity>;
+                       const double* frozen_inflow, Matrix& A, std::vector<Matrix>& dA) {
   using InnerGradient = typename Inner::DerType;
   using OuterGradient = Eigen::Matrix<Inner, Eigen::Dynamic, 1, 0, kStates, 1>;
   using Outer = Eigen::AutoDiffScalar<OuterGradient>;
   const int P = static_cast<int>(selected.size());
-  auto innerConstant = [&](double value) { return Inner(value, InnerGradient::Zero(P)); };
-  auto outerConstant = [&](const Inner& inner) {
-    OuterGradient zero(kStates);
-    for (int c = 0; c < kStates; ++c) zero(c) = innerConstant(0.0);
-    return Outer(inner, zero);
+  // A fixed-size inner gradient has room for at least P directions; the rest stay zero.
+  auto gradientOf = [&](const auto& directions) {
+    InnerGradient g = zeroGradient<Inner>(P);
+    g.head(P) = directions;
+    return g;
   };
+  auto unitGradient = [&](int i) {
+    InnerGradient g = zeroGradient<Inner>(P);
+    g(i) = 1.0;
+    return g;
+  };
+  auto innerConstant = [&](double value) { return Inner(value, zeroGradient<Inner>(P)); };
+
+  // Inner level: the parameter directions.
+  models::FlapLagTorsionParameters<Inner> p_inner = models::castParameters<Inner>(parameters);
+  std::vector<Inner*> fields;
+  models::forEachParameter(p_inner, [&](const char*, Inner& field) { fields.push_back(&field); });
+  for (Inner* field : fields) field->derivatives() = zeroGradient<Inner>(P);
+  for (int i = 0; i < P; ++i) fields[selected[i]]->derivatives() = unitGradient(i);
+  const models::BladeProperties<Inner> properties_inner = models::bladeProperties(p_inner);
+  // The inflow follows C_T, μ, α through momentum theory (it is not a trim unknown), unless the
+  // trim, inflow included, is frozen.
+  const Inner inflow_inner = frozen_inflow ? innerConstant(*frozen_inflow)
+                                           : models::momentumInflow(p_inner.thrust_coefficient,
+                                                                    p_inner.advance_ratio, p_inner.shaft_angle);
+
+  // Outer level: the state directions; everything above is a constant here.
+  const auto p = models::castParameters<Outer>(p_inner);
+  const auto properties = models::castProperties<Outer>(properties_inner);
   Eigen::Matrix<Outer, kStates, 1> x;
   for (int r = 0; r < kStates; ++r) {
     OuterGradient e(kStates);
     for (int c = 0; c < kStates; ++c) e(c) = innerConstant(r == c ? 1.0 : 0.0);
-    x(r) = Outer(Inner(x0(r), InnerGradient(dx.row(r).transpose())), e);
+    x(r) = Outer(Inner(x0(r), gradientOf(dx.row(r).transpose())), e);
   }
-  const models::BladeControls<Outer> controls{outerConstant(Inner(u.collective, InnerGradient(du.row(0).transpose()))),
-                                              outerConstant(Inner(u.cosine_cyclic, InnerGradient(du.row(1).transpose()))),
-                                              outerConstant(Inner(u.sine_cyclic, InnerGradient(du.row(2).transpose())))};
-  auto p = models::castParameters<Outer>(parameters);
-  std::vector<Outer*> fields;
-  models::forEachParameter(p, [&](const char*, Outer& field) { fields.push_back(&field); });
-  std::vector<double> values;
-  models::forEachParameter(parameters, [&](const char*, const double& v) { values.push_back(v); });
-  for (size_t k = 0; k < fields.size(); ++k) *fields[k] = outerConstant(innerConstant(values[k]));
-  for (int i = 0; i < P; ++i) fields[selected[i]]->value().derivatives()(i) = 1.0;
-  // The inflow follows C_T, μ, α through momentum theory (it is not a trim unknown).
-  const Outer inflow = models::momentumInflow(p.thrust_coefficient, p.advance_ratio, p.shaft_angle);
-  const auto f = models::bladeStateDerivative(outerConstant(innerConstant(psi)), x, controls, inflow, p);
+  const models::BladeControls<Outer> controls{Outer(Inner(u.collective, gradientOf(du.row(0).transpose()))),
+                                              Outer(Inner(u.cosine_cyclic, gradientOf(du.row(1).transpose()))),
+                                              Outer(Inner(u.sine_cyclic, gradientOf(du.row(2).transpose())))};
+  const auto f = models::bladeStateDerivative(Outer(innerConstant(psi)), x, controls, Outer(inflow_inner), p,
+                                              properties);
 
   A.resize(kStates, kStates);
   dA.assign(P, Matrix::Zero(kStates, kStates));
@@ -79,6 +100,7 @@ void TrimmedBladeSystem::retrim(const Eigen::Matrix<double, kUnknowns, 1>* warm_
 void TrimmedBladeSystem::adopt(TrimResult trim) {
   if (!trim.converged) throw TrimFailure("trim did not converge: " + trim.reason);
   trim_ = std::move(trim);
+  properties_ = models::bladeProperties(parameters_);
   response_ = PeriodicInterpolant(trim_.response, kTwoPi);
   sensitivities_.clear();
 }
@@ -101,7 +123,7 @@ void TrimmedBladeSystem::systemMatrix(double psi, Eigen::Ref<Matrix> A) const {
   // D(ψ) = ∂f/∂x at the trimmed response (Eq. 37): six AD directions, one per state, in a
   // scalar sized for exactly those six (this runs at every right-hand side of the Floquet
   // integration).
-  using StateAutoDiff = AutoDiffWith<kStates>;
+  using StateAutoDiff = FixedAutoDiff<kStates>;
   using StateGradient = StateAutoDiff::DerType;
   const Vector x0 = response_(psi);
   Eigen::Matrix<StateAutoDiff, kStates, 1> x;
@@ -110,7 +132,8 @@ void TrimmedBladeSystem::systemMatrix(double psi, Eigen::Ref<Matrix> A) const {
   const models::BladeControls<StateAutoDiff> controls{StateAutoDiff(u.collective), StateAutoDiff(u.cosine_cyclic),
                                                       StateAutoDiff(u.sine_cyclic)};
   const auto p = models::castParameters<StateAutoDiff>(parameters_);
-  const auto f = models::bladeStateDerivative(StateAutoDiff(psi), x, controls, StateAutoDiff(trim_.inflow_ratio), p);
+  const auto f = models::bladeStateDerivative(StateAutoDiff(psi), x, controls, StateAutoDiff(trim_.inflow_ratio), p,
+                                              models::castProperties<StateAutoDiff>(properties_));
   for (int r = 0; r < kStates; ++r)
     for (int c = 0; c < kStates; ++c)
       A(r, c) = f(r).derivatives().size() > c ? f(r).derivatives()(c) : 0.0;
@@ -144,9 +167,10 @@ void TrimmedBladeSystem::systemMatrixDerivatives(double psi, const std::vector<i
   }
   const Vector x0 = response_(psi);
   const auto u = trim_.controls();
-  if (P <= 8) return nestedDerivatives<8>(psi, parameters_, selected, x0, u, dx, du, A, dA);
-  if (P <= 16) return nestedDerivatives<16>(psi, parameters_, selected, x0, u, dx, du, A, dA);
-  nestedDerivatives<kMaxDerivativeDirections>(psi, parameters_, selected, x0, u, dx, du, A, dA);
+  const double* frozen_inflow = total_derivatives_ ? nullptr : &trim_.inflow_ratio;
+  withFixedAutoDiff(P, [&](auto inner) {
+    nestedDerivatives<decltype(inner)>(psi, parameters_, selected, x0, u, dx, du, frozen_inflow, A, dA);
+  });
 }
 
 std::string TrimmedBladeSystem::modeLabel(const Vector& participation) const {

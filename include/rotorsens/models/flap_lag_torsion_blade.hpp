@@ -353,6 +353,93 @@ BladeInertia<S> bladeInertia(const FlapLagTorsionParameters<S>& p) {
   return result;
 }
 
+/// Section geometry at one Gauss point of a strip-theory span (FF-3, FF-13): distance from the
+/// hinge, quadrature weight and the pretwist's direction cosines.
+template <class S>
+struct SpanStation {
+  S xi;
+  S weight;
+  S cos_twist;
+  S sin_twist;
+};
+
+/// The Gauss stations of the span [xi_begin, xi_end] (FF-13).
+template <class S, int N>
+void spanStations(const S& xi_begin, const S& xi_end, const FlapLagTorsionParameters<S>& p,
+                  SpanStation<S> (&stations)[N]) {
+  using std::cos;
+  using std::sin;
+  const GaussLegendreRule<N>& rule = gaussLegendre<N>();
+  const S half_span = product(S(0.5), S(xi_end - xi_begin));
+  for (int g = 0; g < N; ++g) {
+    SpanStation<S>& station = stations[g];
+    station.xi = xi_begin + product(half_span, S(1.0 + rule.node[g]));
+    station.weight = product(half_span, S(rule.weight[g]));
+    const S twist = sectionTwist(station.xi, p);
+    station.cos_twist = cos(twist);
+    station.sin_twist = sin(twist);
+  }
+}
+
+}  // namespace detail
+
+/// Everything of the blade equations that depends on the parameters alone, not on the azimuth,
+/// the state or the controls: mass properties (FF-7, FF-8), rotating in-vacuo frequencies
+/// (FF-20..FF-22) and the strip-theory stations (FF-13). The equations are evaluated thousands
+/// of times per revolution at one parameter point, so computing these once per point (and, for
+/// automatic differentiation, in a scalar that carries only the parameter directions) removes
+/// most of the work that does not depend on the state.
+template <class S>
+struct BladeProperties {
+  detail::BladeInertia<S> inertia;
+  RotatingNaturalFrequencies<S> rotating;
+  detail::SpanStation<S> lifting_span[detail::kSpanPoints];  ///< [e_rc, B]: lift and drag
+  detail::SpanStation<S> tip_span[detail::kTipPoints];       ///< [B, 1]: drag only
+};
+
+/// Calls f(scalar) for every scalar of the properties, in a fixed order (for casts).
+template <class Properties, class F>
+void forEachPropertyScalar(Properties& q, F&& f) {
+  f(q.inertia.mass);
+  f(q.inertia.pitch_inertia);
+  for (int i = 0; i < 3; ++i) f(q.inertia.first_moment(i));
+  for (int i = 0; i < 9; ++i) f(q.inertia.inertia(i));
+  f(q.rotating.flap_natural), f(q.rotating.lag_natural), f(q.rotating.pitch_natural);
+  f(q.rotating.flap_decay), f(q.rotating.lag_decay), f(q.rotating.pitch_decay);
+  for (auto& station : q.lifting_span) f(station.xi), f(station.weight), f(station.cos_twist), f(station.sin_twist);
+  for (auto& station : q.tip_span) f(station.xi), f(station.weight), f(station.cos_twist), f(station.sin_twist);
+}
+
+template <class S>
+BladeProperties<S> bladeProperties(const FlapLagTorsionParameters<S>& p) {
+  BladeProperties<S> q;
+  q.inertia = detail::bladeInertia(p);
+  q.rotating = closedFormRotatingFrequencies(p);
+  // The lifting span is [e_rc, B] (FF-13); the model requires e_rc >= e_fa_x (the aerodynamic
+  // blade starts outboard of the hinge), so no branch is needed and d/d(e_rc) is smooth.
+  const S length = S(1) - p.hinge_offset;
+  detail::spanStations<S, detail::kSpanPoints>(S(p.root_cutout - p.hinge_offset), S(p.tip_loss - p.hinge_offset),
+                                               p, q.lifting_span);
+  detail::spanStations<S, detail::kTipPoints>(S(p.tip_loss - p.hinge_offset), length, p, q.tip_span);
+  return q;
+}
+
+/// The same properties in another scalar, T(value) per entry (e.g. double -> AutoDiffScalar with
+/// no derivatives, or a parameter-direction scalar -> a nested one).
+template <class T, class S>
+BladeProperties<T> castProperties(const BladeProperties<S>& source) {
+  BladeProperties<T> target;
+  constexpr int kScalars = 2 + 3 + 9 + 6 + 4 * (detail::kSpanPoints + detail::kTipPoints);
+  const S* values[kScalars];
+  int count = 0;
+  forEachPropertyScalar(source, [&](const S& v) { values[count++] = &v; });
+  count = 0;
+  forEachPropertyScalar(target, [&](T& v) { v = T(*values[count++]); });
+  return target;
+}
+
+namespace detail {
+
 /// Solves M a = b for a 3x3 matrix by Cramer's rule: no pivoting branches, AD friendly. The
 /// generalized mass matrix FF-15 is symmetric positive definite, so the determinant is positive.
 template <class S>
@@ -382,15 +469,11 @@ struct AerodynamicLoads {
 /// Adds the strip-theory loads of the span xi in [xi_begin, xi_end] (FF-10..FF-14).
 /// lift_factor = 1 on the lifting span, 0 on the tip-loss region where only drag acts.
 template <class S, int N>
-void accumulateStripLoads(const S& xi_begin, const S& xi_end, double lift_factor,
+void accumulateStripLoads(const SpanStation<S> (&stations)[N], double lift_factor,
                           const Vector3<S>& hinge_velocity_blade, const Vector3<S>& air_velocity_blade,
                           const Vector3<S>& omega_blade, const FlapLagTorsionParameters<S>& p,
                           AerodynamicLoads<S>& loads) {
-  using std::cos;
-  using std::sin;
   using std::sqrt;
-  const GaussLegendreRule<N>& rule = gaussLegendre<N>();
-  const S half_span = product(S(0.5), S(xi_end - xi_begin));
   const S rho_chord = quotient(p.lock_number, p.lift_curve_slope);  // rho c = gamma / a (FF-0)
   const S half_lift_factor = product(S(0.5 * lift_factor), rho_chord, p.lift_curve_slope);
   const S half_rho_chord = product(S(0.5), rho_chord);
@@ -400,12 +483,10 @@ void accumulateStripLoads(const S& xi_begin, const S& xi_end, double lift_factor
   const S three_quarter_chord_offset = p.ac_offset - product(S(0.5), p.chord);
   const Vector3<S> spanwise(S(1), S(0), S(0));
   for (int g = 0; g < N; ++g) {
-    const S xi = xi_begin + product(half_span, S(1.0 + rule.node[g]));
-    const S weight = product(half_span, S(rule.weight[g]));
-    const S twist = sectionTwist(xi, p);
-    const S cos_twist = cos(twist), sin_twist = sin(twist);
-    const Vector3<S> chordwise(S(0), cos_twist, sin_twist);  // towards the leading edge
-    const Vector3<S> normal(S(0), -sin_twist, cos_twist);    // spanwise x chordwise
+    const S& xi = stations[g].xi;
+    const S& weight = stations[g].weight;
+    const Vector3<S> chordwise(S(0), stations[g].cos_twist, stations[g].sin_twist);  // towards the leading edge
+    const Vector3<S> normal(S(0), -stations[g].sin_twist, stations[g].cos_twist);    // spanwise x chordwise
     // Lift acts at the ac; the angle of attack is taken at the 3/4-chord point (FF-10).
     const Vector3<S> aerodynamic_centre = xi * spanwise + p.ac_offset * chordwise;
     const Vector3<S> three_quarter_chord = xi * spanwise + three_quarter_chord_offset * chordwise;
@@ -444,7 +525,8 @@ struct BladeEvaluation {
 template <class S>
 BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
                                  const BladeControls<S>& controls, const S& inflow_ratio,
-                                 const FlapLagTorsionParameters<S>& p, bool with_hub_loads) {
+                                 const FlapLagTorsionParameters<S>& p, const BladeProperties<S>& properties,
+                                 bool with_hub_loads) {
   using std::cos;
   using std::sin;
   const S flap_rate = x(0), flap_deflection = x(1);
@@ -520,7 +602,7 @@ BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
   const Vector3<S> hinge_velocity = cross(shaft, hinge_position);
   const Vector3<S> hinge_acceleration = cross(shaft, hinge_velocity);
 
-  const BladeInertia<S> mass = bladeInertia(p);
+  const BladeInertia<S>& mass = properties.inertia;
   const Vector3<S> omega_b = blade_from_hub * omega;
   const Vector3<S> alpha0_b = blade_from_hub * alpha_without_accelerations;
   const Vector3<S> hinge_acceleration_b = blade_from_hub * hinge_acceleration;
@@ -535,13 +617,8 @@ BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
   const Vector3<S> air_velocity_b = blade_from_hub * air_velocity_hub;
   const Vector3<S> hinge_velocity_b = blade_from_hub * hinge_velocity;
   AerodynamicLoads<S> aero{Vector3<S>::Zero(), Vector3<S>::Zero()};
-  // The lifting span is [e_rc, B] (FF-13); the model requires e_rc >= e_fa_x (the aerodynamic
-  // blade starts outboard of the hinge), so no branch is needed and d/d(e_rc) is smooth.
-  const S length = S(1) - p.hinge_offset;
-  accumulateStripLoads<S, kSpanPoints>(S(p.root_cutout - p.hinge_offset), S(p.tip_loss - p.hinge_offset), 1.0,
-                                       hinge_velocity_b, air_velocity_b, omega_b, p, aero);
-  accumulateStripLoads<S, kTipPoints>(S(p.tip_loss - p.hinge_offset), length, 0.0, hinge_velocity_b,
-                                      air_velocity_b, omega_b, p, aero);
+  accumulateStripLoads(properties.lifting_span, 1.0, hinge_velocity_b, air_velocity_b, omega_b, p, aero);
+  accumulateStripLoads(properties.tip_span, 0.0, hinge_velocity_b, air_velocity_b, omega_b, p, aero);
 
   // Moment equation about the moving hinge point (FF-15), projected on the hinge axes.
   const Vector3<S> angular_momentum_b = mass.inertia * omega_b;
@@ -551,7 +628,7 @@ BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
       mass.inertia * alpha0_b + gyroscopic_moment + hinge_acceleration_moment;
   // Spring and viscous structural damping moments on the hinge axes (FF-9); the dampers are
   // fractions xi_s of the critical damping of the rotating in-vacuo modes (FF-20..FF-22).
-  const RotatingNaturalFrequencies<S> rotating = closedFormRotatingFrequencies(p);
+  const RotatingNaturalFrequencies<S>& rotating = properties.rotating;
   const S lag_reference_inertia = S(1) + mass.pitch_inertia;  // I_zz of the untwisted blade (FF-8)
   const Vector3<S> spring_moment(
       springMoment(p.flap_frequency, p.structural_damping, rotating.flap_natural, flap_deflection, flap_rate),
@@ -610,21 +687,34 @@ Eigen::Matrix<S, 6, 1> stateDerivativeOf(const Eigen::Matrix<S, 6, 1>& x, const 
 /// and rad/rev, deflections from the spring-neutral position (precone, presweep, swashplate pitch);
 /// inflow_ratio: total uniform inflow lambda = mu tan(alpha) + lambda_i, positive down through
 /// the disk (e.g. from momentumInflow). Returns x' = d x / d psi.
+/// `properties` must be bladeProperties(p) (possibly computed in a scalar with fewer
+/// derivative directions and cast, see castProperties).
+template <class S>
+Eigen::Matrix<S, 6, 1> bladeStateDerivative(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
+                                            const BladeControls<S>& controls, const S& inflow_ratio,
+                                            const FlapLagTorsionParameters<S>& p,
+                                            const BladeProperties<S>& properties) {
+  const detail::BladeEvaluation<S> evaluation =
+      detail::evaluateBlade(psi, x, controls, inflow_ratio, p, properties, false);
+  return detail::stateDerivativeOf(x, evaluation);
+}
+
 template <class S>
 Eigen::Matrix<S, 6, 1> bladeStateDerivative(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
                                             const BladeControls<S>& controls, const S& inflow_ratio,
                                             const FlapLagTorsionParameters<S>& p) {
-  const detail::BladeEvaluation<S> evaluation = detail::evaluateBlade(psi, x, controls, inflow_ratio, p, false);
-  return detail::stateDerivativeOf(x, evaluation);
+  return bladeStateDerivative(psi, x, controls, inflow_ratio, p, bladeProperties(p));
 }
 
 /// bladeStateDerivative and bladeHubLoads from one evaluation of the blade (the trim's shooting
-/// integrates both: one pass over the span instead of two).
+/// integrates both: one pass over the span instead of two). `properties` = bladeProperties(p).
 template <class S>
 Eigen::Matrix<S, 6, 1> bladeStateDerivativeAndHubLoads(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
                                                        const BladeControls<S>& controls, const S& inflow_ratio,
-                                                       const FlapLagTorsionParameters<S>& p, HubLoads<S>& loads) {
-  const detail::BladeEvaluation<S> evaluation = detail::evaluateBlade(psi, x, controls, inflow_ratio, p, true);
+                                                       const FlapLagTorsionParameters<S>& p,
+                                                       const BladeProperties<S>& properties, HubLoads<S>& loads) {
+  const detail::BladeEvaluation<S> evaluation =
+      detail::evaluateBlade(psi, x, controls, inflow_ratio, p, properties, true);
   loads = evaluation.hub_loads;
   return detail::stateDerivativeOf(x, evaluation);
 }
@@ -634,7 +724,7 @@ Eigen::Matrix<S, 6, 1> bladeStateDerivativeAndHubLoads(const S& psi, const Eigen
 template <class S>
 HubLoads<S> bladeHubLoads(const S& psi, const Eigen::Matrix<S, 6, 1>& x, const BladeControls<S>& controls,
                           const S& inflow_ratio, const FlapLagTorsionParameters<S>& p) {
-  return detail::evaluateBlade(psi, x, controls, inflow_ratio, p, true).hub_loads;
+  return detail::evaluateBlade(psi, x, controls, inflow_ratio, p, bladeProperties(p), true).hub_loads;
 }
 
 /// Uniform inflow ratio lambda (positive down through the disk) from momentum theory (FF-23):

@@ -44,7 +44,8 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   std::vector<std::string> modeLabels(const std::vector<Vector>& participations,
                                       const std::vector<int>& partner) const override;
 
-  /// Total derivatives through the trim (default) or partial ones at a frozen trim.
+  /// Total derivatives through the trim (default) or partial ones at a frozen trim (controls,
+  /// periodic response and inflow held at the trim's values).
   void setTotalDerivatives(bool total) { total_derivatives_ = total; }
   bool totalDerivatives() const { return total_derivatives_; }
 
@@ -60,6 +61,7 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   RotorParameters parameters_;
   TrimOptions options_;
   TrimResult trim_;
+  models::BladeProperties<double> properties_;  // of parameters_ (the state-independent part of f)
   PeriodicInterpolant response_;
   bool total_derivatives_ = true;
   struct Sensitivity {
