@@ -59,9 +59,7 @@ class AutoDiffSystem final : public PeriodicSystem {
                                std::vector<Matrix>& dA) const override {
     const int count = static_cast<int>(selected.size());
     requireDerivativeCapacity(count, "systemMatrixDerivatives");
-    if (count <= 8) return derivativesWith<8>(psi, selected, A, dA);
-    if (count <= 16) return derivativesWith<16>(psi, selected, A, dA);
-    derivativesWith<kMaxDerivativeDirections>(psi, selected, A, dA);
+    withFixedAutoDiff(count, [&](auto scalar) { derivativesWith<decltype(scalar)>(psi, selected, A, dA); });
   }
 
   std::string modeLabel(const Vector& participation) const override {
@@ -69,10 +67,8 @@ class AutoDiffSystem final : public PeriodicSystem {
   }
 
  private:
-  template <int Capacity>
+  template <class Scalar>
   void derivativesWith(double psi, const std::vector<int>& selected, Matrix& A, std::vector<Matrix>& dA) const {
-    using Scalar = AutoDiffWith<Capacity>;
-    using Derivatives = typename Scalar::DerType;
     const int n = Model::kDimension;
     const int count = static_cast<int>(selected.size());
     // Seed: every parameter carries a gradient of length `count`; the selected ones a unit vector.
@@ -81,13 +77,13 @@ class AutoDiffSystem final : public PeriodicSystem {
     Model::visit(seeded, [&](const char*, Scalar& field) { targets.push_back(&field); });
     int index = 0;
     Model::visit(parameters_, [&](const char*, const double& value) {
-      *targets[index] = Scalar(value, Derivatives::Zero(count));
+      *targets[index] = Scalar(value, zeroGradient<Scalar>(count));
       ++index;
     });
     for (int j = 0; j < count; ++j) targets[selected[j]]->derivatives()(j) = 1.0;
 
     MatrixX<Scalar> a(n, n);
-    Model::systemMatrix(Scalar(psi, Derivatives::Zero(count)), seeded, a);
+    Model::systemMatrix(Scalar(psi, zeroGradient<Scalar>(count)), seeded, a);
 
     A.resize(n, n);
     dA.assign(count, Matrix::Zero(n, n));
@@ -130,10 +126,12 @@ void secondOrderToFirstOrder(const MatrixX<S>& M, const MatrixX<S>& C, const Mat
 /// of M shared by the value and every direction. M, C and K themselves still come from the
 /// model by AD; only the linear algebra's derivative is applied in closed form, which makes each
 /// extra direction cost two small real solves instead of an AD-scalar LU.
-template <int Capacity>
-void secondOrderToFirstOrder(const MatrixX<AutoDiffWith<Capacity>>& M, const MatrixX<AutoDiffWith<Capacity>>& C,
-                             const MatrixX<AutoDiffWith<Capacity>>& K, MatrixX<AutoDiffWith<Capacity>>& A) {
-  using Scalar = AutoDiffWith<Capacity>;
+template <class Derivatives>
+void secondOrderToFirstOrder(const MatrixX<Eigen::AutoDiffScalar<Derivatives>>& M,
+                             const MatrixX<Eigen::AutoDiffScalar<Derivatives>>& C,
+                             const MatrixX<Eigen::AutoDiffScalar<Derivatives>>& K,
+                             MatrixX<Eigen::AutoDiffScalar<Derivatives>>& A) {
+  using Scalar = Eigen::AutoDiffScalar<Derivatives>;
   const int dofs = static_cast<int>(M.rows());
   Eigen::Index directions = 0;
   for (const auto* X : {&M, &C, &K})
@@ -159,10 +157,9 @@ void secondOrderToFirstOrder(const MatrixX<AutoDiffWith<Capacity>>& M, const Mat
   }
   A.setZero(2 * dofs, 2 * dofs);
   A.topRightCorner(dofs, dofs).setIdentity();
-  using Derivatives = typename Scalar::DerType;
   for (int c = 0; c < dofs; ++c)
     for (int r = 0; r < dofs; ++r) {
-      Derivatives gK(directions), gC(directions);
+      Derivatives gK = zeroGradient<Scalar>(int(directions)), gC = zeroGradient<Scalar>(int(directions));
       for (Eigen::Index d = 0; d < directions; ++d) gK(d) = -dXK[d](r, c), gC(d) = -dXC[d](r, c);
       A(dofs + r, c) = Scalar(-XK(r, c), gK);
       A(dofs + r, dofs + c) = Scalar(-XC(r, c), gC);
