@@ -5,6 +5,7 @@
 #include <complex>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -46,16 +47,21 @@ using AutoDiff = AutoDiffWith<kMaxDerivativeDirections>;
 template <int Size>
 using FixedAutoDiff = Eigen::AutoDiffScalar<Eigen::Matrix<double, Size, 1>>;
 
-/// Calls body(FixedAutoDiff<N>{}) with the smallest N of 2, 4, 8, 16, 32 that holds `directions`,
-/// or body(AutoDiff{}) beyond 32 directions.
+/// Calls body(FixedAutoDiff<N>{}) with the smallest N of `Sizes` (ascending) that holds
+/// `directions`, or body(AutoDiff{}) beyond the largest.
+template <class Body>
+decltype(auto) withFixedAutoDiff(std::integer_sequence<int>, int, Body&& body) {
+  return body(AutoDiff());
+}
+template <int First, int... Rest, class Body>
+decltype(auto) withFixedAutoDiff(std::integer_sequence<int, First, Rest...>, int directions, Body&& body) {
+  if (directions <= First) return body(FixedAutoDiff<First>());
+  return withFixedAutoDiff(std::integer_sequence<int, Rest...>{}, directions, std::forward<Body>(body));
+}
+/// The default sizes 2, 4, 8, 16, 32.
 template <class Body>
 decltype(auto) withFixedAutoDiff(int directions, Body&& body) {
-  if (directions <= 2) return body(FixedAutoDiff<2>());
-  if (directions <= 4) return body(FixedAutoDiff<4>());
-  if (directions <= 8) return body(FixedAutoDiff<8>());
-  if (directions <= 16) return body(FixedAutoDiff<16>());
-  if (directions <= 32) return body(FixedAutoDiff<32>());
-  return body(AutoDiff());
+  return withFixedAutoDiff(std::integer_sequence<int, 2, 4, 8, 16, 32>{}, directions, std::forward<Body>(body));
 }
 
 /// The gradient of `Scalar` for `directions` directions in use: those directions first, zeros in

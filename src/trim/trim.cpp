@@ -151,6 +151,8 @@ Shooting shootWith(const RotorParameters& parameters, const Vector9& z, double i
   check(CVodeSensInit(cvode.mem, count, CV_SIMULTANEOUS, shootingSensitivityRhs<Scalar>, yS.v), "CVodeSensInit");
   std::vector<realtype> abstol(count, io.absolute_tolerance);
   check(CVodeSensSStolerances(cvode.mem, io.relative_tolerance, abstol.data()), "CVodeSensSStolerances");
+  // The sensitivities are in the error test: without it the response sensitivities dx₀/dp lose
+  // about two digits (test TotalDerivativeOfDEqualsFiniteDifferencesWithRetrim fails).
   check(CVodeSetSensErrCon(cvode.mem, SUNTRUE), "CVodeSetSensErrCon");
   SolverOwner sensitivity_solver;
   sensitivity_solver.nls = SUNNonlinSol_FixedPointSens(count + 1, y.v, 0, context.ctx);
@@ -200,7 +202,8 @@ Shooting shoot(const RotorParameters& parameters, const Vector9& z, double inflo
                const std::vector<int>& selected, const TrimOptions& options, bool sample_sensitivities) {
   const int count = kUnknowns + static_cast<int>(selected.size());
   requireDerivativeCapacity(count, "trim shooting (9 trim unknowns + parameters)");
-  return withFixedAutoDiff(count, [&](auto scalar) {
+  // 9 trim unknowns + P parameters: sizes that fit 1, 3, 7, 15 and 23 parameters.
+  return withFixedAutoDiff(std::integer_sequence<int, 10, 12, 16, 24, 32>{}, count, [&](auto scalar) {
     return shootWith<decltype(scalar)>(parameters, z, inflow, selected, options, sample_sensitivities);
   });
 }
