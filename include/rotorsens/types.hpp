@@ -29,9 +29,8 @@ constexpr int kMaxDerivativeDirections = 64;
 
 /// The automatic-differentiation scalar with room for `Capacity` directions: value plus a dense
 /// gradient over the selected parameters, stored inline. Each scalar occupies 8·(Capacity + 2)
-/// bytes whatever the directions in use, so evaluations with few directions use a small capacity
-/// (AutoDiffSystem picks 8, 16 or 64): a 10×10 matrix of 64-capacity scalars is 52 kB, and the
-/// allocator churn of such temporaries dominated the hover model's ∂A/∂p.
+/// bytes whatever the directions in use. The library evaluates with FixedAutoDiff where the
+/// directions fit one of its sizes and with AutoDiff (capacity 64) beyond them.
 template <int Capacity>
 using AutoDiffWith = Eigen::AutoDiffScalar<Eigen::Matrix<double, Eigen::Dynamic, 1, 0, Capacity, 1>>;
 using Gradient = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDerivativeDirections, 1>;
