@@ -88,6 +88,40 @@ TEST(Trim, WarmStartConvergesInFewerIterations) {
   EXPECT_LE((warm.unknowns - cold.unknowns).lpNorm<Eigen::Infinity>(), 1e-9);
 }
 
+TEST(Trim, SensitivitiesEqualFiniteDifferencesOfTheTrimForEveryScalarSize) {
+  // The shooting's AD scalar is sized for 9 + P directions (10, 12, 16, 24, 32, then dynamic):
+  // selections of 1, 3, 8, 16 and 25 parameters use each size; the trim unknowns' derivatives for
+  // precone and torque offset (in every selection) are compared with re-trimmed central
+  // differences.
+  const RotorParameters p = rotorAt(0.3);
+  const TrimOptions options;
+  const TrimResult trim = trimRotor(p, options);
+  ASSERT_TRUE(trim.converged);
+  const std::vector<std::string> all = rotorParameterNames();
+  const int precone = indexOf(all, "precone"), torque_offset = indexOf(all, "torque_offset");
+  std::vector<Eigen::Matrix<double, kUnknowns, 1>> fd;
+  for (int index : {precone, torque_offset}) {
+    const double h = 1e-6;
+    RotorParameters plus = p, minus = p;
+    setRotorParameter(plus, all[index], rotorParameter(p, all[index]) + h);
+    setRotorParameter(minus, all[index], rotorParameter(p, all[index]) - h);
+    const TrimResult up = trimRotor(plus, options, &trim.unknowns), down = trimRotor(minus, options, &trim.unknowns);
+    ASSERT_TRUE(up.converged && down.converged);
+    fd.push_back((up.unknowns - down.unknowns) / (2 * h));
+  }
+  for (int size : {1, 3, 8, 16, 25}) {
+    std::vector<int> selected = {precone};
+    if (size > 1) selected.push_back(torque_offset);
+    for (int k = 0; static_cast<int>(selected.size()) < size; ++k)
+      if (k != precone && k != torque_offset) selected.push_back(k);
+    const TrimSensitivity s = trimSensitivity(p, trim, selected, options);
+    for (int column = 0; column < std::min(size, 2); ++column)
+      EXPECT_LE((s.dunknowns_dp.col(column) - fd[column]).lpNorm<Eigen::Infinity>(),
+                1e-6 * std::max(1.0, fd[column].lpNorm<Eigen::Infinity>()))
+          << all[selected[column]] << " in a selection of " << size;
+  }
+}
+
 TEST(Linearization, AutomaticDifferentiationEqualsFiniteDifferencesOfTheNonlinearEquations) {
   const RotorParameters p = rotorAt(0.3);
   const TrimmedBladeSystem system(p, TrimOptions{});
@@ -143,6 +177,7 @@ TEST(Linearization, PartialDerivativeOfDAtAFrozenTrimEqualsFiniteDifferencesForE
   const std::vector<std::string> names = system.parameterNames();
   std::vector<std::vector<std::string>> selections;
   for (const std::string& name : names) selections.push_back({name});
+  selections.push_back(std::vector<std::string>(names.begin(), names.begin() + 12));  // a 16-direction scalar
   selections.push_back(names);
   for (const auto& selected : selections) {
     const auto selection = selectParameters(system, selected);
