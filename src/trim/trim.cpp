@@ -33,11 +33,12 @@ struct ShootingData {
   double inflow;
   models::BladeProperties<double> properties;
   const void* seeded = nullptr;  // the SeededBlade<Scalar> of the sensitivity right-hand side
+  bool seed_controls = true;     // directions 0-2 are the controls (false: parameters only)
   long evaluations = 0;
 };
 
 // The same in the sensitivities' AD scalar, seeded uniformly: every parameter carries all
-// `count` directions, the selected ones a unit vector after the 9 trim unknowns.
+// `count` directions, the selected ones a unit vector from direction `first`.
 template <class Scalar>
 struct SeededBlade {
   FlapLagTorsionParameters<Scalar> parameters;
@@ -46,14 +47,15 @@ struct SeededBlade {
 };
 
 template <class Scalar>
-SeededBlade<Scalar> seedBlade(const RotorParameters& parameters, const std::vector<int>& selected, int count) {
+SeededBlade<Scalar> seedBlade(const RotorParameters& parameters, const std::vector<int>& selected, int count,
+                              int first) {
   SeededBlade<Scalar> seeded;
   seeded.parameters = models::castParameters<Scalar>(parameters);
   std::vector<Scalar*> fields;
   models::forEachParameter(seeded.parameters, [&](const char*, Scalar& field) { fields.push_back(&field); });
   for (Scalar* field : fields) field->derivatives() = zeroGradient<Scalar>(count);
   for (size_t k = 0; k < selected.size(); ++k)
-    fields[selected[k]]->derivatives()(kUnknowns + static_cast<int>(k)) = 1.0;
+    fields[selected[k]]->derivatives()(first + static_cast<int>(k)) = 1.0;
   seeded.properties = models::bladeProperties(seeded.parameters);
   const FlapLagTorsionParameters<Scalar>& p = seeded.parameters;
   seeded.inflow = models::momentumInflow(p.thrust_coefficient, p.advance_ratio, p.shaft_angle);
@@ -105,9 +107,11 @@ int shootingSensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector
     e(i) = 1.0;
     return e;
   };
-  const BladeControls<Scalar> u{Scalar(data->controls.collective, unit(0)),
-                                Scalar(data->controls.cosine_cyclic, unit(1)),
-                                Scalar(data->controls.sine_cyclic, unit(2))};
+  auto control = [&](double value, int direction) {
+    return data->seed_controls ? Scalar(value, unit(direction)) : Scalar(value, zeroGradient<Scalar>(count));
+  };
+  const BladeControls<Scalar> u{control(data->controls.collective, 0), control(data->controls.cosine_cyclic, 1),
+                                control(data->controls.sine_cyclic, 2)};
   Eigen::Matrix<Scalar, kAugmented, 1> out;
   augmentedRhs<Scalar>(Scalar(t, zeroGradient<Scalar>(count)), x, u, seeded.inflow, seeded.parameters,
                        seeded.properties, out);
@@ -119,19 +123,27 @@ int shootingSensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector
   return 0;
 }
 
-// One revolution of the blade with the sensitivities to (z, p_selected) in the AD scalar `Scalar`.
+// Which sensitivities a shooting integrates: to the 9 trim unknowns z and the selected parameters
+// (the Newton iteration, with none selected), or to the parameters alone at fixed z.
+enum class Directions { kUnknownsAndParameters, kParametersOnly };
+
+// One revolution of the blade with the sensitivities in the AD scalar `Scalar`.
 template <class Scalar>
 Shooting shootWith(const RotorParameters& parameters, const Vector9& z, double inflow,
-                   const std::vector<int>& selected, const TrimOptions& options, bool sample_sensitivities) {
-  const int count = kUnknowns + static_cast<int>(selected.size());
+                   const std::vector<int>& selected, const TrimOptions& options, bool sample_sensitivities,
+                   Directions directions) {
+  const bool with_unknowns = directions == Directions::kUnknownsAndParameters;
+  const int first_parameter = with_unknowns ? kUnknowns : 0;
+  const int count = first_parameter + static_cast<int>(selected.size());
   ContextOwner context;
   VectorOwner y(kAugmented, context.ctx);
   double* y0 = N_VGetArrayPointer(y.v);
   for (int r = 0; r < kStates; ++r) y0[r] = z(3 + r);
   for (int r = kStates; r < kAugmented; ++r) y0[r] = 0.0;
 
-  const SeededBlade<Scalar> seeded = seedBlade<Scalar>(parameters, selected, count);
-  ShootingData data{&parameters, {z(0), z(1), z(2)}, inflow, models::bladeProperties(parameters), &seeded};
+  const SeededBlade<Scalar> seeded = seedBlade<Scalar>(parameters, selected, count, first_parameter);
+  ShootingData data{&parameters, {z(0), z(1), z(2)}, inflow, models::bladeProperties(parameters), &seeded,
+                    with_unknowns};
   const IntegratorOptions& io = options.integrator;
   CvodeOwner cvode(CV_ADAMS, context.ctx);
   check(CVodeInit(cvode.mem, shootingRhs, 0.0, y.v), "CVodeInit");
@@ -146,7 +158,7 @@ Shooting shootWith(const RotorParameters& parameters, const Vector9& z, double i
   VectorArrayOwner yS(count, y.v);
   for (int i = 0; i < count; ++i) {
     N_VConst(0.0, yS.v[i]);
-    if (i >= 3 && i < kUnknowns) N_VGetArrayPointer(yS.v[i])[i - 3] = 1.0;  // ∂x(0)/∂x₀ = I
+    if (with_unknowns && i >= 3 && i < kUnknowns) N_VGetArrayPointer(yS.v[i])[i - 3] = 1.0;  // ∂x(0)/∂x₀ = I
   }
   check(CVodeSensInit(cvode.mem, count, CV_SIMULTANEOUS, shootingSensitivityRhs<Scalar>, yS.v), "CVodeSensInit");
   std::vector<realtype> abstol(count, io.absolute_tolerance);
@@ -174,7 +186,7 @@ Shooting shootWith(const RotorParameters& parameters, const Vector9& z, double i
   out.x_samples.emplace_back(z.segment<kStates>(3));
   if (sample_sensitivities) {
     Matrix s = Matrix::Zero(kStates, count);
-    s.block(0, 3, kStates, kStates).setIdentity();
+    if (with_unknowns) s.block(0, 3, kStates, kStates).setIdentity();
     out.s_samples.push_back(s);
   }
   for (int j = 1; j <= N; ++j) {
@@ -199,13 +211,19 @@ Shooting shootWith(const RotorParameters& parameters, const Vector9& z, double i
 }
 
 Shooting shoot(const RotorParameters& parameters, const Vector9& z, double inflow,
-               const std::vector<int>& selected, const TrimOptions& options, bool sample_sensitivities) {
-  const int count = kUnknowns + static_cast<int>(selected.size());
-  requireDerivativeCapacity(count, "trim shooting (9 trim unknowns + parameters)");
+               const std::vector<int>& selected, const TrimOptions& options, bool sample_sensitivities,
+               Directions directions = Directions::kUnknownsAndParameters) {
+  const int P = static_cast<int>(selected.size());
+  auto run = [&](auto scalar) {
+    return shootWith<decltype(scalar)>(parameters, z, inflow, selected, options, sample_sensitivities, directions);
+  };
+  if (directions == Directions::kParametersOnly) {
+    requireDerivativeCapacity(P, "trim shooting (parameters)");
+    return withFixedAutoDiff(P, run);
+  }
+  requireDerivativeCapacity(kUnknowns + P, "trim shooting (9 trim unknowns + parameters)");
   // 9 trim unknowns + P parameters: sizes that fit 1, 3, 7, 15 and 23 parameters.
-  return withFixedAutoDiff(std::integer_sequence<int, 10, 12, 16, 24, 32>{}, count, [&](auto scalar) {
-    return shootWith<decltype(scalar)>(parameters, z, inflow, selected, options, sample_sensitivities);
-  });
+  return withFixedAutoDiff(std::integer_sequence<int, 10, 12, 16, 24, 32>{}, kUnknowns + P, run);
 }
 
 Vector9 residualOf(const Shooting& s, const Vector9& z, double target_thrust) {
@@ -278,7 +296,7 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
     result.reason = why;
   };
   try {
-    Shooting current = shoot(parameters, z, result.inflow_ratio, none, options, false);
+    Shooting current = shoot(parameters, z, result.inflow_ratio, none, options, true);
     result.rhs_evaluations += current.rhs_evaluations;
     Vector9 residual = residualOf(current, z, parameters.thrust_coefficient);
     for (int iteration = 0;; ++iteration) {
@@ -287,6 +305,7 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
       result.jacobian = jacobianOf(current);
       result.rotor_loads = current.y_end.tail<kLoads>();
       result.response = current.x_samples;
+      result.response_sensitivities = current.s_samples;
       TrimIteration record;
       record.iteration = iteration;
       record.residual_norm = residual.lpNorm<Eigen::Infinity>();
@@ -316,7 +335,7 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
       for (int halving = 0; halving < 8 && !accepted; ++halving, fraction *= 0.5) {
         const Vector9 trial = z + fraction * step;
         try {
-          Shooting attempt = shoot(parameters, trial, result.inflow_ratio, none, options, false);
+          Shooting attempt = shoot(parameters, trial, result.inflow_ratio, none, options, true);
           result.rhs_evaluations += attempt.rhs_evaluations;
           const Vector9 trial_residual = residualOf(attempt, trial, parameters.thrust_coefficient);
           if (trial_residual.allFinite() &&
@@ -346,18 +365,31 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
 TrimSensitivity trimSensitivity(const RotorParameters& parameters, const TrimResult& trim,
                                 const std::vector<int>& parameter_indices, const TrimOptions& options) {
   if (!trim.converged) throw TrimFailure("trim sensitivities need a converged trim (" + trim.reason + ")");
-  const Shooting s = shoot(parameters, trim.unknowns, trim.inflow_ratio, parameter_indices, options, true);
   const int P = static_cast<int>(parameter_indices.size());
+  TrimSensitivity out;
+  out.parameters = parameter_indices;
+  // The Newton iteration's last shooting already gave ∂R/∂z and S_z(ψ_j) at the returned z, so
+  // only the P parameter columns need integrating (a trim without them, e.g. built by hand,
+  // integrates all 9 + P).
+  const bool reuse = trim.response_sensitivities.size() == trim.response.size() && !trim.response.empty();
+  if (P == 0 && reuse) {
+    out.dunknowns_dp = Matrix::Zero(kUnknowns, 0);
+    out.dresponse_dp.assign(trim.response.size(), Matrix::Zero(kStates, 0));
+    return out;
+  }
+  const Shooting s = shoot(parameters, trim.unknowns, trim.inflow_ratio, parameter_indices, options, true,
+                           reuse ? Directions::kParametersOnly : Directions::kUnknownsAndParameters);
   Matrix dR_dp = s.sensitivities_end.rightCols(P);
   const int thrust_index = indexOf(rotorParameterNames(), "thrust_coefficient");
   for (int k = 0; k < P; ++k)
     if (parameter_indices[k] == thrust_index) dR_dp(6, k) -= 1.0;  // the target moves too
-  TrimSensitivity out;
-  out.parameters = parameter_indices;
-  out.dunknowns_dp = -jacobianOf(s).fullPivLu().solve(dR_dp);
+  const Eigen::Matrix<double, kUnknowns, kUnknowns> dR_dz = reuse ? trim.jacobian : jacobianOf(s);
+  out.dunknowns_dp = -dR_dz.fullPivLu().solve(dR_dp);
   out.dresponse_dp.resize(s.s_samples.size());
-  for (size_t j = 0; j < s.s_samples.size(); ++j)
-    out.dresponse_dp[j] = s.s_samples[j].leftCols(kUnknowns) * out.dunknowns_dp + s.s_samples[j].rightCols(P);
+  for (size_t j = 0; j < s.s_samples.size(); ++j) {
+    const Matrix& S_z = reuse ? trim.response_sensitivities[j] : Matrix(s.s_samples[j].leftCols(kUnknowns));
+    out.dresponse_dp[j] = S_z * out.dunknowns_dp + s.s_samples[j].rightCols(P);
+  }
   return out;
 }
 

@@ -63,6 +63,9 @@ struct TrimResult {
   Eigen::Vector3d rotor_loads;           ///< (C_T, C_Mx roll, C_My pitch) of the returned z
   std::vector<double> azimuths;          ///< ψ_j = 2πj/samples
   std::vector<Vector> response;          ///< x(ψ_j) (dim 6 each)
+  /// S_z(ψ_j) = ∂x(ψ_j)/∂z (6 × 9 each) at the returned z, from the same shooting as `jacobian`;
+  /// trimSensitivity reuses it (and integrates all 9 + P directions when it is empty).
+  std::vector<Matrix> response_sensitivities;
   long rhs_evaluations = 0;
 
   models::BladeControls<double> controls() const { return {unknowns(0), unknowns(1), unknowns(2)}; }
