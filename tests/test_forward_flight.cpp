@@ -89,10 +89,12 @@ TEST(Trim, WarmStartConvergesInFewerIterations) {
 }
 
 TEST(Trim, SensitivitiesEqualFiniteDifferencesOfTheTrimForEveryScalarSize) {
-  // The shooting's AD scalar is sized for 9 + P directions (10, 12, 16, 24, 32, then dynamic):
-  // selections of 1, 3, 8, 16 and 25 parameters use each size; the trim unknowns' derivatives for
-  // precone and torque offset (in every selection) are compared with re-trimmed central
-  // differences.
+  // The trim sensitivity integrates the P parameter columns (the Newton iteration supplied ∂R/∂z
+  // and S_z) in an AD scalar of 2, 4, 8, 16 or 32 directions; a trim without S_z integrates all
+  // 9 + P (sizes 10, 12, 16, 24, 32, then dynamic). Selections of 1, 3, 8, 16 and 25 parameters,
+  // both ways, use every size; the trim unknowns' derivatives for precone and torque offset (in
+  // every selection) are compared with re-trimmed central differences, and the response
+  // derivatives of the two ways with each other.
   const RotorParameters p = rotorAt(0.3);
   const TrimOptions options;
   const TrimResult trim = trimRotor(p, options);
@@ -114,11 +116,22 @@ TEST(Trim, SensitivitiesEqualFiniteDifferencesOfTheTrimForEveryScalarSize) {
     if (size > 1) selected.push_back(torque_offset);
     for (int k = 0; static_cast<int>(selected.size()) < size; ++k)
       if (k != precone && k != torque_offset) selected.push_back(k);
-    const TrimSensitivity s = trimSensitivity(p, trim, selected, options);
-    for (int column = 0; column < std::min(size, 2); ++column)
-      EXPECT_LE((s.dunknowns_dp.col(column) - fd[column]).lpNorm<Eigen::Infinity>(),
-                1e-6 * std::max(1.0, fd[column].lpNorm<Eigen::Infinity>()))
-          << all[selected[column]] << " in a selection of " << size;
+    TrimResult without_s_z = trim;
+    without_s_z.response_sensitivities.clear();
+    const TrimSensitivity reused = trimSensitivity(p, trim, selected, options);
+    const TrimSensitivity full = trimSensitivity(p, without_s_z, selected, options);
+    for (const TrimSensitivity* s : {&reused, &full})
+      for (int column = 0; column < std::min(size, 2); ++column)
+        EXPECT_LE((s->dunknowns_dp.col(column) - fd[column]).lpNorm<Eigen::Infinity>(),
+                  1e-6 * std::max(1.0, fd[column].lpNorm<Eigen::Infinity>()))
+            << all[selected[column]] << " in a selection of " << size << (s == &full ? " (9 + P)" : "");
+    ASSERT_EQ(reused.dresponse_dp.size(), full.dresponse_dp.size());
+    double largest = 0, difference = 0;
+    for (size_t j = 0; j < full.dresponse_dp.size(); ++j) {
+      largest = std::max(largest, full.dresponse_dp[j].lpNorm<Eigen::Infinity>());
+      difference = std::max(difference, (reused.dresponse_dp[j] - full.dresponse_dp[j]).lpNorm<Eigen::Infinity>());
+    }
+    EXPECT_LE(difference, 1e-7 * largest) << "selection of " << size;
   }
 }
 
