@@ -90,7 +90,7 @@ TEST(Trim, WarmStartConvergesInFewerIterations) {
 
 TEST(Trim, SensitivitiesEqualFiniteDifferencesOfTheTrimForEveryScalarSize) {
   // The trim sensitivity integrates the P parameter columns (the Newton iteration supplied ∂R/∂z
-  // and S_z) in an AD scalar of 2, 4, 8, 16 or 32 directions; a trim without S_z integrates all
+  // and S_z) in groups of at most 8, in AD scalars of 2, 4 or 8 directions; a trim without S_z integrates all
   // 9 + P (sizes 10, 12, 16, 24, 32, then dynamic). Selections of 1, 3, 8, 16 and 25 parameters,
   // both ways, use every size; the trim unknowns' derivatives for precone and torque offset (in
   // every selection) are compared with re-trimmed central differences, and the response

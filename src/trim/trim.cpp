@@ -1,5 +1,6 @@
 #include "rotorsens/trim/trim.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -219,7 +220,7 @@ Shooting shoot(const RotorParameters& parameters, const Vector9& z, double inflo
   };
   if (directions == Directions::kParametersOnly) {
     requireDerivativeCapacity(P, "trim shooting (parameters)");
-    return withFixedAutoDiff(P, run);
+    return withFixedAutoDiff(std::integer_sequence<int, 2, 4, 8>{}, P, run);
   }
   requireDerivativeCapacity(kUnknowns + P, "trim shooting (9 trim unknowns + parameters)");
   // 9 trim unknowns + P parameters: sizes that fit 1, 3, 7, 15 and 23 parameters.
@@ -366,30 +367,47 @@ TrimSensitivity trimSensitivity(const RotorParameters& parameters, const TrimRes
                                 const std::vector<int>& parameter_indices, const TrimOptions& options) {
   if (!trim.converged) throw TrimFailure("trim sensitivities need a converged trim (" + trim.reason + ")");
   const int P = static_cast<int>(parameter_indices.size());
-  TrimSensitivity out;
-  out.parameters = parameter_indices;
-  // The Newton iteration's last shooting already gave ∂R/∂z and S_z(ψ_j) at the returned z, so
-  // only the P parameter columns need integrating (a trim without them, e.g. built by hand,
-  // integrates all 9 + P).
-  const bool reuse = trim.response_sensitivities.size() == trim.response.size() && !trim.response.empty();
-  if (P == 0 && reuse) {
-    out.dunknowns_dp = Matrix::Zero(kUnknowns, 0);
-    out.dresponse_dp.assign(trim.response.size(), Matrix::Zero(kStates, 0));
-    return out;
+  int samples = static_cast<int>(trim.response.size());
+  Matrix dR_dp(kUnknowns, P);
+  std::vector<Matrix> S_z(samples), S_p(samples, Matrix(kStates, P));
+  Eigen::Matrix<double, kUnknowns, kUnknowns> dR_dz;
+  if (trim.response_sensitivities.size() == trim.response.size() && samples > 0 && samples == options.samples) {
+    // The Newton iteration's last shooting already gave ∂R/∂z and S_z(ψ_j) at the returned z, so
+    // only the P parameter columns are integrated, in groups of at most kParameterGroup: an AD
+    // scalar of 8 directions costs the least per direction (its operations stay inlined and
+    // vectorized), a larger one more than a second shooting.
+    constexpr int kParameterGroup = 8;
+    dR_dz = trim.jacobian;
+    S_z = trim.response_sensitivities;
+    for (int first = 0; first < P; first += kParameterGroup) {
+      const int width = std::min(kParameterGroup, P - first);
+      const std::vector<int> group(parameter_indices.begin() + first, parameter_indices.begin() + first + width);
+      const Shooting s = shoot(parameters, trim.unknowns, trim.inflow_ratio, group, options, true,
+                               Directions::kParametersOnly);
+      dR_dp.middleCols(first, width) = s.sensitivities_end;
+      for (int j = 0; j < samples; ++j) S_p[j].middleCols(first, width) = s.s_samples[j];
+    }
+  } else {
+    // A trim without S_z (e.g. built by hand): all 9 + P directions in one shooting.
+    const Shooting s = shoot(parameters, trim.unknowns, trim.inflow_ratio, parameter_indices, options, true);
+    dR_dz = jacobianOf(s);
+    dR_dp = s.sensitivities_end.rightCols(P);
+    samples = static_cast<int>(s.s_samples.size());
+    S_z.resize(samples);
+    S_p.resize(samples);
+    for (int j = 0; j < samples; ++j) {
+      S_z[j] = s.s_samples[j].leftCols(kUnknowns);
+      S_p[j] = s.s_samples[j].rightCols(P);
+    }
   }
-  const Shooting s = shoot(parameters, trim.unknowns, trim.inflow_ratio, parameter_indices, options, true,
-                           reuse ? Directions::kParametersOnly : Directions::kUnknownsAndParameters);
-  Matrix dR_dp = s.sensitivities_end.rightCols(P);
   const int thrust_index = indexOf(rotorParameterNames(), "thrust_coefficient");
   for (int k = 0; k < P; ++k)
     if (parameter_indices[k] == thrust_index) dR_dp(6, k) -= 1.0;  // the target moves too
-  const Eigen::Matrix<double, kUnknowns, kUnknowns> dR_dz = reuse ? trim.jacobian : jacobianOf(s);
+  TrimSensitivity out;
+  out.parameters = parameter_indices;
   out.dunknowns_dp = -dR_dz.fullPivLu().solve(dR_dp);
-  out.dresponse_dp.resize(s.s_samples.size());
-  for (size_t j = 0; j < s.s_samples.size(); ++j) {
-    const Matrix& S_z = reuse ? trim.response_sensitivities[j] : Matrix(s.s_samples[j].leftCols(kUnknowns));
-    out.dresponse_dp[j] = S_z * out.dunknowns_dp + s.s_samples[j].rightCols(P);
-  }
+  out.dresponse_dp.resize(samples);
+  for (int j = 0; j < samples; ++j) out.dresponse_dp[j] = S_z[j] * out.dunknowns_dp + S_p[j];
   return out;
 }
 

@@ -1,5 +1,6 @@
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 
+#include <algorithm>
 #include <functional>
 
 namespace rotorsens::trim {
@@ -168,9 +169,27 @@ void TrimmedBladeSystem::systemMatrixDerivatives(double psi, const std::vector<i
   const Vector x0 = response_(psi);
   const auto u = trim_.controls();
   const double* frozen_inflow = total_derivatives_ ? nullptr : &trim_.inflow_ratio;
-  withFixedAutoDiff(P, [&](auto inner) {
-    nestedDerivatives<decltype(inner)>(psi, parameters_, selected, x0, u, dx, du, frozen_inflow, A, dA);
-  });
+  // The parameters in groups of at most 8 directions: a nested scalar of 8 costs the least per
+  // direction (a larger inner gradient's operations stop being inlined), so two passes of 8 beat
+  // one of 16 (docs/models.md, N-4).
+  constexpr int kParameterGroup = 8;
+  if (P <= kParameterGroup) {
+    withFixedAutoDiff(std::integer_sequence<int, 2, 4, 8>{}, P, [&](auto inner) {
+      nestedDerivatives<decltype(inner)>(psi, parameters_, selected, x0, u, dx, du, frozen_inflow, A, dA);
+    });
+    return;
+  }
+  dA.assign(P, Matrix());
+  std::vector<Matrix> group_dA;
+  for (int first = 0; first < P; first += kParameterGroup) {
+    const int width = std::min(kParameterGroup, P - first);
+    const std::vector<int> group(selected.begin() + first, selected.begin() + first + width);
+    withFixedAutoDiff(std::integer_sequence<int, 2, 4, 8>{}, width, [&](auto inner) {
+      nestedDerivatives<decltype(inner)>(psi, parameters_, group, x0, u, dx.middleCols(first, width),
+                                         du.middleCols(first, width), frozen_inflow, A, group_dA);
+    });
+    for (int i = 0; i < width; ++i) dA[first + i] = std::move(group_dA[i]);
+  }
 }
 
 std::string TrimmedBladeSystem::modeLabel(const Vector& participation) const {
