@@ -41,6 +41,14 @@ int upperTrack(const Json& summary, const std::string& label) {
   return -1;
 }
 
+// Every track with the label (a conjugate pair has two).
+std::vector<int> tracksWithLabel(const Json& summary, const std::string& label) {
+  std::vector<int> found;
+  for (const auto& t : summary["tracks"])
+    if (t["label"] == label) found.push_back(t["track"].get<int>());
+  return found;
+}
+
 int pointAt(const Json& summary, double value) {
   const Json& values = summary["point_values"];
   for (size_t i = 0; i < values.size(); ++i)
@@ -108,12 +116,29 @@ int main(int argc, char** argv) {
       }
       const Json& z = mu_sweep["tracks"][t]["exponent"][i];
       const double re = z[0].get<double>(), im = z[1].get<double>();
-      md << root(re, im) << (mu_sweep["tracks"][t]["locked"][i].get<bool>() ? " (locked)" : "");
+      const bool locked = mu_sweep["tracks"][t]["locked"][i].get<bool>();
+      // A frequency-locked pair has two real-part roots on the same frequency; after the pair's
+      // roots collide no continuity tells which track carries which, so both are shown and the
+      // single analysis is compared with the nearer.
+      std::vector<std::pair<double, double>> roots;
+      for (int other : tracksWithLabel(mu_sweep, label)) {
+        const Json& w = mu_sweep["tracks"][other]["exponent"][i];
+        if (!w.is_null()) roots.push_back({w[0].get<double>(), w[1].get<double>()});
+      }
+      md << root(re, im);
+      if (locked)
+        for (const auto& [other_re, other_im] : roots)
+          if (other_re != re) md << " and " << fixed(other_re, 4);
+      md << (locked ? " (locked)" : "");
       const auto s = single.find({fixed(mu, 2), label});
       if (s != single.end()) {
         // The single analysis reports the dominant branch; compare modulo whole harmonics.
-        const double dim = s->second.second - im;
-        worst_single = std::max({worst_single, std::abs(s->second.first - re), std::abs(dim - std::round(dim))});
+        double nearest = INFINITY;
+        for (const auto& [track_re, track_im] : locked ? roots : std::vector<std::pair<double, double>>{{re, im}}) {
+          const double dim = s->second.second - track_im;
+          nearest = std::min(nearest, std::max(std::abs(s->second.first - track_re), std::abs(dim - std::round(dim))));
+        }
+        worst_single = std::max(worst_single, nearest);
       }
     }
     md << " |\n";
@@ -121,7 +146,9 @@ int main(int argc, char** argv) {
   md << "\nLargest difference from the single analyses (Re, and Im modulo 1 per rev): " << std::scientific
      << std::setprecision(1) << worst_single << std::fixed
      << ". The tracked flap root at μ = 0.55 sits on 1 per rev, where the single analysis's dominant-harmonic branch "
-        "reports it at 3 per rev: the branch is an integer choice, the tracking keeps it continuous along μ.\n\n";
+        "reports it at 3 per rev: the branch is an integer choice, the tracking keeps it continuous along μ. At a "
+        "frequency lock both real parts of the pair are shown: its two roots have collided on the frequency, and "
+        "which track carries which root after the collision is not defined by continuity.\n\n";
   md << "Frequency-locked regions found:";
   if (mu_sweep["locked_regions"].empty()) md << " none.";
   for (const auto& region : mu_sweep["locked_regions"])
