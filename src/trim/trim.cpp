@@ -103,13 +103,11 @@ int shootingSensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector
     for (int i = 0; i < count; ++i) seed(i) = N_VGetArrayPointer(yS[i])[r];
     x(r) = Scalar(state[r], seed);
   }
-  auto unit = [count](int i) {
-    Derivatives e = zeroGradient<Scalar>(count);
-    e(i) = 1.0;
-    return e;
-  };
+  // The controls are directions 0-2 of a shooting that seeds them (always 10 or more directions).
   auto control = [&](double value, int direction) {
-    return data->seed_controls ? Scalar(value, unit(direction)) : Scalar(value, zeroGradient<Scalar>(count));
+    Derivatives e = zeroGradient<Scalar>(count);
+    if (data->seed_controls && direction < e.size()) e(direction) = 1.0;
+    return Scalar(value, e);
   };
   const BladeControls<Scalar> u{control(data->controls.collective, 0), control(data->controls.cosine_cyclic, 1),
                                 control(data->controls.sine_cyclic, 2)};

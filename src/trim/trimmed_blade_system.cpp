@@ -173,15 +173,9 @@ void TrimmedBladeSystem::systemMatrixDerivatives(double psi, const std::vector<i
   // direction (a larger inner gradient's operations stop being inlined), so two passes of 8 beat
   // one of 16 (docs/models.md, N-4).
   constexpr int kParameterGroup = 8;
-  if (P <= kParameterGroup) {
-    withFixedAutoDiff(std::integer_sequence<int, 2, 4, 8>{}, P, [&](auto inner) {
-      nestedDerivatives<decltype(inner)>(psi, parameters_, selected, x0, u, dx, du, frozen_inflow, A, dA);
-    });
-    return;
-  }
   dA.assign(P, Matrix());
   std::vector<Matrix> group_dA;
-  for (int first = 0; first < P; first += kParameterGroup) {
+  for (int first = 0; first == 0 || first < P; first += kParameterGroup) {  // one pass even for P = 0 (A)
     const int width = std::min(kParameterGroup, P - first);
     const std::vector<int> group(selected.begin() + first, selected.begin() + first + width);
     withFixedAutoDiff(std::integer_sequence<int, 2, 4, 8>{}, width, [&](auto inner) {
