@@ -73,7 +73,8 @@ target_compile_options(rotorsens PRIVATE -Wall -Wextra)
 # The blade equations in fixed-size (and nested) AD scalars are one large function of thousands
 # of small scalar operations; with GCC's default inlining budget the scalar operations of the
 # larger gradient sizes stay out-of-line calls, which made them 3-4x slower (docs/models.md, N-4).
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+# (Not for the sanitizer build: there it only multiplies the compile time and memory.)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT ROTORSENS_SANITIZE)
   set_source_files_properties(src/trim/trimmed_blade_system.cpp src/trim/trim.cpp PROPERTIES COMPILE_OPTIONS
     "--param=max-inline-insns-auto=400;--param=inline-unit-growth=400;--param=large-function-growth=1000")
 endif()
