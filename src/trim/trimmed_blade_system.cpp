@@ -101,7 +101,8 @@ void TrimmedBladeSystem::retrim(const Eigen::Matrix<double, kUnknowns, 1>* warm_
 void TrimmedBladeSystem::adopt(TrimResult trim) {
   if (!trim.converged) throw TrimFailure("trim did not converge: " + trim.reason);
   trim_ = std::move(trim);
-  properties_ = models::bladeProperties(parameters_);
+  state_parameters_ = models::castParameters<StateAutoDiff>(parameters_);
+  state_properties_ = models::castProperties<StateAutoDiff>(models::bladeProperties(parameters_));
   response_ = PeriodicInterpolant(trim_.response, kTwoPi);
   sensitivities_.clear();
 }
@@ -124,7 +125,6 @@ void TrimmedBladeSystem::systemMatrix(double psi, Eigen::Ref<Matrix> A) const {
   // D(ψ) = ∂f/∂x at the trimmed response (Eq. 37): six AD directions, one per state, in a
   // scalar sized for exactly those six (this runs at every right-hand side of the Floquet
   // integration).
-  using StateAutoDiff = FixedAutoDiff<kStates>;
   using StateGradient = StateAutoDiff::DerType;
   const Vector x0 = response_(psi);
   Eigen::Matrix<StateAutoDiff, kStates, 1> x;
@@ -132,9 +132,8 @@ void TrimmedBladeSystem::systemMatrix(double psi, Eigen::Ref<Matrix> A) const {
   const auto u = trim_.controls();
   const models::BladeControls<StateAutoDiff> controls{StateAutoDiff(u.collective), StateAutoDiff(u.cosine_cyclic),
                                                       StateAutoDiff(u.sine_cyclic)};
-  const auto p = models::castParameters<StateAutoDiff>(parameters_);
-  const auto f = models::bladeStateDerivative(StateAutoDiff(psi), x, controls, StateAutoDiff(trim_.inflow_ratio), p,
-                                              models::castProperties<StateAutoDiff>(properties_));
+  const auto f = models::bladeStateDerivative(StateAutoDiff(psi), x, controls, StateAutoDiff(trim_.inflow_ratio),
+                                              state_parameters_, state_properties_);
   for (int r = 0; r < kStates; ++r)
     for (int c = 0; c < kStates; ++c)
       A(r, c) = f(r).derivatives().size() > c ? f(r).derivatives()(c) : 0.0;

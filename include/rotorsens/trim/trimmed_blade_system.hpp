@@ -61,7 +61,11 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   RotorParameters parameters_;
   TrimOptions options_;
   TrimResult trim_;
-  models::BladeProperties<double> properties_;  // of parameters_ (the state-independent part of f)
+  // The parameters and their state-independent part of f, in the scalar of D(ψ) (six state
+  // directions, none on these), set once per parameter point for every right-hand side.
+  using StateAutoDiff = FixedAutoDiff<kStates>;
+  models::FlapLagTorsionParameters<StateAutoDiff> state_parameters_;
+  models::BladeProperties<StateAutoDiff> state_properties_;
   PeriodicInterpolant response_;
   bool total_derivatives_ = true;
   struct Sensitivity {
