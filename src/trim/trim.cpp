@@ -51,12 +51,8 @@ template <class Scalar>
 SeededBlade<Scalar> seedBlade(const RotorParameters& parameters, const std::vector<int>& selected, int count,
                               int first) {
   SeededBlade<Scalar> seeded;
-  seeded.parameters = models::castParameters<Scalar>(parameters);
-  std::vector<Scalar*> fields;
-  models::forEachParameter(seeded.parameters, [&](const char*, Scalar& field) { fields.push_back(&field); });
-  for (Scalar* field : fields) field->derivatives() = zeroGradient<Scalar>(count);
-  for (size_t k = 0; k < selected.size(); ++k)
-    fields[selected[k]]->derivatives()(first + static_cast<int>(k)) = 1.0;
+  seeded.parameters =
+      models::seededParameters<Scalar>(parameters, selected, first, [count] { return zeroGradient<Scalar>(count); });
   seeded.properties = models::bladeProperties(seeded.parameters);
   const FlapLagTorsionParameters<Scalar>& p = seeded.parameters;
   seeded.inflow = models::momentumInflow(p.thrust_coefficient, p.advance_ratio, p.shaft_angle);

@@ -30,19 +30,11 @@ void nestedDerivatives(double psi, const RotorParameters& parameters, const std:
     g.head(P) = directions;
     return g;
   };
-  auto unitGradient = [&](int i) {
-    InnerGradient g = zeroGradient<Inner>(P);
-    g(i) = 1.0;
-    return g;
-  };
   auto innerConstant = [&](double value) { return Inner(value, zeroGradient<Inner>(P)); };
 
   // Inner level: the parameter directions.
-  models::FlapLagTorsionParameters<Inner> p_inner = models::castParameters<Inner>(parameters);
-  std::vector<Inner*> fields;
-  models::forEachParameter(p_inner, [&](const char*, Inner& field) { fields.push_back(&field); });
-  for (Inner* field : fields) field->derivatives() = zeroGradient<Inner>(P);
-  for (int i = 0; i < P; ++i) fields[selected[i]]->derivatives() = unitGradient(i);
+  const auto p_inner =
+      models::seededParameters<Inner>(parameters, selected, 0, [P] { return zeroGradient<Inner>(P); });
   const models::BladeProperties<Inner> properties_inner = models::bladeProperties(p_inner);
   // The inflow follows C_T, μ, α through momentum theory (it is not a trim unknown), unless the
   // trim, inflow included, is frozen.

@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <complex>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -132,6 +133,21 @@ FlapLagTorsionParameters<T> castParameters(const FlapLagTorsionParameters<S>& so
   forEachParameter(target, [&](const char*, T& field) { slots[count++] = &field; });
   count = 0;
   forEachParameter(source, [&](const char*, const S& field) { *slots[count++] = T(field); });
+  return target;
+}
+
+/// The parameters in an AD scalar with `count` directions on every field (the uniform seeding the
+/// evaluation discipline needs) and unit direction first + k on the field selected[k]
+/// (indices in forEachParameter order). `zero` makes a zero gradient of `count` directions.
+template <class T, class S, class ZeroGradient>
+FlapLagTorsionParameters<T> seededParameters(const FlapLagTorsionParameters<S>& source,
+                                             const std::vector<int>& selected, int first, ZeroGradient&& zero) {
+  FlapLagTorsionParameters<T> target = castParameters<T>(source);
+  T* fields[kFlapLagTorsionParameterCount];
+  int count = 0;
+  forEachParameter(target, [&](const char*, T& field) { fields[count++] = &field; });
+  for (T* field : fields) field->derivatives() = zero();
+  for (size_t k = 0; k < selected.size(); ++k) fields[selected[k]]->derivatives()(first + static_cast<int>(k)) = 1.0;
   return target;
 }
 
