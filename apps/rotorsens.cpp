@@ -224,6 +224,36 @@ int runTrim(const Arguments& args) {
   return kSuccess;
 }
 
+// -o is checked before any work: a result that cannot be written is bad input (exit 2), found
+// in a millisecond rather than after the whole computation.
+void checkOutputPath(const Arguments& args) {
+  namespace fs = std::filesystem;
+  if (args.output_path.empty()) return;
+  const bool writes_directory = args.command == "optimize" || args.command == "sweep" || args.command == "plot";
+  const fs::path path(args.output_path);
+  const std::string option = "-o " + args.output_path;
+  std::error_code ec;
+  if (writes_directory) {
+    if (fs::exists(path, ec) && !fs::is_directory(path, ec))
+      throw rotorsens::io::SpecError({{option, "an existing file", "a directory for the results (it is created if missing)"}});
+    // The nearest existing ancestor must be a directory: create_directories makes the rest.
+    fs::path ancestor = path.has_parent_path() ? path.parent_path() : fs::path(".");
+    while (!ancestor.empty() && !fs::exists(ancestor, ec) && ancestor.has_parent_path() && ancestor != ancestor.parent_path())
+      ancestor = ancestor.parent_path();
+    if (!ancestor.empty() && fs::exists(ancestor, ec) && !fs::is_directory(ancestor, ec))
+      throw rotorsens::io::SpecError({{option, "'" + ancestor.string() + "', which is a file",
+                                       "a directory for the results (it is created if missing)"}});
+    return;
+  }
+  if (fs::is_directory(path, ec))
+    throw rotorsens::io::SpecError({{option, "an existing directory", "a file name for the JSON result"}});
+  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, ec))
+    throw rotorsens::io::SpecError({{option, fs::exists(parent, ec) ? "'" + parent.string() + "', which is not a directory"
+                                                                   : "a missing directory '" + parent.string() + "'",
+                                     "a file name in an existing directory"}});
+}
+
 int runAnalyze(const Arguments& args) {
   rotorsens::io::AnalyzeSpec spec = rotorsens::io::parseAnalyzeSpec(readSpec(args));
   rotorsens::trim::TrimResult trim;
@@ -379,7 +409,8 @@ int runOptimize(const Arguments& args) {
   out["rotorsens"] = {{"version", "0.1.0"}, {"command", "optimize"}};
   out["optimizer"] = {{"algorithm", rotorsens::design::algorithmName(spec.optimizer.algorithm)},
                       {"gradient", rotorsens::methodName(spec.problem.gradient)},
-                      {"success", result.success}, {"status", result.status}, {"message", result.message},
+                      {"success", result.success}, {"feasible", result.feasible}, {"status", result.status},
+                      {"message", result.message},
                       {"evaluations", result.evaluations}, {"iterations", result.iterations},
                       {"trims", result.trims}, {"floquet_analyses", result.floquet_analyses},
                       {"wall_seconds", result.wall_seconds}};
@@ -391,7 +422,8 @@ int runOptimize(const Arguments& args) {
                       {"objective", result.history.front().ok ? Json(result.history.front().objective) : Json(nullptr)}};
   }
   if (result.x.size() > 0) {
-    out["optimum"] = {{"design", designJson(spec.problem, result.x)}, {"objective", result.objective}};
+    out["optimum"] = {{"design", designJson(spec.problem, result.x)}, {"objective", result.objective},
+                      {"feasible", result.feasible}};
     out["conditions"] = designReport(spec, result.x);
   }
   rotorsens::io::writeFileAtomically((dir / "result.json").string(), out.dump(2) + "\n");
@@ -399,7 +431,8 @@ int runOptimize(const Arguments& args) {
             << ")\n" << result.evaluations << " evaluations, " << result.trims << " trims, " << result.floquet_analyses
             << " Floquet analyses, " << std::fixed << std::setprecision(1) << result.wall_seconds << " s\n";
   if (result.x.size() > 0) {
-    std::cout << "optimum: objective " << std::setprecision(8) << result.objective << " at";
+    std::cout << (result.feasible ? "optimum" : "least violating design (infeasible)") << ": objective "
+              << std::setprecision(8) << result.objective << " at";
     for (size_t i = 0; i < spec.problem.variables.size(); ++i)
       std::cout << " " << spec.problem.variables[i].name << " = " << result.x(i);
     std::cout << "\nresults in " << dir.string() << "/\n";
@@ -412,6 +445,8 @@ int runCheckGradients(const Arguments& args) {
   rotorsens::design::DesignEvaluator evaluator(spec.problem);
   const rotorsens::Vector x0 = evaluator.initialPoint();
   const auto analytic = evaluator.evaluateWith(x0, spec.problem.gradient, true);
+  if (!analytic.ok && !analytic.unknown_mode_path.empty())
+    throw rotorsens::design::UnknownModeError(analytic.unknown_mode_path, analytic.failure);
   if (!analytic.ok) throw std::runtime_error("the initial design cannot be evaluated: " + analytic.failure);
   const auto chain = evaluator.evaluateWith(x0, rotorsens::SensitivityMethod::ChainRule, true);
   if (!chain.ok) throw std::runtime_error("chain-rule evaluation failed: " + chain.failure);
@@ -622,6 +657,7 @@ int main(int argc, char** argv) {
     return kSuccess;
   }
   try {
+    checkOutputPath(args);
     if (args.command == "analyze") return runAnalyze(args);
     if (args.command == "trim") return runTrim(args);
     if (args.command == "optimize") return runOptimize(args);
@@ -636,6 +672,10 @@ int main(int argc, char** argv) {
     return kBadInput;
   } catch (const rotorsens::UnknownParameterError& bad) {
     std::cerr << "rotorsens: " << bad.what() << "\n";
+    return kBadInput;
+  } catch (const rotorsens::design::UnknownModeError& bad) {
+    std::cerr << "rotorsens: " << (args.spec_path.empty() ? "default spec" : args.spec_path) << ": " << bad.path
+              << ": " << bad.what() << "\n";
     return kBadInput;
   } catch (const std::exception& failure) {
     std::cerr << "rotorsens: run failed: " << failure.what() << "\n";

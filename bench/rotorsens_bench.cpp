@@ -24,6 +24,8 @@
 ///   chain_rule_total     analyzeFloquet(plain) + chainRuleExponentSensitivity
 ///   fd_central_total     analyzeFloquet(plain) + finiteDifferenceExponentSensitivity (central)
 ///   fd_forward_total     the same, forward differences
+///   system_matrix        A(ψ) alone (systemMatrix) at the N = 128 azimuth nodes: the price of one
+///                        more forward-mode AD direction per node, the floor of the per-parameter cost
 ///   trim, retrim, trim_sensitivity   (forward only) the trim's own costs
 ///
 /// Run:  rotorsens_bench --benchmark_out=results/bench_raw.json --benchmark_out_format=json
@@ -153,6 +155,23 @@ void adjointBody(benchmark::State& state, const SystemCase& c, int P, bool total
   parts.report(state);
 }
 
+// A(ψ) at the 128 azimuth nodes of one analysis (counter: µs per evaluation).
+void systemMatrixBody(benchmark::State& state, const SystemCase& c) {
+  auto system = c.make();
+  const int n = system->dimension();
+  const int nodes = rb::plainOptions().azimuth_steps;
+  Matrix A(n, n);
+  for (auto _ : state) {
+    const auto start = Clock::now();
+    for (int j = 0; j < nodes; ++j) {
+      system->systemMatrix(system->period() * j / nodes, A);
+      benchmark::DoNotOptimize(A.data());
+    }
+    state.SetIterationTime(seconds(start));
+  }
+  state.counters["nodes"] = nodes;
+}
+
 void chainRuleBody(benchmark::State& state, const SystemCase& c, int P, bool total) {
   auto probe = c.make();
   const ParameterSelection selection = selectParameters(*probe, rb::firstNames(c.order, P));
@@ -200,6 +219,7 @@ void registerAll() {
     // The unit of every ratio: a longer minimum time.
     registerCase(c, "floquet_plain", 0, [](auto& s, const auto& c, int) { floquetBody(s, c, false); }, 1.0);
     registerCase(c, "floquet_modal", 0, [](auto& s, const auto& c, int) { floquetBody(s, c, true); }, 1.0);
+    registerCase(c, "system_matrix", 0, [](auto& s, const auto& c, int) { systemMatrixBody(s, c); });
     for (int P : c.counts) {
       registerCase(c, "adjoint_total", P, [](auto& s, const auto& c, int P) { adjointBody(s, c, P, true, false); });
       registerCase(c, "adjoint_derivative", P,

@@ -493,6 +493,49 @@ int main(int argc, char** argv) {
   md << "\n\"Each extra parameter\" is the least-squares slope of the `adjoint ∂ only` time over P, divided by "
         "one Floquet analysis.\n\n";
 
+  // What forward-mode AD can reach at all on the trimmed blade: its ∂A/∂p is forward over forward
+  // (state directions inside, parameter directions outside), so P parameters cost at least (1 + P)
+  // evaluations of A(ψ) per node, and each extra parameter at least one.
+  if (std::isfinite(t.ms("forward_frozen", "system_matrix", 0))) {
+    md << "### The forward-mode floor of the trimmed blade's targets\n\n"
+          "∂A/∂p of the trimmed blade is nested forward-mode AD (the state directions of A = ∂f/∂x inside, the "
+          "parameter directions outside; Eigen offers no reverse mode): every operation carries 1 + P copies "
+          "of the 7-entry state-level scalar, so P parameters cost at least (1 + P) evaluations of A(ψ) per "
+          "quadrature node, and each extra parameter at least one. With the nodes Eq. 24 needs (N-5) this "
+          "bounds what any forward-mode implementation can measure here:\n\n"
+          "| system | one A(ψ), µs | nodes | each extra parameter: measured | floor | P=4 adjoint / central FD: "
+          "measured | floor | P max: adjoint speed-up over central FD | ceiling |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
+    for (const std::string& s : {std::string("forward_frozen"), std::string("forward")}) {
+      const auto counts = t.counts(s);
+      if (counts.empty() || !std::isfinite(t.ms(s, "system_matrix", 0))) continue;
+      const double a_ms = t.ms(s, "system_matrix", 0) / t.counter(s, "system_matrix", 0, "nodes");
+      const int Pmax = counts.back();
+      const double nodes = t.counter(s, "adjoint_derivative", Pmax, "quadrature_nodes");
+      std::vector<double> y;
+      for (int P : counts) y.push_back(t.ms(s, "adjoint_derivative", P));
+      const double per = slope(counts, y) / t.unit(s);
+      const double per_floor = nodes * a_ms / t.unit(s);
+      auto adjointFloor = [&](int P) { return t.ms(s, "floquet_modal", 0) + nodes * a_ms * (1 + P); };
+      md << "| " << s << " | " << fixed(1e3 * a_ms, 2) << " | " << fmt(nodes, 3) << " | " << percent(per) << " | "
+         << percent(per_floor) << " | " << percent(t.ms(s, "adjoint_total", 4) / t.ms(s, "fd_central_total", 4))
+         << " | " << percent(adjointFloor(4) / t.ms(s, "fd_central_total", 4)) << " | "
+         << fixed(t.ms(s, "fd_central_total", Pmax) / t.ms(s, "adjoint_total", Pmax), 1) << "× (P = " << Pmax
+         << ") | " << fixed(t.ms(s, "fd_central_total", Pmax) / adjointFloor(Pmax), 1) << "× |\n";
+    }
+    md << "\nThe floors leave out everything but the nested AD's arithmetic (the eigenvector products, the "
+          "trim sensitivity of `forward`: a CVODES shooting with P parameter columns, "
+          << fixed(slope(t.counts("forward"), [&] {
+               std::vector<double> v;
+               for (int P : t.counts("forward")) v.push_back(t.ms("forward", "trim_sensitivity", P));
+               return v;
+             }()) / t.unit("forward") * 100, 1)
+       << "% of an analysis per parameter in this run). Where a floor is above its target, the target cannot "
+          "be met by forward-mode AD at this node count: it needs a reverse (adjoint) pass through the blade "
+          "equations, or fewer quadrature nodes for the same accuracy; for `forward` also a trim "
+          "derivative whose cost does not grow with P (an adjoint of the periodic shooting).\n\n";
+  }
+
   md << "### Where the time goes (this run)\n\n";
   md << "| system | µs per RHS in one Floquet analysis | Eq. 24 nodes used (of 128) | µs per AD node, P = 1 | "
         "µs per AD node, P max | modal matrices (extra, ms) |\n|---|---|---|---|---|---|\n";

@@ -49,6 +49,26 @@ printf '{"model": {"type": "flapping_blade"}, "design": {"variables": [{"name": 
 [ $rc = 2 ]; check "bad design spec exits 2 (got $rc)" $?
 grep -q "/design/variables/0/upper" "$work/err3.txt"; check "bad design spec names the path" $?
 
+# -o that cannot be written is bad input, found before any work
+: > "$work/a_file"
+"$bin" analyze "$problems/flapping_blade.json" -o "$work/a_file/r.json" 2> "$work/err4.txt"; rc=$?
+[ $rc = 2 ]; check "-o under a file exits 2 (got $rc)" $?
+grep -q -- "-o $work/a_file/r.json" "$work/err4.txt"; check "-o problem is named" $?
+"$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" -o "$work/a_file" 2>/dev/null; rc=$?
+[ $rc = 2 ]; check "optimize -o an existing file exits 2 (got $rc)" $?
+# an infeasible design problem is not a success
+printf '{"model": {"type": "flapping_blade", "parameters": {"lock_number": 6, "advance_ratio": 0}}, "floquet": {"azimuth_steps": 32},
+ "design": {"variables": [{"name": "k_beta", "lower": -0.5, "upper": 0.5, "initial": 0}], "objective": {"mode": "flap"},
+            "constraints": {"frequencies": [{"mode": "flap", "at_least": 1.5}]}}}' > "$work/infeasible.json"
+"$bin" optimize "$work/infeasible.json" -o "$work/infeasible" > /dev/null; rc=$?
+[ $rc = 1 ]; check "an infeasible optimization exits 1 (got $rc)" $?
+grep -q '"feasible": false' "$work/infeasible/result.json"; check "its result says feasible: false" $?
+# a mode the model does not have is bad input, named by its path
+sed 's/"objective": {"mode": "flap"}/"objective": {"mode": "lag"}/' "$work/infeasible.json" > "$work/nomode.json"
+"$bin" optimize "$work/nomode.json" -o "$work/nomode" > /dev/null 2> "$work/err5.txt"; rc=$?
+[ $rc = 2 ]; check "an unknown objective mode exits 2 (got $rc)" $?
+grep -q "/design/objective/mode" "$work/err5.txt"; check "the unknown mode is named by its path" $?
+
 # sweep: a failing point is recorded and the study goes on; figures are made
 printf '{"model": {"type": "constant_oscillators"}, "floquet": {"azimuth_steps": 8, "integrator": {"max_steps": 150}},
  "sweep": {"parameters": [{"name": "frequency_1", "values": [0.5, 0.6, 60, 0.7]}]}}' > "$work/sw_fail.json"

@@ -138,6 +138,106 @@ TEST(Failures, ADesignPointThatFailsIsSurvivedAndRecorded) {
   }
 }
 
+// The constraint cannot hold: the largest flap frequency on k_β ≤ 0.5 is √(1.5 − (6/16)²) ≈ 1.166
+// < 1.5. NLopt reports convergence all the same (the objective γ/16 is flat in k_β); the result
+// must say infeasible, and keep the least violating design, the upper bound.
+TEST(Feasibility, AnInfeasibleProblemIsNotASuccessAndKeepsTheLeastViolatingDesign) {
+  auto blade = makePeriodicModel("flapping_blade");
+  blade->setParameter("advance_ratio", 0.0);
+  blade->setParameter("lock_number", 6.0);
+  DesignProblem problem;
+  problem.model = makePeriodicDesignModel(std::move(blade));
+  problem.variables = {{"k_beta", -0.5, 0.5, 0.0, 1.0}};
+  problem.objective.mode = "flap";
+  problem.frequencies = {{"flap", 1.5, INFINITY}};
+  problem.floquet.azimuth_steps = 64;
+  for (Algorithm algorithm : {Algorithm::NloptSlsqp, Algorithm::Ipopt}) {
+    DesignEvaluator evaluator(problem);
+    OptimizerOptions options;
+    options.algorithm = algorithm;
+    options.max_evaluations = 60;
+    const OptimizationResult result = optimize(evaluator, options);
+    EXPECT_FALSE(result.success) << algorithmName(algorithm) << ": " << result.message;
+    EXPECT_FALSE(result.feasible) << algorithmName(algorithm);
+    ASSERT_EQ(result.x.size(), 1);
+    EXPECT_NEAR(result.x(0), 0.5, 1e-4) << algorithmName(algorithm);
+    EXPECT_NE(result.message.find("no evaluated design satisfies the constraints"), std::string::npos) << result.message;
+  }
+}
+
+// Starting overdamped (k_β = −0.9, γ = 6: both flap roots real, frequency 0), the first step of
+// SLSQP jumps to a 0.98/rev pair. The constraint must see that frequency, not the branch nearest
+// the start's 0 (−0.02/rev): the dominant harmonic is unambiguous (the hover blade is time
+// invariant). Every feasible k_β ≥ 0.9² − 1 + (6/16)² = −0.049 is optimal (γ/16 does not depend on
+// k_β), so the run must end feasible, and every recorded constraint value must equal the closed
+// form √(1 + k_β − γ²/256) − 0.9 where the roots are complex.
+TEST(Feasibility, AFrequencyConstraintFollowsTheDominantBranchAcrossALargeStep) {
+  auto blade = makePeriodicModel("flapping_blade");
+  blade->setParameter("advance_ratio", 0.0);
+  blade->setParameter("lock_number", 6.0);
+  DesignProblem problem;
+  problem.model = makePeriodicDesignModel(std::move(blade));
+  problem.variables = {{"k_beta", -0.95, 0.5, -0.9, 1.0}};
+  problem.objective.mode = "flap";
+  problem.frequencies = {{"flap", 0.9, INFINITY}};
+  problem.floquet.azimuth_steps = 64;
+  DesignEvaluator evaluator(problem);
+  OptimizerOptions options;
+  options.algorithm = Algorithm::NloptSlsqp;
+  options.max_evaluations = 60;
+  const OptimizationResult result = optimize(evaluator, options);
+  EXPECT_TRUE(result.success) << result.message;
+  EXPECT_TRUE(result.feasible);
+  ASSERT_EQ(result.x.size(), 1);
+  EXPECT_GE(result.x(0), 0.81 - 1.0 + 36.0 / 256.0 - 1e-6);
+  int complex_points = 0;
+  for (const auto& h : result.history) {
+    const double square = 1.0 + h.x(0) - 36.0 / 256.0;
+    if (!h.ok || square <= 0) continue;
+    ++complex_points;
+    ASSERT_EQ(h.constraints.size(), 1);
+    EXPECT_NEAR(h.constraints(0), std::sqrt(square) - 0.9, 1e-9) << "k_beta = " << h.x(0);
+  }
+  EXPECT_GE(complex_points, 1);
+}
+
+TEST(Spec, DesignBoundsAndFlightConditionsMustBePhysical) {
+  try {
+    io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"},
+      "design": {"variables": [{"name": "k_beta", "lower": -2, "upper": 0.5, "initial": 0},
+                               {"name": "lock_number", "lower": 2, "upper": 60, "initial": 5}]}})", "t"));
+    FAIL() << "no error";
+  } catch (const io::SpecError& error) {
+    const std::string text = error.what();
+    EXPECT_NE(text.find("/design/variables/0/lower"), std::string::npos) << text;
+    EXPECT_NE(text.find("/design/variables/1/upper"), std::string::npos) << text;
+  }
+  try {
+    io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flap_lag_torsion_rotor"},
+      "design": {"variables": [{"name": "precone", "lower": 0, "upper": 0.05}],
+                 "conditions": [{"name": "fast", "advance_ratio": 1.5}]}})", "t"));
+    FAIL() << "no error";
+  } catch (const io::SpecError& error) {
+    const std::string text = error.what();
+    EXPECT_NE(text.find("/design/conditions/0/advance_ratio"), std::string::npos) << text;
+  }
+}
+
+TEST(Spec, AnObjectiveModeTheModelDoesNotHaveIsBadInputNamedByPath) {
+  const auto spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"},
+      "floquet": {"azimuth_steps": 32},
+      "design": {"variables": [{"name": "lock_number", "lower": 2, "upper": 8, "initial": 5}],
+                 "objective": {"mode": "lag"}}})", "t"));
+  DesignEvaluator evaluator(spec.problem);
+  try {
+    optimize(evaluator, spec.optimizer);
+    FAIL() << "no error";
+  } catch (const UnknownModeError& error) {
+    EXPECT_EQ(error.path, "/design/objective/mode");
+    EXPECT_NE(std::string(error.what()).find("'flap'"), std::string::npos) << error.what();
+  }
+}
+
 TEST(Spec, DefaultOptimizeSpecIsValidAndBadOnesAreNamed) {
   const auto spec = io::parseOptimizeSpec(io::parseJsonText(io::defaultOptimizeSpec(), "default"));
   EXPECT_EQ(spec.problem.variables.size(), 4u);

@@ -57,6 +57,12 @@ TEST(Spec, EveryProblemIsListedWithItsPath) {
   EXPECT_EQ(issues.size(), 8u);
 }
 
+TEST(Spec, TheBladeCountIsAWholeNumber) {
+  const auto issues = issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor", "parameters": {"number_of_blades": 2.5}}})");
+  EXPECT_TRUE(hasIssue(issues, "/model/parameters/number_of_blades", "an integer"));
+  EXPECT_TRUE(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor", "parameters": {"number_of_blades": 3}}})").empty());
+}
+
 TEST(Spec, UnknownModelAndMissingModel) {
   EXPECT_TRUE(hasIssue(issuesOf(R"({"model": {"type": "flaping_blade"}})"), "/model/type",
                        "did you mean \"flapping_blade\""));

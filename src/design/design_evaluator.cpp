@@ -160,10 +160,19 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
       for (const auto& m : analysis.modes) result.labels.push_back(m.label);
       const ComplexVector* previous = previous_mode_vectors_[c].size() ? &previous_mode_vectors_[c] : nullptr;
       result.objective_mode = trackMode(analysis, problem_.objective.mode, previous);
-      if (result.objective_mode < 0) {
-        out.failure = "no mode labelled '" + problem_.objective.mode + "' at condition '" + problem_.conditions[c].name + "'";
+      auto unknownMode = [&](const std::string& label, const std::string& spec_path) {
+        out.failure = "no mode labelled '" + label + "' at condition '" + problem_.conditions[c].name + "'";
+        out.unknown_mode_path = spec_path;
+        std::string listed;
+        for (const auto& m : analysis.modes)
+          if (std::find(out.available_labels.begin(), out.available_labels.end(), m.label) == out.available_labels.end()) {
+            out.available_labels.push_back(m.label);
+            listed += (listed.empty() ? "'" : ", '") + m.label + "'";
+          }
+        out.failure += " (its modes are labelled " + listed + ")";
         return out;
-      }
+      };
+      if (result.objective_mode < 0) return unknownMode(problem_.objective.mode, "/design/objective/mode");
       previous_mode_vectors_[c] = analysis.eigenvectors.col(result.objective_mode).normalized();
 
       ComplexMatrix d = ComplexMatrix::Zero(analysis.modes.size(), P);
@@ -203,20 +212,23 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
                         -analysis.modes[k].exponent.real() - *problem_.decay_margin, -d.row(k).transpose().real());
         }
       }
-      for (const auto& fc : problem_.frequencies) {
+      for (size_t i = 0; i < problem_.frequencies.size(); ++i) {
+        const auto& fc = problem_.frequencies[i];
         const int k = fc.mode == problem_.objective.mode ? result.objective_mode : trackMode(analysis, fc.mode, nullptr);
-        if (k < 0) {
-          out.failure = "no mode labelled '" + fc.mode + "' for a frequency constraint";
-          return out;
-        }
-        // The dominant branch, unless it jumped from the previous point by more than 3/4 of a
-        // harmonic (the dominant harmonic of a strongly coupled mode can switch): then the branch
-        // nearest the previous frequency (continuity). Genuine changes that large in one step are
-        // not expected of a local optimizer's steps.
+        if (k < 0) return unknownMode(fc.mode, "/design/constraints/frequencies/" + std::to_string(i) + "/mode");
+        // The dominant branch where it is unambiguous: its harmonic outweighs all the others
+        // together (always so for a time-invariant system, whose eigenvector is one harmonic). An
+        // optimizer's step may change the frequency a lot (an overdamped flap root at the start
+        // becoming a 0.98/rev pair), and that change is real. Where no harmonic dominates, the
+        // dominant harmonic of a strongly coupled mode can switch between nearby points: then a
+        // jump of more than 3/4 of a harmonic takes the branch nearest the previous frequency
+        // (continuity). With the principal branch rule the frequency is unwrapped the same way.
         double f = analysis.modes[k].exponent.imag();
         auto& previous = previous_frequencies_[c];
         const double harmonic = kTwoPi / analysis.period;
-        if (previous.count(fc.mode) && std::abs(f - previous[fc.mode]) > 0.75 * harmonic)
+        const bool unambiguous = problem_.floquet.branch == BranchRule::Dominant &&
+                                 analysis.modes[k].dominant_harmonic_fraction > 0.5;
+        if (!unambiguous && previous.count(fc.mode) && std::abs(f - previous[fc.mode]) > 0.75 * harmonic)
           f -= harmonic * std::round((f - previous[fc.mode]) / harmonic);
         previous[fc.mode] = f;
         const Vector df = d.row(k).transpose().imag();

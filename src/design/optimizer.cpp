@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <sstream>
 
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
@@ -107,6 +108,9 @@ class ScaledProblem {
   }
 
   OptimizationResult& result() { return result_; }
+  /// Whether some evaluated design satisfied every constraint (within the tolerance).
+  bool foundFeasible() const { return has_best_; }
+  double leastViolation() const { return least_violation_; }
 
  private:
   void record(const PointEvaluation& e) {
@@ -138,7 +142,14 @@ class ScaledProblem {
       result_.x = e.x;
       result_.objective = h.objective;
     }
-    if (!has_best_ && e.ok) result_.x = e.x, result_.objective = h.objective;
+    if (!has_best_ && e.ok) {  // no feasible point yet: keep the least violating one
+      const double violation = -e.constraints.minCoeff();
+      if (result_.x.size() == 0 || violation < least_violation_) {
+        least_violation_ = violation;
+        result_.x = e.x;
+        result_.objective = h.objective;
+      }
+    }
     result_.history.push_back(h);
     if (on_evaluation_) on_evaluation_(h);
   }
@@ -151,6 +162,7 @@ class ScaledProblem {
   bool epigraph_ = false;
   Vector recorded_;
   bool has_best_ = false;
+  double least_violation_ = HUGE_VAL;
   int expected_constraints_ = -1;
   double objective_factor_ = 1.0;
   std::vector<double> constraint_factor_;
@@ -482,6 +494,10 @@ OptimizationResult optimize(DesignEvaluator& evaluator, const OptimizerOptions& 
   for (int i = 0; i < evaluator.dimension(); ++i) y0[i] = evaluator.initialPoint()(i) / problem.scale(i);
   const PointEvaluation* first = problem.evaluate(y0.data());
   OptimizationResult& result = problem.result();
+  if (!first && !evaluator.lastEvaluation().unknown_mode_path.empty()) {
+    const PointEvaluation& failed = evaluator.lastEvaluation();
+    throw UnknownModeError(failed.unknown_mode_path, failed.failure);
+  }
   if (!first) {
     result.status = "initial_point_failed";
     result.message = "the initial design cannot be evaluated: " + result.history.back().failure;
@@ -493,6 +509,17 @@ OptimizationResult optimize(DesignEvaluator& evaluator, const OptimizerOptions& 
       runIpopt(problem, evaluator, options, first_copy);
     else
       runNlopt(problem, evaluator, options, first_copy);
+  }
+  result.feasible = problem.foundFeasible();
+  if (!result.feasible && result.x.size() > 0) {
+    // A library may report convergence (e.g. NLOPT_FTOL_REACHED) at an infeasible point: that is
+    // not a solution of the design problem.
+    std::ostringstream why;
+    why << "no evaluated design satisfies the constraints (largest violation at the least violating one: "
+        << problem.leastViolation() << ", tolerance " << options.constraint_tolerance << "; the optimizer: "
+        << result.message << ")";
+    result.success = false;
+    result.message = why.str();
   }
   result.evaluations = static_cast<int>(result.history.size());
   result.trims = evaluator.trims() - trims0;

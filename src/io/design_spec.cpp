@@ -41,6 +41,13 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       const double fallback = (!var.name.empty() && problem.model) ? problem.model->parameter(var.name) : 0.0;
       var.initial = v.number("initial", fallback);
       var.scale = v.number("scale", std::max(std::abs(var.upper - var.lower), 1e-12), 0.0, INFINITY, false, true);
+      // The bounds must stay inside the parameter's physical range, as a spec's parameter value
+      // must (analyze, sweep): the optimizer evaluates the bounds themselves.
+      if (!var.name.empty()) {
+        const ParameterRange range = parameterRange(spec.base.rotor.has_value(), var.name);
+        if (v.has("lower") && !range.contains(var.lower)) v.issue("lower", var.name + " as " + range.describe());
+        if (v.has("upper") && !range.contains(var.upper)) v.issue("upper", var.name + " as " + range.describe());
+      }
       if (var.lower > var.upper) v.issue("upper", "upper >= lower (" + std::to_string(var.lower) + ")");
       else if (var.initial < var.lower || var.initial > var.upper)
         v.issue("initial", "a value within [lower, upper] = [" + std::to_string(var.lower) + ", " + std::to_string(var.upper) + "]");
@@ -61,7 +68,10 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
         keys.push_back("name");
         c.rejectUnknownKeys(keys);
         for (const auto& name : known)
-          if (c.has(name)) condition.values.emplace_back(name, c.number(name, 0));
+          if (c.has(name)) {
+            const ParameterRange range = parameterRange(spec.base.rotor.has_value(), name);
+            condition.values.emplace_back(name, c.number(name, 0, range.lower, range.upper, false, range.open_lower));
+          }
         problem.conditions.push_back(condition);
       }
   }

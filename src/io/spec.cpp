@@ -32,7 +32,9 @@ Range rotorRange(const std::string& name) {
   if (name == "tip_loss") return {0.0, 1.0, true};
   if (name == "advance_ratio") return {0.0, 0.9, false};
   if (name == "thrust_coefficient") return {0.0, 0.05, true};
-  if (name == "number_of_blades") return {1.0, 12.0, false};
+  // The count enters the thrust and hub moments through N/(2π) per blade; with the solidity an input
+  // of its own it cancels from C_T/σ, but a fraction of a blade is never a valid rotor.
+  if (name == "number_of_blades") return {1.0, 12.0, false, true};
   if (name == "structural_damping") return {0.0, 1.0, false};
   for (const char* positive : {"solidity", "lift_curve_slope", "chord", "radius_of_gyration", "flap_frequency",
                                "lag_frequency", "pitch_frequency"})
@@ -49,10 +51,13 @@ ParameterRange parameterRange(bool rotor, const std::string& name) {
 }
 
 bool ParameterRange::contains(double value) const {
-  return std::isfinite(value) && (open_lower ? value > lower : value >= lower) && value <= upper;
+  return std::isfinite(value) && (open_lower ? value > lower : value >= lower) && value <= upper &&
+         (!integer || value == std::round(value));
 }
 
-std::string ParameterRange::describe() const { return rangeDescription(lower, upper, open_lower); }
+std::string ParameterRange::describe() const {
+  return (integer ? "an integer, " : "") + rangeDescription(lower, upper, open_lower);
+}
 
 RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim) {
   RotorSpec rotor;
@@ -63,9 +68,10 @@ RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim) {
   for (const auto& name : known) {
     if (!parameters.has(name)) continue;
     const Range range = rotorRange(name);
-    trim::setRotorParameter(rotor.parameters, name,
-                            parameters.number(name, trim::rotorParameter(rotor.parameters, name), range.lower,
-                                              range.upper, false, range.open_lower));
+    const double value = parameters.number(name, trim::rotorParameter(rotor.parameters, name), range.lower,
+                                           range.upper, false, range.open_lower);
+    if (range.integer && value != std::round(value)) parameters.issue(name, range.describe());
+    trim::setRotorParameter(rotor.parameters, name, value);
   }
   if (parameters.has("hinge_sequence")) {
     const std::string sequence = parameters.text("hinge_sequence", "flap_pitch_lag", {"flap_pitch_lag", "flap_lag_pitch"});

@@ -1,4 +1,6 @@
 #pragma once
+
+#include <stdexcept>
 /// \file design_evaluator.hpp
 /// Evaluates a design problem at a design point: re-trim, Floquet, the tracked objective mode,
 /// and the objective and constraints with their total gradients. Constraints are in the form
@@ -45,6 +47,18 @@ struct PointEvaluation {
   double objective = 0;              ///< min over conditions of the measure
   double wall_seconds = 0;
   std::vector<CarriedState> carried; ///< the evaluator's state after this point, per condition
+  /// Set when the point failed because the problem names a mode label the analysis does not have:
+  /// where in the spec (JSON pointer), and the labels the analysis has.
+  std::string unknown_mode_path;
+  std::vector<std::string> available_labels;
+};
+
+/// The design problem names a mode the model does not have (found at the initial design: bad
+/// input, not a failure of the run).
+struct UnknownModeError : std::invalid_argument {
+  UnknownModeError(std::string spec_path, const std::string& message)
+      : std::invalid_argument(message), path(std::move(spec_path)) {}
+  std::string path;  ///< JSON pointer of the label in the spec
 };
 
 class DesignEvaluator {
@@ -73,6 +87,8 @@ class DesignEvaluator {
   /// The optimizer asked for a point other than the recorded one (a changed problem).
   bool replayDiverged() const { return replay_diverged_; }
   bool lastWasReplayed() const { return last_replayed_; }
+  /// The evaluation evaluate() returned last (failed ones included).
+  const PointEvaluation& lastEvaluation() const { return cache_; }
 
   long trims() const { return trims_; }
   long floquetAnalyses() const { return floquet_analyses_; }

@@ -49,10 +49,11 @@ struct HistoryEntry {
 };
 
 struct OptimizationResult {
-  bool success = false;        ///< the library reported convergence
+  bool success = false;        ///< the library reported convergence at a feasible point
+  bool feasible = false;       ///< x satisfies every constraint (within constraint_tolerance)
   std::string status;          ///< the library's return code
   std::string message;         ///< what happened, in words
-  Vector x;                    ///< best feasible point (or the last evaluated one if none)
+  Vector x;                    ///< best feasible point (or the least violating one if none)
   double objective = 0;
   int evaluations = 0;
   int iterations = 0;          ///< Ipopt iterations; NLopt: evaluations

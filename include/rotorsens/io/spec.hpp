@@ -37,6 +37,7 @@ struct AnalyzeSpec {
 struct ParameterRange {
   double lower, upper;
   bool open_lower;  ///< lower bound excluded
+  bool integer = false;  ///< a count (number_of_blades)
   bool contains(double value) const;
   std::string describe() const;  ///< "a number > 0 and <= 1"
 };
