@@ -549,13 +549,15 @@ std::string minutesAndSeconds(double seconds) {
 }
 
 std::string pickContourMode(const Json& summary, const std::string& wanted) {
-  if (!wanted.empty()) return wanted;
-  std::string first;
+  std::string first, listed;
   for (const auto& t : summary.at("tracks")) {
     const std::string label = t.at("label").get<std::string>();
-    if (label == "lag") return label;
-    if (first.empty()) first = label;
+    if (label == wanted) return label;
+    if (listed.find("'" + label + "'") == std::string::npos) listed += (listed.empty() ? "'" : ", '") + label + "'";
+    if (first.empty() || (wanted.empty() && label == "lag")) first = label;
   }
+  if (!wanted.empty())
+    throw rotorsens::io::SpecError({{"--mode " + wanted, "no track with this label", "one of " + listed}});
   return first;
 }
 

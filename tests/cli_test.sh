@@ -78,6 +78,9 @@ grep -q "point 2 failed: .*CV_TOO_MUCH_WORK" "$work/sw_fail.err"; check "the fai
 grep -q '^2,60,failed,.*CV_TOO_MUCH_WORK' "$work/sw_fail/points.csv"; check "the failing point is in points.csv" $?
 [ "$(grep -c ',ok,' "$work/sw_fail/points.csv")" = 12 ]; check "the other points are in points.csv" $?
 for f in root_locus.png modes_vs_frequency_1.png; do [ -s "$work/sw_fail/plots/$f" ]; check "sweep plotted $f" $?; done
+"$bin" plot "$work/sw_fail" --mode lagg -o "$work/sw_fail_plots" 2> "$work/err6.txt"; rc=$?
+[ $rc = 2 ]; check "plot --mode with a label no track has exits 2 (got $rc)" $?
+grep -q -- "--mode lagg" "$work/err6.txt"; check "the unknown plot mode is named" $?
 "$bin" sweep "$work/sw_fail.json" -o "$work/sw_fail" 2> "$work/sw_again.err"; rc=$?
 [ $rc = 2 ]; check "a second sweep into a study's directory exits 2 (got $rc)" $?
 grep -q -- "--resume" "$work/sw_fail.err" "$work/sw_again.err"; check "the message points to --resume" $?

@@ -63,6 +63,12 @@ TEST(Spec, TheBladeCountIsAWholeNumber) {
   EXPECT_TRUE(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor", "parameters": {"number_of_blades": 3}}})").empty());
 }
 
+TEST(Spec, ParametersWithoutAnyMethodAreNamed) {
+  const auto issues = issuesOf(R"({"model": {"type": "flapping_blade"},
+    "sensitivity": {"parameters": ["lock_number"], "methods": []}})");
+  EXPECT_TRUE(hasIssue(issues, "/sensitivity/methods", "at least one of"));
+}
+
 TEST(Spec, UnknownModelAndMissingModel) {
   EXPECT_TRUE(hasIssue(issuesOf(R"({"model": {"type": "flaping_blade"}})"), "/model/type",
                        "did you mean \"flapping_blade\""));

@@ -182,6 +182,10 @@ AnalyzeSpec readAnalyzeSpec(const Json& json, SpecIssues& issues, const std::vec
     SensitivityMethod method;
     if (parseMethod(name, &method)) spec.request.methods.push_back(method);
   }
+  if (sensitivity.has("methods") && sensitivity.raw().at("methods").is_array() &&
+      sensitivity.raw().at("methods").empty() && !spec.request.parameters.empty())
+    sensitivity.issue("methods", "at least one of \"adjoint\", \"chain_rule\", \"finite_difference\" for the "
+                                 "parameters listed (or no \"parameters\")");
   spec.request.eigenvector_derivatives = sensitivity.boolean("eigenvectors", false);
   spec.request.eigenvector_diagonal =
       sensitivity.text("eigenvector_diagonal", "exact", {"exact", "paper_constant"}) == "paper_constant"
