@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numeric>
 
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <unsupported/Eigen/FFT>
 
 namespace rotorsens {
@@ -97,8 +99,55 @@ EigenvectorNormalization chooseNormalization(const Samples& u, int N, Normalizat
   return normalization;
 }
 
-// Conjugate multipliers pair up; the remaining real multipliers pair by sign and magnitude.
-std::vector<int> pairPartners(const std::vector<FloquetMode>& modes) {
+constexpr double kRepeatedMultiplier = 1e-9;  // relative distance of equal multipliers (round-off of Φ(T))
+
+bool repeatedMultiplier(Complex a, Complex b) {
+  return std::abs(a - b) <= kRepeatedMultiplier * std::max(1.0, std::abs(a));
+}
+
+// Whether the eigenvectors (columns of S) of a repeated multiplier span as many dimensions as there
+// are of them (a semi-simple eigenvalue), rather than collapsing onto one (defective: the
+// coalescence of a frequency-locked pair).
+bool independentColumns(const ComplexMatrix& S, const std::vector<int>& columns) {
+  constexpr double kIndependent = 1e-6;  // smallest singular value of the unit columns
+  ComplexMatrix block(S.rows(), columns.size());
+  for (size_t c = 0; c < columns.size(); ++c) block.col(c) = S.col(columns[c]).normalized();
+  Eigen::JacobiSVD<ComplexMatrix> svd(block);
+  return svd.singularValues()(columns.size() - 1) >= kIndependent;
+}
+
+// A multiplier repeated to round-off with an eigenspace of as many dimensions (semi-simple), e.g.
+// the free body's roll and pitch angles (both λ = 0): every basis of that eigenspace is a valid
+// set of eigenvectors, and the eigensolver's is an arbitrary mixture, which would label both modes
+// by whichever state happens to dominate the mixture. Take instead the basis concentrated on
+// distinct states: pivoted QR of the cluster's rows picks m well-separated states, and S_c R⁻¹
+// (R: those rows) is unit at one picked state and zero at the others. Defective or merely
+// near-repeated clusters keep the solver's vectors (only a true eigenspace may be re-based).
+void alignRepeatedEigenvectors(const ComplexVector& multipliers, ComplexMatrix& S) {
+  const int n = static_cast<int>(multipliers.size());
+  std::vector<bool> used(n, false);
+  for (int a = 0; a < n; ++a) {
+    if (used[a]) continue;
+    std::vector<int> cluster{a};
+    for (int b = a + 1; b < n; ++b)
+      if (!used[b] && repeatedMultiplier(multipliers(a), multipliers(b))) cluster.push_back(b);
+    for (int k : cluster) used[k] = true;
+    const int m = static_cast<int>(cluster.size());
+    if (m < 2 || !independentColumns(S, cluster)) continue;
+    ComplexMatrix block(S.rows(), m);
+    for (int c = 0; c < m; ++c) block.col(c) = S.col(cluster[c]).normalized();
+    Eigen::ColPivHouseholderQR<ComplexMatrix> qr(block.transpose());
+    ComplexMatrix rows(m, m);
+    for (int c = 0; c < m; ++c) rows.row(c) = block.row(qr.colsPermutation().indices()(c));
+    const ComplexMatrix aligned = block * rows.inverse();
+    for (int c = 0; c < m; ++c) S.col(cluster[c]) = aligned.col(c).normalized();
+  }
+}
+
+// Conjugate multipliers pair up; the remaining real multipliers pair by sign and magnitude (the two
+// roots a frequency-locked pair splits into), except a repeated multiplier with independent
+// eigenvectors: those are distinct motions (two free rigid-body angles), labelled each by its own.
+std::vector<int> pairPartners(const std::vector<FloquetMode>& modes, const ComplexMatrix& eigenvectors) {
   const int n = static_cast<int>(modes.size());
   std::vector<int> partner(n, -1);
   for (int a = 0; a < n; ++a) {
@@ -120,7 +169,9 @@ std::vector<int> pairPartners(const std::vector<FloquetMode>& modes) {
   });
   for (size_t i = 0; i + 1 < real.size(); i += 2) {
     const bool same_sign = (modes[real[i]].multiplier.real() < 0) == (modes[real[i + 1]].multiplier.real() < 0);
-    if (same_sign) partner[real[i]] = real[i + 1], partner[real[i + 1]] = real[i];
+    const bool distinct_motions = repeatedMultiplier(modes[real[i]].multiplier, modes[real[i + 1]].multiplier) &&
+                                  independentColumns(eigenvectors, {real[i], real[i + 1]});
+    if (same_sign && !distinct_motions) partner[real[i]] = real[i + 1], partner[real[i + 1]] = real[i];
   }
   return partner;
 }
@@ -204,7 +255,8 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   Eigen::EigenSolver<Matrix> eigen(result.monodromy);
   if (eigen.info() != Eigen::Success) throw IntegrationError("eigen-decomposition of Φ(T) failed");
   const ComplexVector multipliers = eigen.eigenvalues();
-  const ComplexMatrix S = eigen.eigenvectors();
+  ComplexMatrix S = eigen.eigenvectors();
+  alignRepeatedEigenvectors(multipliers, S);
 
   // Φ(ψ_j)S once per node, as two real products: every periodic eigenvector is a column of it
   // times e^(−λψ_j) (Eq. 13), on any branch.
@@ -325,7 +377,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   }
   std::vector<Vector> participations;
   for (const auto& mode : result.modes) participations.push_back(mode.participation);
-  const auto labels = system.modeLabels(participations, pairPartners(result.modes));
+  const auto labels = system.modeLabels(participations, pairPartners(result.modes, result.eigenvectors));
   for (int k = 0; k < n; ++k) result.modes[k].label = labels[k];
 
   result.phi = std::move(history.phi);

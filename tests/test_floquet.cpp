@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -228,6 +229,38 @@ TEST(FloquetDiagnostics, BiorthogonalModalMatricesOnTheHoverRotorBody) {
   const FloquetAnalysis analysis = analyzeFloquet(rotor);
   for (size_t j = 0; j < analysis.U.size(); ++j)
     EXPECT_LE((analysis.V[j].transpose() * analysis.U[j] - ComplexMatrix::Identity(10, 10)).norm(), 1e-9) << "node " << j;
+}
+
+// The free body's roll and pitch angles do not enter A(ψ) (no restoring moment in hover), so
+// e_αx and e_αy are eigenvectors of Φ(T) with multiplier 1: a semi-simple double root. Whatever
+// mixture the eigensolver returns, the modes must come out as those two motions, one labelled
+// body roll and one body pitch (each with its own participation), biorthogonal as every other mode.
+TEST(RepeatedRoot, FreeBodyRollAndPitchAreSeparateModesWithTheirOwnLabels) {
+  for (int multiblade = 0; multiblade < 2; ++multiblade) {
+    std::unique_ptr<PeriodicSystem> rotor;
+    if (multiblade) rotor = std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>();
+    else rotor = std::make_unique<AutoDiffSystem<RotorBodyHover>>();
+    for (double lock : {5.0, 8.0}) {
+      rotor->setParameter("lock_number", lock);
+      const FloquetAnalysis analysis = analyzeFloquet(*rotor);
+      std::vector<std::string> labels;
+      for (int state : {3, 4}) {  // α_x, α_y
+        int found = -1;
+        for (size_t k = 0; k < analysis.modes.size(); ++k) {
+          const ComplexVector s = analysis.eigenvectors.col(k).normalized();
+          if (std::abs(std::abs(s(state)) - 1.0) < 1e-9) found = static_cast<int>(k);
+        }
+        ASSERT_GE(found, 0) << "no eigenvector along state " << state << " (multiblade " << multiblade << ", γ " << lock << ")";
+        EXPECT_NEAR(std::abs(analysis.modes[found].multiplier - 1.0), 0.0, 1e-9);
+        EXPECT_GT(analysis.modes[found].participation(state), 0.99);
+        labels.push_back(analysis.modes[found].label);
+      }
+      EXPECT_EQ(labels[0], "body roll") << "multiblade " << multiblade << ", γ " << lock;
+      EXPECT_EQ(labels[1], "body pitch") << "multiblade " << multiblade << ", γ " << lock;
+      for (size_t j = 0; j < analysis.U.size(); j += 16)
+        EXPECT_LE((analysis.V[j].transpose() * analysis.U[j] - ComplexMatrix::Identity(10, 10)).norm(), 1e-9);
+    }
+  }
 }
 
 TEST(AdjointQuadrature, NestedLevelsStopEarlyOnlyWhereTheFullRuleAgrees) {
