@@ -201,6 +201,106 @@ TEST(Feasibility, AFrequencyConstraintFollowsTheDominantBranchAcrossALargeStep) 
   EXPECT_GE(complex_points, 1);
 }
 
+// Two flight conditions (the objective is then the epigraph t ≤ every condition's measure): two
+// identical hover conditions must give the single-condition closed form γ* = 16√(1 + k_β − ω²).
+TEST(Epigraph, TwoConditionsReachTheClosedFormOptimumWithEveryAlgorithm) {
+  DesignProblem problem = closedFormProblem(0.21, 0.9);
+  problem.conditions = {{"hover a", {{"advance_ratio", 0.0}}}, {"hover b", {{"advance_ratio", 0.0}}}};
+  const double expected = 16.0 * std::sqrt(1.0 + 0.21 - 0.81);
+  for (Algorithm algorithm : {Algorithm::NloptSlsqp, Algorithm::NloptMma, Algorithm::NloptCcsaq}) {
+    DesignEvaluator evaluator(problem);
+    OptimizerOptions options;
+    options.algorithm = algorithm;
+    options.max_evaluations = 100;
+    options.relative_tolerance = 1e-8;
+    const OptimizationResult result = optimize(evaluator, options);
+    EXPECT_TRUE(result.success) << algorithmName(algorithm) << ": " << result.message;
+    ASSERT_EQ(result.x.size(), 1);
+    EXPECT_NEAR(result.x(0), expected, 1e-5) << algorithmName(algorithm);
+  }
+}
+
+// The optimum of the flap decay γ/16 is the upper bound of γ: Ipopt (which relaxes bounds by 1e-8
+// unless told not to) must evaluate only designs inside the bounds and report the bound itself.
+TEST(Bounds, NoDesignOutsideTheBoundsIsEvaluatedOrReported) {
+  DesignProblem problem = closedFormProblem(0.21, 0.0);
+  problem.variables = {{"lock_number", 3.0, 8.0, 5.0, 1.0}};
+  for (Algorithm algorithm : {Algorithm::Ipopt, Algorithm::NloptSlsqp, Algorithm::NloptMma}) {
+    DesignEvaluator evaluator(problem);
+    OptimizerOptions options;
+    options.algorithm = algorithm;
+    options.max_evaluations = 40;
+    const OptimizationResult result = optimize(evaluator, options);
+    ASSERT_EQ(result.x.size(), 1);
+    EXPECT_LE(result.x(0), 8.0) << algorithmName(algorithm);
+    EXPECT_NEAR(result.x(0), 8.0, 1e-6) << algorithmName(algorithm);
+    for (const auto& h : result.history) {
+      EXPECT_GE(h.x(0), 3.0) << algorithmName(algorithm) << " evaluation " << h.evaluation;
+      EXPECT_LE(h.x(0), 8.0) << algorithmName(algorithm) << " evaluation " << h.evaluation;
+    }
+    EXPECT_LE(result.evaluations, options.max_evaluations) << algorithmName(algorithm);
+  }
+}
+
+// The trimmed rotor at two advance ratios: the max-min of the lag decay. A test on the relative
+// change of the epigraph variable used to stop SLSQP (and MMA) at a non-stationary design, its
+// torque offset near 0 while the optimum is at the bound −0.005: both must reach the same optimum.
+TEST(Epigraph, TwoFlightConditionsOfTheTrimmedRotorGiveOneOptimumBySlsqpAndMma) {
+  auto spec_of = [](const char* algorithm) {
+    auto json = io::parseJsonText(R"({"model": {"type": "flap_lag_torsion_rotor",
+                "parameters": {"hinge_sequence": "flap_lag_pitch"}},
+      "floquet": {"azimuth_steps": 128},
+      "design": {"variables": [{"name": "precone", "lower": -0.03, "upper": 0.05, "initial": 0.0},
+                               {"name": "torque_offset", "lower": -0.005, "upper": 0.005, "initial": 0.0}],
+                 "objective": {"maximize": "decay_rate", "mode": "lag"},
+                 "constraints": {"decay_margin": 0.01, "frequencies": [{"mode": "flap", "at_least": 1.05},
+                                 {"mode": "lag", "at_least": 0.6, "at_most": 0.9}],
+                                 "control_limits": {"collective": [0.0, 0.26]}},
+                 "conditions": [{"name": "slow", "advance_ratio": 0.2}, {"name": "fast", "advance_ratio": 0.35}]},
+      "optimizer": {"max_evaluations": 60, "relative_tolerance": 1e-6}})", "t");
+    json["optimizer"]["algorithm"] = algorithm;
+    return io::parseOptimizeSpec(json);
+  };
+  OptimizationResult results[2];
+  const char* names[2] = {"nlopt_slsqp", "nlopt_mma"};
+  for (int a = 0; a < 2; ++a) {
+    auto spec = spec_of(names[a]);
+    DesignEvaluator evaluator(spec.problem);
+    results[a] = optimize(evaluator, spec.optimizer);
+    EXPECT_TRUE(results[a].success) << names[a] << ": " << results[a].message;
+    ASSERT_EQ(results[a].x.size(), 2);
+  }
+  EXPECT_NEAR(results[0].objective, results[1].objective, 1e-7);
+  EXPECT_NEAR(results[0].x(0), results[1].x(0), 1e-4 * 0.08);
+  EXPECT_NEAR(results[0].x(1), results[1].x(1), 1e-4 * 0.01);
+}
+
+// The multiblade hover rotor's cyclic flap pair: its cos and sin halves trade the label between
+// nearby designs. The objective follows the mode by eigenvector overlap when its label is gone,
+// so maximizing its damping ratio climbs from 0.60 towards critical damping (ζ = 1, the largest a
+// decaying mode can have: the maximum is a kink, so only its neighbourhood is asked for).
+TEST(Tracking, TheObjectiveModeIsFollowedWhenItsLabelPassesToItsPartner) {
+  auto rotor = makePeriodicModel("rotor_body_hover_multiblade");
+  DesignProblem problem;
+  problem.model = makePeriodicDesignModel(std::move(rotor));
+  problem.variables = {{"lock_number", 2.0, 10.0, 5.0, 1.0}, {"nu_beta", 1.0, 1.3, 1.1, 1.0}};
+  problem.objective.mode = "cyclic flap (cos)";
+  problem.objective.measure = DampingMeasure::DampingRatio;
+  problem.floquet.azimuth_steps = 64;
+  DesignEvaluator evaluator(problem);
+  OptimizerOptions options;
+  options.algorithm = Algorithm::NloptSlsqp;
+  options.max_evaluations = 80;
+  options.relative_tolerance = 1e-8;
+  const OptimizationResult result = optimize(evaluator, options);
+  EXPECT_TRUE(result.success) << result.message;
+  ASSERT_FALSE(result.history.empty());
+  EXPECT_NEAR(result.history.front().objective, 0.604, 1e-3);
+  EXPECT_GT(result.objective, 0.95);
+  EXPECT_LE(result.objective, 1.0 + 1e-12);
+  for (const auto& h : result.history) EXPECT_EQ(h.failure.find("no mode labelled"), std::string::npos) << h.failure;
+}
+
 TEST(Spec, DesignBoundsAndFlightConditionsMustBePhysical) {
   try {
     io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"},
@@ -220,6 +320,17 @@ TEST(Spec, DesignBoundsAndFlightConditionsMustBePhysical) {
   } catch (const io::SpecError& error) {
     const std::string text = error.what();
     EXPECT_NE(text.find("/design/conditions/0/advance_ratio"), std::string::npos) << text;
+  }
+  try {
+    io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flap_lag_torsion_rotor"},
+      "design": {"variables": [{"name": "number_of_blades", "lower": 3, "upper": 5, "initial": 3.5},
+                               {"name": "precone", "lower": 0, "upper": 0.05}],
+                 "conditions": [{"name": "a", "precone": 0.01}, {"name": "b", "advance_ratio": 0.2}]}})", "t"));
+    FAIL() << "no error";
+  } catch (const io::SpecError& error) {
+    const std::string text = error.what();
+    EXPECT_NE(text.find("/design/variables/0/initial"), std::string::npos) << text;
+    EXPECT_NE(text.find("/design/conditions/0/precone"), std::string::npos) << text;
   }
 }
 

@@ -31,17 +31,24 @@ Vector measureGradient(Complex lambda, const ComplexVector& d, DampingMeasure me
   return g;
 }
 
-// The mode with `label` (Im ≥ 0) whose eigenvector s (of Φ(T)) overlaps most with `previous`.
+// The mode with `label` (Im ≥ 0) whose eigenvector s (of Φ(T)) overlaps most with `previous`. If
+// no mode has the label any more (labels come from participations: the cos/sin halves of a
+// cyclic pair, or strongly coupled modes, can trade it between nearby designs), the mode that
+// overlaps most with `previous`, whatever its label.
 int trackMode(const FloquetAnalysis& a, const std::string& label, const ComplexVector* previous) {
-  int best = -1;
-  double best_overlap = -1;
-  for (size_t k = 0; k < a.modes.size(); ++k) {
-    if (a.modes[k].label != label || a.modes[k].exponent.imag() < 0) continue;
-    const ComplexVector s = a.eigenvectors.col(k).normalized();
-    const double overlap = previous ? std::abs(previous->dot(s)) : -static_cast<double>(k);
-    if (best < 0 || overlap > best_overlap) best = static_cast<int>(k), best_overlap = overlap;
+  for (bool any_label : {false, true}) {
+    if (any_label && !previous) break;
+    int best = -1;
+    double best_overlap = -1;
+    for (size_t k = 0; k < a.modes.size(); ++k) {
+      if ((!any_label && a.modes[k].label != label) || a.modes[k].exponent.imag() < 0) continue;
+      const ComplexVector s = a.eigenvectors.col(k).normalized();
+      const double overlap = previous ? std::abs(previous->dot(s)) : -static_cast<double>(k);
+      if (best < 0 || overlap > best_overlap) best = static_cast<int>(k), best_overlap = overlap;
+    }
+    if (best >= 0) return best;
   }
-  return best;
+  return -1;
 }
 
 }  // namespace
@@ -139,6 +146,9 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
     previous_mode_vectors_.resize(problem_.conditions.size());
   if (previous_frequencies_.size() < problem_.conditions.size())
     previous_frequencies_.resize(problem_.conditions.size());
+  // The tracked eigenvectors move on only with a design that evaluated completely: a failed one
+  // (a trim, a non-finite measure) must not become the reference of the next design's tracking.
+  std::vector<ComplexVector> tracked_vectors = previous_mode_vectors_;
   out.objective = INFINITY;
   try {
     for (size_t c = 0; c < problem_.conditions.size(); ++c) {
@@ -173,7 +183,7 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
         return out;
       };
       if (result.objective_mode < 0) return unknownMode(problem_.objective.mode, "/design/objective/mode");
-      previous_mode_vectors_[c] = analysis.eigenvectors.col(result.objective_mode).normalized();
+      tracked_vectors[c] = analysis.eigenvectors.col(result.objective_mode).normalized();
 
       ComplexMatrix d = ComplexMatrix::Zero(analysis.modes.size(), P);
       if (gradients && P > 0) {
@@ -259,6 +269,7 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
   for (size_t i = 0; i < constraint_rows.size(); ++i) out.constraint_gradients.row(i) = constraint_rows[i].transpose();
   out.ok = std::isfinite(out.objective) && out.constraints.allFinite();
   if (!out.ok && out.failure.empty()) out.failure = "non-finite objective or constraint";
+  if (out.ok) previous_mode_vectors_ = std::move(tracked_vectors);
   out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return out;
 }

@@ -1,5 +1,6 @@
 #include "rotorsens/design/optimizer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -23,14 +24,18 @@ class ScaledProblem {
       : evaluator_(evaluator), options_(options), on_evaluation_(on_evaluation), gradients_(gradients) {
     const auto& vars = evaluator.problem().variables;
     for (const auto& v : vars) scale_.push_back(v.scale);
+    lower_ = evaluator.lowerBounds();
+    upper_ = evaluator.upperBounds();
     epigraph_ = evaluator.problem().conditions.size() > 1;
   }
 
   int variables() const { return static_cast<int>(scale_.size()) + (epigraph_ ? 1 : 0); }
   bool epigraph() const { return epigraph_; }
+  /// The design at y, inside the user's bounds: an optimizer may step a rounding error past a
+  /// bound (Ipopt relaxes them by default), and the model is never evaluated outside them.
   Vector designOf(const double* y) const {
     Vector x(scale_.size());
-    for (size_t i = 0; i < scale_.size(); ++i) x(i) = y[i] * scale_[i];
+    for (size_t i = 0; i < scale_.size(); ++i) x(i) = std::clamp(y[i] * scale_[i], lower_(i), upper_(i));
     return x;
   }
   double scale(int i) const { return scale_[i]; }
@@ -159,6 +164,7 @@ class ScaledProblem {
   const std::function<void(const HistoryEntry&)>& on_evaluation_;
   bool gradients_;
   std::vector<double> scale_;
+  Vector lower_, upper_;
   bool epigraph_ = false;
   Vector recorded_;
   bool has_best_ = false;
@@ -253,7 +259,10 @@ void runNlopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
   const int m = problem.constraintCount(first);
   if (m > 0) opt.add_inequality_mconstraint(nloptConstraints, &context, std::vector<double>(m, options.constraint_tolerance));
   opt.set_xtol_rel(options.relative_tolerance);
-  opt.set_ftol_rel(options.relative_tolerance);
+  // With several flight conditions the objective is the epigraph variable t ≤ every condition's
+  // measure: t can stall for an iteration while the design still moves towards the max-min, and a
+  // test on its relative change then stops far from the optimum. Only the step test applies there.
+  if (!problem.epigraph()) opt.set_ftol_rel(options.relative_tolerance);
   opt.set_maxeval(options.max_evaluations);
   if (algorithm == nlopt::LN_COBYLA) {
     std::vector<double> step(n);
@@ -321,8 +330,17 @@ void runNlopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
 // ---------------- Ipopt ----------------
 class DesignTnlp final : public Ipopt::TNLP {
  public:
-  DesignTnlp(ScaledProblem& problem, DesignEvaluator& evaluator, const PointEvaluation& first)
-      : problem_(problem), evaluator_(evaluator), m_(problem.constraintCount(first)), first_objective_(first.objective) {}
+  DesignTnlp(ScaledProblem& problem, DesignEvaluator& evaluator, const PointEvaluation& first, int max_evaluations)
+      : problem_(problem), evaluator_(evaluator), m_(problem.constraintCount(first)), first_objective_(first.objective),
+        max_evaluations_(max_evaluations) {}
+
+  // max_iter bounds Ipopt's iterations, not its evaluations (a line search may take several): the
+  // evaluation budget is enforced here, at the end of an iteration.
+  bool intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index, Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                             Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
+                             const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    return static_cast<int>(problem_.result().history.size()) < max_evaluations_;
+  }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac, Ipopt::Index& nnz_h,
                     IndexStyleEnum& style) override {
@@ -401,6 +419,7 @@ class DesignTnlp final : public Ipopt::TNLP {
   DesignEvaluator& evaluator_;
   int m_;
   double first_objective_;
+  int max_evaluations_;
   Ipopt::SolverReturn status_ = Ipopt::UNASSIGNED;
 };
 
@@ -414,18 +433,22 @@ const char* ipoptStatusName(Ipopt::ApplicationReturnStatus s) {
     case Ipopt::Restoration_Failed: return "Restoration_Failed";
     case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
     case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
+    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
     default: return "Ipopt_Other_Status";
   }
 }
 
 void runIpopt(ScaledProblem& problem, DesignEvaluator& evaluator, const OptimizerOptions& options,
               const PointEvaluation& first) {
-  Ipopt::SmartPtr<DesignTnlp> tnlp = new DesignTnlp(problem, evaluator, first);
+  Ipopt::SmartPtr<DesignTnlp> tnlp = new DesignTnlp(problem, evaluator, first, options.max_evaluations);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetStringValue("hessian_approximation", "limited-memory");
   app->Options()->SetNumericValue("tol", options.relative_tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", options.constraint_tolerance);
   app->Options()->SetIntegerValue("max_iter", options.max_evaluations);
+  // Evaluate inside the bounds only (Ipopt relaxes them by 1e-8 by default) and return a point in them.
+  app->Options()->SetNumericValue("bound_relax_factor", 0.0);
+  app->Options()->SetStringValue("honor_original_bounds", "yes");
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
   OptimizationResult& result = problem.result();
@@ -437,7 +460,10 @@ void runIpopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(tnlp)));
   result.status = ipoptStatusName(status);
   result.success = status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
-  result.message = result.success ? "converged" : "stopped: " + result.status;
+  result.message = result.success ? "converged"
+                   : status == Ipopt::User_Requested_Stop
+                       ? "stopped: the evaluation budget (" + std::to_string(options.max_evaluations) + ") is used up"
+                       : "stopped: " + result.status;
   if (Ipopt::IsValid(app->Statistics())) result.iterations = app->Statistics()->IterationCount();
 }
 

@@ -47,6 +47,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
         const ParameterRange range = parameterRange(spec.base.rotor.has_value(), var.name);
         if (v.has("lower") && !range.contains(var.lower)) v.issue("lower", var.name + " as " + range.describe());
         if (v.has("upper") && !range.contains(var.upper)) v.issue("upper", var.name + " as " + range.describe());
+        if (v.has("initial") && !range.contains(var.initial)) v.issue("initial", var.name + " as " + range.describe());
       }
       if (var.lower > var.upper) v.issue("upper", "upper >= lower (" + std::to_string(var.lower) + ")");
       else if (var.initial < var.lower || var.initial > var.upper)
@@ -69,6 +70,9 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
         c.rejectUnknownKeys(keys);
         for (const auto& name : known)
           if (c.has(name)) {
+            for (const auto& variable : problem.variables)
+              if (variable.name == name)
+                c.issue(name, "no value for " + name + ": it is a design variable, which the optimizer sets");
             const ParameterRange range = parameterRange(spec.base.rotor.has_value(), name);
             condition.values.emplace_back(name, c.number(name, 0, range.lower, range.upper, false, range.open_lower));
           }
