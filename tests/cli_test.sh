@@ -44,6 +44,9 @@ grep -q "lock_number = 10.11928" "$work/opt.txt"; check "optimum gamma* = 16 sqr
 "$bin" check-gradients "$problems/optimize_flapping_blade_closed_form.json" -o "$work/cg.json" > "$work/cg.txt"; rc=$?
 check "check-gradients passes (got $rc)" $rc
 grep -q '"pass": true' "$work/cg.json"; check "check-gradients JSON says pass" $?
+# the trimmed rotor's adjoint gradients at the shipped N = 4096 agree with the chain rule and FD
+"$bin" check-gradients "$problems/optimize_precone_torque_offset.json" -o "$work/cg_rotor.json" > "$work/cg_rotor.txt"; rc=$?
+check "check-gradients passes on the trimmed rotor problem (got $rc)" $rc
 printf '{"model": {"type": "flapping_blade"}, "design": {"variables": [{"name": "k_beta", "lower": 1, "upper": 0}]}}' > "$work/badopt.json"
 "$bin" optimize "$work/badopt.json" -o "$work/badopt" 2> "$work/err3.txt"; rc=$?
 [ $rc = 2 ]; check "bad design spec exits 2 (got $rc)" $?

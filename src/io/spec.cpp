@@ -164,9 +164,9 @@ AnalyzeSpec readAnalyzeSpec(const Json& json, SpecIssues& issues, const std::vec
   }
 
   spec.request.floquet = readFloquetOptions(root.object("floquet"));
-  // Reverse flow makes the forward-flight integrand of Eq. 24 only algebraically smooth: the
-  // periodic trapezoid rule needs more nodes there (docs/forward_flight_model.md).
-  if (is_rotor && !root.object("floquet").has("azimuth_steps")) spec.request.floquet.azimuth_steps = 1024;
+  // Reverse flow gives the forward-flight integrand of Eq. 24 features about 0.004 rad wide: the
+  // periodic trapezoid rule resolves them from N = 4096 on (docs/models.md N-5).
+  if (is_rotor && !root.object("floquet").has("azimuth_steps")) spec.request.floquet.azimuth_steps = 4096;
 
   JsonReader sensitivity = root.object("sensitivity");
   sensitivity.rejectUnknownKeys({"parameters", "methods", "eigenvectors", "eigenvector_diagonal",
