@@ -154,8 +154,28 @@ struct Accuracy {
   double reference_crosscheck = NAN;      ///< adjoint vs chain rule, both at the reference tolerance
   std::map<std::string, double> relative; ///< method -> max_i max_k|err| / max_k|ref| (column i)
   std::map<std::string, double> absolute;
+  std::map<std::string, double> elementwise;  ///< method -> max over (k, i) of |err| / |ref(k, i)|
   long rhs_default = 0, rhs_reference = 0;
 };
+
+// Each derivative relative to itself: a small derivative (e.g. 1% of its parameter's largest) can
+// be far less accurate than the per-parameter measure shows. Derivatives below 1e-3 of their
+// parameter's largest (or of the largest of any parameter) are left out: they vanish by symmetry.
+double elementwiseError(const ComplexMatrix& value, const ComplexMatrix& reference, const std::vector<int>& match) {
+  double worst = 0, global = 0;
+  for (int i = 0; i < reference.cols(); ++i)
+    for (int k = 0; k < reference.rows(); ++k) global = std::max(global, std::abs(reference(k, i)));
+  for (int i = 0; i < reference.cols(); ++i) {
+    double mag = 0;
+    for (int k = 0; k < reference.rows(); ++k) mag = std::max(mag, std::abs(reference(k, i)));
+    for (int k = 0; k < reference.rows(); ++k) {
+      const double size = std::abs(reference(k, i));
+      if (size < 1e-3 * std::max(mag, global) || size == 0) continue;
+      worst = std::max(worst, std::abs(value(match[k], i) - reference(k, i)) / size);
+    }
+  }
+  return worst;
+}
 
 double relativeError(const ComplexMatrix& value, const ComplexMatrix& reference, const std::vector<int>& match,
                      double* absolute) {
@@ -190,7 +210,10 @@ Accuracy accuracyFor(const std::string& label, const PeriodicSystem& system, con
       chainRuleExponentSensitivity(reference_system, ref, sel, ref_options.integrator);
   std::vector<int> identity(ref.modes.size());
   for (size_t k = 0; k < identity.size(); ++k) identity[k] = static_cast<int>(k);
-  acc.reference_crosscheck = relativeError(chain_ref.d_exponent, adj_ref.d_exponent, identity, nullptr);
+  // The reference is the chain rule (CVODES sensitivities, error-controlled, exact to its
+  // tolerance); the adjoint at the reference settings is the cross-check (Eq. 24's quadrature
+  // converges slowly on the forward-flight blade, docs/models.md N-5).
+  acc.reference_crosscheck = relativeError(adj_ref.d_exponent, chain_ref.d_exponent, identity, nullptr);
 
   const FloquetAnalysis modal = analyzeFloquet(system, rb::modalOptions());
   const FloquetAnalysis plain = analyzeFloquet(system, rb::plainOptions());
@@ -207,8 +230,9 @@ Accuracy accuracyFor(const std::string& label, const PeriodicSystem& system, con
   const std::vector<int> match_modal = matchModes(ref, modal);
   auto record = [&](const std::string& method, const ExponentSensitivity& s, const std::vector<int>& m) {
     double abs_err = 0;
-    acc.relative[method] = relativeError(s.d_exponent, adj_ref.d_exponent, m, &abs_err);
+    acc.relative[method] = relativeError(s.d_exponent, chain_ref.d_exponent, m, &abs_err);
     acc.absolute[method] = abs_err;
+    acc.elementwise[method] = elementwiseError(s.d_exponent, chain_ref.d_exponent, m);
   };
   record("adjoint", adjointExponentSensitivity(system, modal, sel), match_modal);
   // The quadrature nodes: the adjoint's cost is linear in N (one AD evaluation per node).
@@ -565,18 +589,25 @@ int main(int argc, char** argv) {
 
   if (accuracy) {
     md << "## Accuracy\n\nReference: the same system with CVODES rtol 1e-13, atol 1e-15 and N = 256 nodes "
-          "(forward flight: also re-trimmed to 1e-12 with rtol 1e-13), adjoint derivatives; `ref check` is the "
-          "chain rule at the reference tolerance against that reference (two independent methods). Errors of "
+          "(forward flight: also re-trimmed to 1e-12 with rtol 1e-13), chain-rule derivatives (error-controlled "
+          "CVODES sensitivities); `ref check` is the adjoint at the reference settings against that reference "
+          "(two independent methods). Errors of "
           "the default runs (rtol 1e-12, N = 128, default FD steps): exponent error max_k |Δλ_k|; derivative "
           "errors max over parameters of max_k |Δ(dλ_k/dp)| / max_k |dλ_k/dp| (denominator at least 1e-3 of the "
-          "largest derivative of any parameter, for parameters whose derivatives vanish by symmetry). The last three columns: the "
-          "adjoint with N = 16, 32, 64 azimuth nodes instead of 128 (its cost is linear in N).\n\n";
-    md << "| system | P | max abs exponent error | max abs exponent | ref check | adjoint | chain rule | central FD "
-          "| forward FD | adjoint N = 16 | N = 32 | N = 64 |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+          "largest derivative of any parameter, for parameters whose derivatives vanish by symmetry). `worst "
+          "single`: each derivative relative to itself (those above 1e-3 of their parameter's largest), which "
+          "shows where a small derivative is much less accurate than its parameter's largest (the forward-flight "
+          "adjoint at N = 128: docs/models.md N-5, which is why the program's forward-flight specs use N = 4096). "
+          "The last three columns: the adjoint with N = 16, 32, 64 azimuth nodes instead of 128 (its cost is "
+          "linear in N).\n\n";
+    md << "| system | P | max abs exponent error | max abs exponent | ref check | adjoint | adjoint, worst single | "
+          "chain rule | chain rule, worst single | central FD | forward FD | adjoint N = 16 | N = 32 | N = 64 |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& a : accuracies)
       md << "| " << a.system << " | " << a.P << " | " << sci(a.exponent_error) << " | " << fmt(a.exponent_magnitude)
          << " | " << sci(a.reference_crosscheck) << " | " << sci(a.relative.at("adjoint")) << " | "
-         << sci(a.relative.at("chain_rule")) << " | " << sci(a.relative.at("fd_central")) << " | "
+         << sci(a.elementwise.at("adjoint")) << " | " << sci(a.relative.at("chain_rule")) << " | "
+         << sci(a.elementwise.at("chain_rule")) << " | " << sci(a.relative.at("fd_central")) << " | "
          << sci(a.relative.at("fd_forward")) << " | " << sci(a.relative.at("adjoint_N16")) << " | "
          << sci(a.relative.at("adjoint_N32")) << " | " << sci(a.relative.at("adjoint_N64")) << " |\n";
     md << "\n### One Floquet analysis: right-hand-side evaluations against accuracy\n\n"
