@@ -84,6 +84,8 @@ for f in root_locus.png modes_vs_frequency_1.png; do [ -s "$work/sw_fail/plots/$
 "$bin" plot "$work/sw_fail" --mode lagg -o "$work/sw_fail_plots" 2> "$work/err6.txt"; rc=$?
 [ $rc = 2 ]; check "plot --mode with a label no track has exits 2 (got $rc)" $?
 grep -q -- "--mode lagg" "$work/err6.txt"; check "the unknown plot mode is named" $?
+"$bin" plot "$work/sw_fail" --optimum "$work/opt/result.json" -o "$work/sw_fail_plots" 2> "$work/err7.txt"; rc=$?
+[ $rc = 2 ]; check "plot --optimum on a one-parameter study exits 2 (got $rc)" $?
 "$bin" sweep "$work/sw_fail.json" -o "$work/sw_fail" 2> "$work/sw_again.err"; rc=$?
 [ $rc = 2 ]; check "a second sweep into a study's directory exits 2 (got $rc)" $?
 grep -q -- "--resume" "$work/sw_fail.err" "$work/sw_again.err"; check "the message points to --resume" $?

@@ -92,6 +92,11 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
   std::vector<std::string> written;
   std::vector<std::string> names;
   for (const auto& a : axes) names.push_back(a.at("name").get<std::string>());
+  // The optimum is drawn on the map of two swept parameters; elsewhere asking for it is a mistake
+  // to name, not to ignore.
+  if (options.optimum && names.size() != 2)
+    throw SpecError({{"--optimum", "a study of " + std::to_string(names.size()) + " swept parameter(s)",
+                      "a sweep of exactly two parameters (the optimum is drawn on their map)"}});
 
   // One data file per drawn track: axis values, Re λ, Im λ (per rev), decay rate, locked.
   for (const auto& t : tracks) {
