@@ -283,6 +283,13 @@ void runNlopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
       result.status = nloptResultName(r);
       result.success = r == nlopt::SUCCESS || r == nlopt::FTOL_REACHED || r == nlopt::XTOL_REACHED;
       result.message = result.success ? "converged" : "stopped: " + result.status;
+      const int distinct = static_cast<int>(result.history.size());
+      if (r == nlopt::MAXEVAL_REACHED && distinct < options.max_evaluations)
+        // NLopt counts requests, and MMA/CCSAQ's inner iterations may request one design again and
+        // again (the cached result is served): the budget went on repeats, not on new designs.
+        result.message += " after " + std::to_string(distinct) +
+                          " distinct designs: the optimizer requested the same designs repeatedly (its inner "
+                          "iterations made no progress), so it did not confirm convergence";
     } catch (const nlopt::forced_stop&) {
       failed_point = true;
       result.success = false;
