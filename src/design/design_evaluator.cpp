@@ -173,10 +173,11 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
       auto unknownMode = [&](const std::string& label, const std::string& spec_path) {
         out.failure = "no mode labelled '" + label + "' at condition '" + problem_.conditions[c].name + "'";
         out.unknown_mode_path = spec_path;
+        std::vector<std::string> labels;
         std::string listed;
         for (const auto& m : analysis.modes)
-          if (std::find(out.available_labels.begin(), out.available_labels.end(), m.label) == out.available_labels.end()) {
-            out.available_labels.push_back(m.label);
+          if (std::find(labels.begin(), labels.end(), m.label) == labels.end()) {
+            labels.push_back(m.label);
             listed += (listed.empty() ? "'" : ", '") + m.label + "'";
           }
         out.failure += " (its modes are labelled " + listed + ")";

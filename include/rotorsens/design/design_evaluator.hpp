@@ -48,9 +48,8 @@ struct PointEvaluation {
   double wall_seconds = 0;
   std::vector<CarriedState> carried; ///< the evaluator's state after this point, per condition
   /// Set when the point failed because the problem names a mode label the analysis does not have:
-  /// where in the spec (JSON pointer), and the labels the analysis has.
+  /// where in the spec (JSON pointer); `failure` lists the labels the analysis has.
   std::string unknown_mode_path;
-  std::vector<std::string> available_labels;
 };
 
 /// The design problem names a mode the model does not have (found at the initial design: bad
