@@ -244,8 +244,9 @@ TEST(Bounds, NoDesignOutsideTheBoundsIsEvaluatedOrReported) {
 
 // The trimmed rotor at two advance ratios: the max-min of the lag decay. A test on the relative
 // change of the epigraph variable used to stop SLSQP (and MMA) at a non-stationary design, its
-// torque offset near 0 while the optimum is at the bound −0.005: both must reach the same optimum.
-TEST(Epigraph, TwoFlightConditionsOfTheTrimmedRotorGiveOneOptimumBySlsqpAndMma) {
+// torque offset near 0 while the optimum is at the bound −0.005, and Ipopt, with t unscaled, crawled
+// (1e-5 per iteration in precone): all three must reach the same optimum.
+TEST(Epigraph, TwoFlightConditionsOfTheTrimmedRotorGiveOneOptimumBySlsqpMmaAndIpopt) {
   auto spec_of = [](const char* algorithm) {
     auto json = io::parseJsonText(R"({"model": {"type": "flap_lag_torsion_rotor",
                 "parameters": {"hinge_sequence": "flap_lag_pitch"}},
@@ -261,18 +262,20 @@ TEST(Epigraph, TwoFlightConditionsOfTheTrimmedRotorGiveOneOptimumBySlsqpAndMma) 
     json["optimizer"]["algorithm"] = algorithm;
     return io::parseOptimizeSpec(json);
   };
-  OptimizationResult results[2];
-  const char* names[2] = {"nlopt_slsqp", "nlopt_mma"};
-  for (int a = 0; a < 2; ++a) {
+  OptimizationResult results[3];
+  const char* names[3] = {"nlopt_slsqp", "nlopt_mma", "ipopt"};
+  for (int a = 0; a < 3; ++a) {
     auto spec = spec_of(names[a]);
     DesignEvaluator evaluator(spec.problem);
     results[a] = optimize(evaluator, spec.optimizer);
     EXPECT_TRUE(results[a].success) << names[a] << ": " << results[a].message;
     ASSERT_EQ(results[a].x.size(), 2);
   }
-  EXPECT_NEAR(results[0].objective, results[1].objective, 1e-7);
-  EXPECT_NEAR(results[0].x(0), results[1].x(0), 1e-4 * 0.08);
-  EXPECT_NEAR(results[0].x(1), results[1].x(1), 1e-4 * 0.01);
+  for (int a = 1; a < 3; ++a) {
+    EXPECT_NEAR(results[0].objective, results[a].objective, 1e-7) << names[a];
+    EXPECT_NEAR(results[0].x(0), results[a].x(0), 1e-4 * 0.08) << names[a];
+    EXPECT_NEAR(results[0].x(1), results[a].x(1), 1e-4 * 0.01) << names[a];
+  }
 }
 
 // The multiblade hover rotor's cyclic flap pair: its cos and sin halves trade the label between

@@ -339,7 +339,32 @@ class DesignTnlp final : public Ipopt::TNLP {
  public:
   DesignTnlp(ScaledProblem& problem, DesignEvaluator& evaluator, const PointEvaluation& first, int max_evaluations)
       : problem_(problem), evaluator_(evaluator), m_(problem.constraintCount(first)), first_objective_(first.objective),
-        max_evaluations_(max_evaluations) {}
+        max_evaluations_(max_evaluations) {
+    if (problem.epigraph()) {
+      Vector c;
+      Matrix J;
+      problem.constraints(first, first.objective, c, J);
+      const int P = evaluator.dimension();
+      for (size_t row = 0; row < first.conditions.size(); ++row)
+        epigraph_scale_ = std::max(epigraph_scale_, J.row(row).head(P).lpNorm<Eigen::Infinity>());
+      epigraph_scale_ = std::min(std::max(epigraph_scale_, 1e-8), 1.0);
+    }
+  }
+
+  // With several flight conditions: t moves by a measure's change while the design variables move
+  // by O(1), so t, the objective and the rows t ≤ measure_c are scaled by the measures' largest
+  // gradient (in the scaled design variables) at the first point. Unscaled, Ipopt's steps in the
+  // design crawled (2 conditions of the trimmed rotor: 1e-5 per iteration).
+  bool get_scaling_parameters(Ipopt::Number& obj_scaling, bool& use_x_scaling, Ipopt::Index n, Ipopt::Number* x_scaling,
+                              bool& use_g_scaling, Ipopt::Index m, Ipopt::Number* g_scaling) override {
+    use_x_scaling = use_g_scaling = problem_.epigraph();
+    obj_scaling = problem_.epigraph() ? 1.0 / epigraph_scale_ : 1.0;
+    if (!problem_.epigraph()) return true;
+    for (int i = 0; i < n; ++i) x_scaling[i] = i == n - 1 ? 1.0 / epigraph_scale_ : 1.0;
+    const int rows = static_cast<int>(evaluator_.problem().conditions.size());
+    for (int j = 0; j < m; ++j) g_scaling[j] = j < rows ? 1.0 / epigraph_scale_ : 1.0;
+    return true;
+  }
 
   // max_iter bounds Ipopt's iterations, not its evaluations (a line search may take several): the
   // evaluation budget is enforced here, at the end of an iteration.
@@ -427,6 +452,7 @@ class DesignTnlp final : public Ipopt::TNLP {
   int m_;
   double first_objective_;
   int max_evaluations_;
+  double epigraph_scale_ = 0;  ///< the measures' largest gradient at the first point (epigraph only)
   Ipopt::SolverReturn status_ = Ipopt::UNASSIGNED;
 };
 
@@ -456,6 +482,7 @@ void runIpopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
   // Evaluate inside the bounds only (Ipopt relaxes them by 1e-8 by default) and return a point in them.
   app->Options()->SetNumericValue("bound_relax_factor", 0.0);
   app->Options()->SetStringValue("honor_original_bounds", "yes");
+  if (problem.epigraph()) app->Options()->SetStringValue("nlp_scaling_method", "user-scaling");
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
   OptimizationResult& result = problem.result();
