@@ -138,19 +138,26 @@ TEST(Failures, ADesignPointThatFailsIsSurvivedAndRecorded) {
   }
 }
 
-// The constraint cannot hold: the largest flap frequency on k_β ≤ 0.5 is √(1.5 − (6/16)²) ≈ 1.166
-// < 1.5. NLopt reports convergence all the same (the objective γ/16 is flat in k_β); the result
-// must say infeasible, and keep the least violating design, the upper bound.
-TEST(Feasibility, AnInfeasibleProblemIsNotASuccessAndKeepsTheLeastViolatingDesign) {
+// The flapping blade in hover at γ = 6 with k_β the design variable and the flap frequency ≥
+// omega_min: decay γ/16 whatever k_β, frequency √(1 + k_β − (6/16)²).
+DesignProblem flapStiffnessProblem(double lower, double upper, double initial, double omega_min) {
   auto blade = makePeriodicModel("flapping_blade");
   blade->setParameter("advance_ratio", 0.0);
   blade->setParameter("lock_number", 6.0);
   DesignProblem problem;
   problem.model = makePeriodicDesignModel(std::move(blade));
-  problem.variables = {{"k_beta", -0.5, 0.5, 0.0, 1.0}};
+  problem.variables = {{"k_beta", lower, upper, initial, 1.0}};
   problem.objective.mode = "flap";
-  problem.frequencies = {{"flap", 1.5, INFINITY}};
+  problem.frequencies = {{"flap", omega_min, INFINITY}};
   problem.floquet.azimuth_steps = 64;
+  return problem;
+}
+
+// The constraint cannot hold: the largest flap frequency on k_β ≤ 0.5 is √(1.5 − (6/16)²) ≈ 1.166
+// < 1.5. NLopt reports convergence all the same (the objective γ/16 is flat in k_β); the result
+// must say infeasible, and keep the least violating design, the upper bound.
+TEST(Feasibility, AnInfeasibleProblemIsNotASuccessAndKeepsTheLeastViolatingDesign) {
+  const DesignProblem problem = flapStiffnessProblem(-0.5, 0.5, 0.0, 1.5);
   for (Algorithm algorithm : {Algorithm::NloptSlsqp, Algorithm::Ipopt}) {
     DesignEvaluator evaluator(problem);
     OptimizerOptions options;
@@ -172,16 +179,7 @@ TEST(Feasibility, AnInfeasibleProblemIsNotASuccessAndKeepsTheLeastViolatingDesig
 // k_β), so the run must end feasible, and every recorded constraint value must equal the closed
 // form √(1 + k_β − γ²/256) − 0.9 where the roots are complex.
 TEST(Feasibility, AFrequencyConstraintFollowsTheDominantBranchAcrossALargeStep) {
-  auto blade = makePeriodicModel("flapping_blade");
-  blade->setParameter("advance_ratio", 0.0);
-  blade->setParameter("lock_number", 6.0);
-  DesignProblem problem;
-  problem.model = makePeriodicDesignModel(std::move(blade));
-  problem.variables = {{"k_beta", -0.95, 0.5, -0.9, 1.0}};
-  problem.objective.mode = "flap";
-  problem.frequencies = {{"flap", 0.9, INFINITY}};
-  problem.floquet.azimuth_steps = 64;
-  DesignEvaluator evaluator(problem);
+  DesignEvaluator evaluator(flapStiffnessProblem(-0.95, 0.5, -0.9, 0.9));
   OptimizerOptions options;
   options.algorithm = Algorithm::NloptSlsqp;
   options.max_evaluations = 60;
