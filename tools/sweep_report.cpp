@@ -83,6 +83,8 @@ int main(int argc, char** argv) {
     }
   }
 
+  const int mu_sweep_steps =
+      rotorsens::io::readJsonFile(dir + "/sweep_advance_ratio/spec.json").at("floquet").at("azimuth_steps").get<int>();
   std::ostringstream md;
   md << "# Design-space studies: the Table 3 sweep and a precone × torque-offset map\n\n"
      << "Regenerate with `bash scripts/regenerate_results.sh`, which runs\n\n```sh\n"
@@ -96,7 +98,8 @@ int main(int argc, char** argv) {
      << "(the summary `rotorsens plot` reads) and `plots/`.\n\n";
 
   md << "## Table 3 sweep: advance ratio 0 to 0.55 (paper's flap-pitch-lag sequence)\n\n"
-     << "Twelve points, μ = 0, 0.05, …, 0.55, each trimmed cold and analysed with 1024 azimuth steps; roots tracked "
+     << "Twelve points, μ = 0, 0.05, …, 0.55, each trimmed cold and analysed with " << mu_sweep_steps
+     << " azimuth steps; roots tracked "
      << "along μ by first-order prediction from the adjoint dλ/dμ and eigenvector overlap. Ours are the tracked roots; "
      << "the \"single\" column is the separate warm-started analysis of `results/forward_flight.md` (a second code path: "
      << "the largest difference is given below the table).\n\n"
