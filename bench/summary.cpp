@@ -135,6 +135,14 @@ double slope(const std::vector<int>& P, const std::vector<double>& y) {
   return n >= 2 ? (n * sxy - sx * sy) / (n * sxx - sx * sx) : NAN;
 }
 
+/// What each extra parameter adds to method m's time, as a share of one Floquet analysis.
+double perParameter(const Timings& t, const std::string& s, const std::string& m) {
+  const std::vector<int> counts = t.counts(s);
+  std::vector<double> y;
+  for (int P : counts) y.push_back(t.ms(s, m, P));
+  return slope(counts, y) / t.unit(s);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Accuracy against a tight-tolerance reference.
 
@@ -378,9 +386,7 @@ int main(int argc, char** argv) {
       targets.push_back({s, "P=4: adjoint / central FD ≤ 15% (paper 40%)", percent(vs_fd), vs_fd <= 0.15});
       targets.push_back({s, "P=4: adjoint / chain rule ≤ 30% (paper 55%)", percent(vs_chain), vs_chain <= 0.30});
     }
-    std::vector<double> y;
-    for (int P : counts) y.push_back(t.ms(s, "adjoint_derivative", P));
-    const double per = slope(counts, y) / t.unit(s);
+    const double per = perParameter(t, s, "adjoint_derivative");
     targets.push_back({s, "each extra parameter ≤ 5% of one Floquet analysis", percent(per), per <= 0.05});
     const int Pmax = counts.back();
     if (Pmax >= 25) {
@@ -536,9 +542,7 @@ int main(int argc, char** argv) {
       const double a_ms = t.ms(s, "system_matrix", 0) / t.counter(s, "system_matrix", 0, "nodes");
       const int Pmax = counts.back();
       const double nodes = t.counter(s, "adjoint_derivative", Pmax, "quadrature_nodes");
-      std::vector<double> y;
-      for (int P : counts) y.push_back(t.ms(s, "adjoint_derivative", P));
-      const double per = slope(counts, y) / t.unit(s);
+      const double per = perParameter(t, s, "adjoint_derivative");
       const double per_floor = nodes * a_ms / t.unit(s);
       auto adjointFloor = [&](int P) { return t.ms(s, "floquet_modal", 0) + nodes * a_ms * (1 + P); };
       md << "| " << s << " | " << fixed(1e3 * a_ms, 2) << " | " << fmt(nodes, 3) << " | " << percent(per) << " | "
@@ -549,11 +553,7 @@ int main(int argc, char** argv) {
     }
     md << "\nThe floors leave out everything but the nested AD's arithmetic (the eigenvector products, the "
           "trim sensitivity of `forward`: a CVODES shooting with P parameter columns, "
-          << fixed(slope(t.counts("forward"), [&] {
-               std::vector<double> v;
-               for (int P : t.counts("forward")) v.push_back(t.ms("forward", "trim_sensitivity", P));
-               return v;
-             }()) / t.unit("forward") * 100, 1)
+          << fixed(100 * perParameter(t, "forward", "trim_sensitivity"), 1)
        << "% of an analysis per parameter in this run). Where a floor is above its target, the target cannot "
           "be met by forward-mode AD at this node count: it needs a reverse (adjoint) pass through the blade "
           "equations, or fewer quadrature nodes for the same accuracy; for `forward` also a trim "

@@ -105,15 +105,19 @@ bool repeatedMultiplier(Complex a, Complex b) {
   return std::abs(a - b) <= kRepeatedMultiplier * std::max(1.0, std::abs(a));
 }
 
-// Whether the eigenvectors (columns of S) of a repeated multiplier span as many dimensions as there
-// are of them (a semi-simple eigenvalue), rather than collapsing onto one (defective: the
-// coalescence of a frequency-locked pair).
-bool independentColumns(const ComplexMatrix& S, const std::vector<int>& columns) {
-  constexpr double kIndependent = 1e-6;  // smallest singular value of the unit columns
+ComplexMatrix unitColumns(const ComplexMatrix& S, const std::vector<int>& columns) {
   ComplexMatrix block(S.rows(), columns.size());
   for (size_t c = 0; c < columns.size(); ++c) block.col(c) = S.col(columns[c]).normalized();
-  Eigen::JacobiSVD<ComplexMatrix> svd(block);
-  return svd.singularValues()(columns.size() - 1) >= kIndependent;
+  return block;
+}
+
+// Whether unit eigenvectors of a repeated multiplier span as many dimensions as there are of them
+// (a semi-simple eigenvalue), rather than collapsing onto one (defective: the coalescence of a
+// frequency-locked pair).
+bool independent(const ComplexMatrix& unit_columns) {
+  constexpr double kIndependent = 1e-6;  // smallest singular value of the unit columns
+  Eigen::JacobiSVD<ComplexMatrix> svd(unit_columns);
+  return svd.singularValues()(unit_columns.cols() - 1) >= kIndependent;
 }
 
 // A multiplier repeated to round-off with an eigenspace of as many dimensions (semi-simple), e.g.
@@ -133,9 +137,9 @@ void alignRepeatedEigenvectors(const ComplexVector& multipliers, ComplexMatrix& 
       if (!used[b] && repeatedMultiplier(multipliers(a), multipliers(b))) cluster.push_back(b);
     for (int k : cluster) used[k] = true;
     const int m = static_cast<int>(cluster.size());
-    if (m < 2 || !independentColumns(S, cluster)) continue;
-    ComplexMatrix block(S.rows(), m);
-    for (int c = 0; c < m; ++c) block.col(c) = S.col(cluster[c]).normalized();
+    if (m < 2) continue;
+    const ComplexMatrix block = unitColumns(S, cluster);
+    if (!independent(block)) continue;
     Eigen::ColPivHouseholderQR<ComplexMatrix> qr(block.transpose());
     ComplexMatrix rows(m, m);
     for (int c = 0; c < m; ++c) rows.row(c) = block.row(qr.colsPermutation().indices()(c));
@@ -170,7 +174,7 @@ std::vector<int> pairPartners(const std::vector<FloquetMode>& modes, const Compl
   for (size_t i = 0; i + 1 < real.size(); i += 2) {
     const bool same_sign = (modes[real[i]].multiplier.real() < 0) == (modes[real[i + 1]].multiplier.real() < 0);
     const bool distinct_motions = repeatedMultiplier(modes[real[i]].multiplier, modes[real[i + 1]].multiplier) &&
-                                  independentColumns(eigenvectors, {real[i], real[i + 1]});
+                                  independent(unitColumns(eigenvectors, {real[i], real[i + 1]}));
     if (same_sign && !distinct_motions) partner[real[i]] = real[i + 1], partner[real[i + 1]] = real[i];
   }
   return partner;

@@ -36,19 +36,17 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       v.rejectUnknownKeys({"name", "lower", "upper", "initial", "scale"});
       design::DesignVariable var;
       var.name = v.text("name", "", known, true);
+      // The bounds stay inside the parameter's physical range, as a spec's parameter value must
+      // (analyze, sweep): the optimizer evaluates the bounds themselves.
+      const bool rotor = spec.base.rotor.has_value();
+      const double fallback = (!var.name.empty() && problem.model) ? problem.model->parameter(var.name) : 0.0;
       var.lower = v.number("lower", 0, -INFINITY, INFINITY, true);
       var.upper = v.number("upper", 0, -INFINITY, INFINITY, true);
-      const double fallback = (!var.name.empty() && problem.model) ? problem.model->parameter(var.name) : 0.0;
       var.initial = v.number("initial", fallback);
+      // Checked as given (not replaced by a fallback), so one bad bound is one issue.
+      for (const auto& [key, value] : {std::pair{"lower", var.lower}, {"upper", var.upper}, {"initial", var.initial}})
+        if (v.has(key)) checkParameterValue(v, key, rotor, var.name, value);
       var.scale = v.number("scale", std::max(std::abs(var.upper - var.lower), 1e-12), 0.0, INFINITY, false, true);
-      // The bounds must stay inside the parameter's physical range, as a spec's parameter value
-      // must (analyze, sweep): the optimizer evaluates the bounds themselves.
-      if (!var.name.empty()) {
-        const ParameterRange range = parameterRange(spec.base.rotor.has_value(), var.name);
-        if (v.has("lower") && !range.contains(var.lower)) v.issue("lower", var.name + " as " + range.describe());
-        if (v.has("upper") && !range.contains(var.upper)) v.issue("upper", var.name + " as " + range.describe());
-        if (v.has("initial") && !range.contains(var.initial)) v.issue("initial", var.name + " as " + range.describe());
-      }
       if (var.lower > var.upper) v.issue("upper", "upper >= lower (" + std::to_string(var.lower) + ")");
       else if (var.initial < var.lower || var.initial > var.upper)
         v.issue("initial", "a value within [lower, upper] = [" + std::to_string(var.lower) + ", " + std::to_string(var.upper) + "]");
@@ -73,8 +71,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
             for (const auto& variable : problem.variables)
               if (variable.name == name)
                 c.issue(name, "no value for " + name + ": it is a design variable, which the optimizer sets");
-            const ParameterRange range = parameterRange(spec.base.rotor.has_value(), name);
-            condition.values.emplace_back(name, c.number(name, 0, range.lower, range.upper, false, range.open_lower));
+            condition.values.emplace_back(name, readParameterValue(c, name, spec.base.rotor.has_value(), name, 0.0));
           }
         problem.conditions.push_back(condition);
       }

@@ -50,6 +50,20 @@ ParameterRange parameterRange(bool rotor, const std::string& name) {
   return rotor ? rotorRange(name) : periodicRange(name);
 }
 
+bool checkParameterValue(JsonReader& where, const std::string& key, bool rotor, const std::string& name, double value) {
+  const ParameterRange range = parameterRange(rotor, name);
+  if (range.contains(value)) return true;
+  where.issue(key, range.describe() + (key == name ? "" : " (the range of " + name + ")"));
+  return false;
+}
+
+double readParameterValue(JsonReader& where, const std::string& key, bool rotor, const std::string& name,
+                          double fallback, bool required) {
+  const bool given = where.has(key) && where.raw().at(key).is_number();
+  const double value = where.number(key, fallback, -INFINITY, INFINITY, required);
+  return given && !checkParameterValue(where, key, rotor, name, value) ? fallback : value;
+}
+
 bool ParameterRange::contains(double value) const {
   return std::isfinite(value) && (open_lower ? value > lower : value >= lower) && value <= upper &&
          (!integer || value == std::round(value));
@@ -67,11 +81,8 @@ RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim) {
   parameters.rejectUnknownKeys(keys);
   for (const auto& name : known) {
     if (!parameters.has(name)) continue;
-    const Range range = rotorRange(name);
-    const double value = parameters.number(name, trim::rotorParameter(rotor.parameters, name), range.lower,
-                                           range.upper, false, range.open_lower);
-    if (range.integer && value != std::round(value)) parameters.issue(name, range.describe());
-    trim::setRotorParameter(rotor.parameters, name, value);
+    trim::setRotorParameter(rotor.parameters, name,
+                            readParameterValue(parameters, name, true, name, trim::rotorParameter(rotor.parameters, name)));
   }
   if (parameters.has("hinge_sequence")) {
     const std::string sequence = parameters.text("hinge_sequence", "flap_pitch_lag", {"flap_pitch_lag", "flap_lag_pitch"});
@@ -156,10 +167,7 @@ AnalyzeSpec readAnalyzeSpec(const Json& json, SpecIssues& issues, const std::vec
     parameters.rejectUnknownKeys(known);
     for (const auto& name : known) {
       if (!parameters.has(name)) continue;
-      const Range range = periodicRange(name);
-      const double value = parameters.number(name, spec.system->parameter(name), range.lower,
-                                             range.upper, false, range.open_lower);
-      spec.system->setParameter(name, value);
+      spec.system->setParameter(name, readParameterValue(parameters, name, false, name, spec.system->parameter(name)));
     }
   }
 

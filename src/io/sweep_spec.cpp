@@ -4,15 +4,6 @@
 #include <cmath>
 
 namespace rotorsens::io {
-namespace {
-
-// Checks a value of a swept parameter against the model's physical range.
-void checkValue(JsonReader& where, const std::string& key, bool rotor, const std::string& name, double value) {
-  const ParameterRange range = parameterRange(rotor, name);
-  if (!range.contains(value)) where.issue(key, range.describe() + " (the range of " + name + ")");
-}
-
-}  // namespace
 
 SweepSpec parseSweepSpec(const Json& json) {
   SpecIssues issues;
@@ -70,15 +61,15 @@ SweepSpec parseSweepSpec(const Json& json) {
             JsonReader holder(wrapped, path + "/values", issues);
             const double x = holder.number(std::to_string(v), NAN, -INFINITY, INFINITY, true);
             if (!std::isfinite(x)) continue;
-            if (!axis.name.empty()) checkValue(holder, std::to_string(v), rotor, axis.name, x);
+            if (!axis.name.empty()) checkParameterValue(holder, std::to_string(v), rotor, axis.name, x);
             axis.values.push_back(x);
           }
           if (p.has("from") || p.has("to") || p.has("count")) p.issue("values", "either values or from/to/count, not both");
         } else if (!listed) {
           axis.lower = p.number("from", 0, -INFINITY, INFINITY, true);
           axis.upper = p.number("to", 0, -INFINITY, INFINITY, true);
-          if (!axis.name.empty() && p.has("from")) checkValue(p, "from", rotor, axis.name, axis.lower);
-          if (!axis.name.empty() && p.has("to")) checkValue(p, "to", rotor, axis.name, axis.upper);
+          if (!axis.name.empty() && p.has("from")) checkParameterValue(p, "from", rotor, axis.name, axis.lower);
+          if (!axis.name.empty() && p.has("to")) checkParameterValue(p, "to", rotor, axis.name, axis.upper);
           if (lhs) {
             if (!(axis.upper > axis.lower)) p.issue("to", "a value > from (" + std::to_string(axis.lower) + ")");
           } else {
@@ -117,7 +108,7 @@ SweepSpec parseSweepSpec(const Json& json) {
         Vector values(axes.size());
         for (size_t a = 0; a < axes.size(); ++a) {
           values(a) = point.number(axes[a].name, NAN, -INFINITY, INFINITY, true);
-          if (std::isfinite(values(a)) && !axes[a].name.empty()) checkValue(point, axes[a].name, rotor, axes[a].name, values(a));
+          if (std::isfinite(values(a)) && !axes[a].name.empty()) checkParameterValue(point, axes[a].name, rotor, axes[a].name, values(a));
         }
         points.push_back(values);
       }

@@ -43,6 +43,13 @@ struct ParameterRange {
 };
 /// For the trimmed rotor (`rotor`) or the periodic models.
 ParameterRange parameterRange(bool rotor, const std::string& name);
+/// Whether `value` of the parameter `name` is in its physical range; if not, an issue at `key`
+/// naming the range (and the parameter, where the key is not its name).
+bool checkParameterValue(JsonReader& where, const std::string& key, bool rotor, const std::string& name, double value);
+/// `key` read as a value of the parameter `name`: a number in its physical range, else an issue
+/// and `fallback`. Every place a spec gives a parameter's value reads it through here.
+double readParameterValue(JsonReader& where, const std::string& key, bool rotor, const std::string& name,
+                          double fallback, bool required = false);
 
 /// Validates and converts; throws SpecError listing every problem.
 AnalyzeSpec parseAnalyzeSpec(const Json& spec);
