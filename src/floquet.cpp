@@ -253,6 +253,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   result.period = T;
   result.monodromy = history.phi.back();
   result.azimuths.assign(history.azimuths.begin(), history.azimuths.end() - 1);
+  result.integrator = options.integrator;
   result.diagnostics.rhs_evaluations = history.rhs_evaluations;
   result.diagnostics.steps = history.steps;
 

@@ -67,6 +67,30 @@ int sensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector* yS, N_
   return 0;
 }
 
+// CVODES set up for dΦ/dψ = A(ψ)Φ from y at `start`: Adams with fixed-point iteration, or BDF
+// with Newton on the block-diagonal Jacobian. Shared by the one-period integration and the
+// propagator between samples, so both integrate Φ with the same method and tolerances.
+void configureTransitionIntegrator(CvodeOwner& cvode, SolverOwner& solver, LinearOwner& linear,
+                                   VectorOwner& y, RhsData& data, const IntegratorOptions& options,
+                                   double start, SUNContext ctx) {
+  const sunindextype size = static_cast<sunindextype>(data.n) * data.n;
+  check(CVodeInit(cvode.mem, transitionRhs, start, y.v), "CVodeInit");
+  check(CVodeSetUserData(cvode.mem, &data), "CVodeSetUserData");
+  check(CVodeSStolerances(cvode.mem, options.relative_tolerance, options.absolute_tolerance),
+        "CVodeSStolerances");
+  check(CVodeSetMaxNumSteps(cvode.mem, options.max_steps), "CVodeSetMaxNumSteps");
+  if (options.max_order > 0) check(CVodeSetMaxOrd(cvode.mem, options.max_order), "CVodeSetMaxOrd");
+  if (options.method == IntegratorOptions::Method::Bdf) {
+    linear.J = SUNDenseMatrix(size, size, ctx);
+    linear.ls = SUNLinSol_Dense(y.v, linear.J, ctx);
+    check(CVodeSetLinearSolver(cvode.mem, linear.ls, linear.J), "CVodeSetLinearSolver");
+    check(CVodeSetJacFn(cvode.mem, transitionJacobian), "CVodeSetJacFn");
+  } else {
+    solver.nls = SUNNonlinSol_FixedPoint(y.v, 0, ctx);
+    check(CVodeSetNonlinearSolver(cvode.mem, solver.nls), "CVodeSetNonlinearSolver");
+  }
+}
+
 }  // namespace
 
 TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
@@ -86,25 +110,10 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
   RhsData data{&system, sensitivities, n, Matrix(n, n), Matrix(n, n), {}, std::nan("")};
 
   CvodeOwner cvode(bdf ? CV_BDF : CV_ADAMS, context.ctx);
-  check(CVodeInit(cvode.mem, transitionRhs, 0.0, y.v), "CVodeInit");
-  check(CVodeSetUserData(cvode.mem, &data), "CVodeSetUserData");
-  check(CVodeSStolerances(cvode.mem, options.relative_tolerance, options.absolute_tolerance),
-        "CVodeSStolerances");
-  check(CVodeSetMaxNumSteps(cvode.mem, options.max_steps), "CVodeSetMaxNumSteps");
-  if (options.max_order > 0) check(CVodeSetMaxOrd(cvode.mem, options.max_order), "CVodeSetMaxOrd");
-  check(CVodeSetStopTime(cvode.mem, period), "CVodeSetStopTime");
-
   SolverOwner solver;
   LinearOwner linear;
-  if (bdf) {
-    linear.J = SUNDenseMatrix(size, size, context.ctx);
-    linear.ls = SUNLinSol_Dense(y.v, linear.J, context.ctx);
-    check(CVodeSetLinearSolver(cvode.mem, linear.ls, linear.J), "CVodeSetLinearSolver");
-    check(CVodeSetJacFn(cvode.mem, transitionJacobian), "CVodeSetJacFn");
-  } else {
-    solver.nls = SUNNonlinSol_FixedPoint(y.v, 0, context.ctx);
-    check(CVodeSetNonlinearSolver(cvode.mem, solver.nls), "CVodeSetNonlinearSolver");
-  }
+  configureTransitionIntegrator(cvode, solver, linear, y, data, options, 0.0, context.ctx);
+  check(CVodeSetStopTime(cvode.mem, period), "CVodeSetStopTime");
 
   std::unique_ptr<VectorArrayOwner> yS;
   SolverOwner sensitivity_solver;
@@ -159,6 +168,70 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
   history.rhs_evaluations += nfe;
   history.steps = nst;
   return history;
+}
+
+struct TransitionPropagator::Integrator {
+  cvodes::ContextOwner context;
+  cvodes::VectorOwner y;
+  RhsData data;
+  cvodes::CvodeOwner cvode;
+  cvodes::SolverOwner solver;
+  cvodes::LinearOwner linear;
+  IntegratorOptions options;
+  bool initialized = false;
+  long rhs_evaluations = 0;
+  Integrator(const PeriodicSystem& system, const IntegratorOptions& opts)
+      : y(static_cast<sunindextype>(system.dimension()) * system.dimension(), context.ctx),
+        data{&system, nullptr, system.dimension(), Matrix(system.dimension(), system.dimension()),
+             Matrix(), {}, std::nan("")},
+        cvode(opts.method == IntegratorOptions::Method::Bdf ? CV_BDF : CV_ADAMS, context.ctx),
+        options(opts) {}
+};
+
+TransitionPropagator::TransitionPropagator(const PeriodicSystem& system, const IntegratorOptions& options)
+    : integrator_(std::make_unique<Integrator>(system, options)) {}
+
+TransitionPropagator::~TransitionPropagator() = default;
+
+long TransitionPropagator::rhsEvaluations() const { return integrator_->rhs_evaluations; }
+
+std::vector<Matrix> TransitionPropagator::propagate(double start, const std::vector<double>& targets) {
+  Integrator& in = *integrator_;
+  const int n = in.data.n;
+  std::vector<Matrix> out;
+  out.reserve(targets.size());
+  if (targets.empty()) return out;
+  Eigen::Map<Matrix> y(N_VGetArrayPointer(in.y.v), n, n);
+  y.setIdentity();
+  if (!in.initialized) {
+    configureTransitionIntegrator(in.cvode, in.solver, in.linear, in.y, in.data, in.options, start,
+                                  in.context.ctx);
+    in.initialized = true;
+  } else {
+    check(CVodeReInit(in.cvode.mem, start, in.y.v), "CVodeReInit");
+  }
+  check(CVodeSetStopTime(in.cvode.mem, targets.back()), "CVodeSetStopTime");
+  // Targets at the start itself (a panel node on a sample) are Φ = I: CVODES refuses tout = t0.
+  const double resolution = 1e-14 * std::max(1.0, std::abs(start));
+  for (double target : targets) {
+    if (target - start <= resolution) {
+      out.push_back(Matrix::Identity(n, n));
+      continue;
+    }
+    realtype reached = start;
+    const int flag = CVode(in.cvode.mem, target, in.y.v, &reached, CV_NORMAL);
+    if (flag < 0) {
+      std::ostringstream message;
+      message << "CVODES failed propagating the transition matrix from psi = " << start << " at psi = "
+              << reached << " (target " << target << "): " << flagName(flag);
+      throw IntegrationError(message.str());
+    }
+    out.push_back(y);
+  }
+  long nfe = 0;
+  CVodeGetNumRhsEvals(in.cvode.mem, &nfe);
+  in.rhs_evaluations += nfe;
+  return out;
 }
 
 }  // namespace rotorsens

@@ -90,6 +90,7 @@ struct FloquetAnalysis {
   std::vector<ComplexMatrix> U;        ///< U(ψ_j), j = 0..N−1, Eq. 28-normalized columns
   std::vector<ComplexMatrix> V;        ///< V(ψ_j) = U(ψ_j)^(−T)
   std::vector<LockedPair> locked_pairs;
+  IntegratorOptions integrator;        ///< how Φ was integrated (the adjoint's panels propagate Φ alike)
   FloquetDiagnostics diagnostics;
 
   ComplexVector exponents() const;

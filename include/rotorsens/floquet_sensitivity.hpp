@@ -15,9 +15,21 @@ namespace rotorsens {
 /// resolved far below the transition matrix's own accuracy.
 constexpr double kAdjointQuadratureTolerance = 1e-13;
 
+/// Where the trapezoid levels do not agree by all N nodes (at most kAdjointTrapezoidMaxNodes of
+/// them: a smooth integrand converges long before), Eq. 24 is integrated on adaptive
+/// Gauss–Legendre panels (8 and 12 nodes each), started from kAdjointInitialPanels equal ones,
+/// bisecting the worst until their summed rule differences, relative to each parameter's size,
+/// are below kAdjointAdaptiveTolerance (the 12-node results are far more accurate than that) or
+/// kAdjointMaxPanels are in use (then quadrature_error reports what was reached).
+constexpr int kAdjointTrapezoidMaxNodes = 256;
+constexpr int kAdjointInitialPanels = 16;
+constexpr double kAdjointAdaptiveTolerance = 1e-10;
+constexpr int kAdjointMaxPanels = 2048;
+
 /// dλ_k/dp = (1/T) ∫₀ᵀ v_kᵀ (∂A/∂p) u_k dψ (Eq. 24) by the periodic trapezoid rule on nested
-/// subsets of the analysis azimuths (16, 32, … up to all N nodes, stopping when two levels agree
-/// to kAdjointQuadratureTolerance). `analysis` must have modal matrices.
+/// subsets of the analysis azimuths (16, 32, … up to N nodes, stopping when two levels agree
+/// to kAdjointQuadratureTolerance), else on adaptive panels with Φ propagated from the samples
+/// to their nodes (docs/models.md N-5). `analysis` must have modal matrices.
 ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
                                                const FloquetAnalysis& analysis,
                                                const ParameterSelection& parameters);

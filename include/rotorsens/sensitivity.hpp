@@ -24,8 +24,12 @@ struct ExponentSensitivity {
   ComplexMatrix d_exponent;         ///< (modes × parameters)
   double wall_seconds = 0;          ///< this method's own cost (excluding the base analysis)
   long rhs_evaluations = 0;         ///< right-hand-side / model evaluations it used
-  double quadrature_error = 0;      ///< adjoint: max_i |Q_M − Q_{M/2}| / size_i per parameter i (Eq. 24; size: the largest derivative or the integrand's mean magnitude); NaN if N allows no check
-  int quadrature_nodes = 0;         ///< adjoint: M, the nodes Eq. 24's quadrature used (≤ N)
+  /// adjoint: the estimated error of Eq. 24's quadrature relative to each parameter's size (its
+  /// largest derivative or the integrand's mean magnitude), the largest over the parameters:
+  /// |Q_M − Q_{M/2}| of the trapezoid levels, or Σ|G_high − G_low| over the adaptive panels.
+  double quadrature_error = 0;
+  int quadrature_nodes = 0;         ///< adjoint: nodes of Eq. 24's quadrature (trapezoid, plus panels')
+  int quadrature_panels = 0;        ///< adjoint: adaptive Gauss–Legendre panels (0: the trapezoid rule sufficed)
   std::vector<std::string> notes;   ///< caveats (repeated roots, …)
 };
 

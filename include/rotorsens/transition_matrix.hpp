@@ -4,6 +4,7 @@
 /// SUNDIALS CVODES and sampled at N equally spaced azimuths; optionally with CVODES forward
 /// sensitivities dΦ/dp (the augmented system of Lim & Chopra).
 
+#include <memory>
 #include <vector>
 
 #include "rotorsens/periodic_system.hpp"
@@ -37,5 +38,26 @@ struct TransitionMatrixHistory {
 TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
                                                   const IntegratorOptions& options, int intervals,
                                                   const ParameterSelection* sensitivities = nullptr);
+
+/// Φ(ψ, ψ₀), with Φ(ψ₀, ψ₀) = I, at azimuths after ψ₀: the transition matrix between the
+/// analysis's samples, where the adaptive panels of Eq. 24 place their Gauss nodes
+/// (docs/models.md N-5). Same method and tolerances as integrateTransitionMatrix; one CVODES
+/// instance serves every call (re-initialized at each start).
+class TransitionPropagator {
+ public:
+  TransitionPropagator(const PeriodicSystem& system, const IntegratorOptions& options);
+  ~TransitionPropagator();
+  TransitionPropagator(const TransitionPropagator&) = delete;
+  TransitionPropagator& operator=(const TransitionPropagator&) = delete;
+
+  /// Φ(targets[i], start) for non-decreasing targets ≥ start. Throws IntegrationError.
+  std::vector<Matrix> propagate(double start, const std::vector<double>& targets);
+  /// CVODES right-hand-side calls over all propagations so far.
+  long rhsEvaluations() const;
+
+ private:
+  struct Integrator;
+  std::unique_ptr<Integrator> integrator_;
+};
 
 }  // namespace rotorsens

@@ -17,6 +17,8 @@
 
 #include <Eigen/Dense>
 
+#include "rotorsens/gauss_legendre.hpp"
+
 namespace rotorsens {
 namespace models {
 
@@ -278,39 +280,8 @@ RotatingNaturalFrequencies<S> closedFormRotatingFrequencies(const FlapLagTorsion
 
 namespace detail {
 
-/// Gauss-Legendre nodes and weights on [-1, 1], computed once in double (Newton on P_n).
-template <int N>
-struct GaussLegendreRule {
-  double node[N];
-  double weight[N];
-  GaussLegendreRule() {
-    const double pi = 3.14159265358979323846;
-    for (int i = 0; i < N; ++i) {
-      double t = std::cos(pi * (i + 0.75) / (N + 0.5));
-      double derivative = 1.0;
-      for (int iteration = 0; iteration < 100; ++iteration) {
-        double p_previous = 1.0, p_current = t;
-        for (int k = 2; k <= N; ++k) {
-          const double p_next = ((2.0 * k - 1.0) * t * p_current - (k - 1.0) * p_previous) / k;
-          p_previous = p_current;
-          p_current = p_next;
-        }
-        derivative = N * (t * p_current - p_previous) / (t * t - 1.0);
-        const double step = p_current / derivative;
-        t -= step;
-        if (std::abs(step) < 1e-16) break;
-      }
-      node[i] = t;
-      weight[i] = 2.0 / ((1.0 - t * t) * derivative * derivative);
-    }
-  }
-};
-
-template <int N>
-const GaussLegendreRule<N>& gaussLegendre() {
-  static const GaussLegendreRule<N> rule;
-  return rule;
-}
+using rotorsens::GaussLegendreRule;
+using rotorsens::gaussLegendre;
 
 constexpr int kSpanPoints = 12;  // lifting span and mass integrals (smooth integrands)
 constexpr int kTipPoints = 4;    // drag-only tip region [B, 1]
