@@ -272,14 +272,14 @@ int runAnalyze(const Arguments& args) {
   }
   bool all_ok = true;
   for (const auto& outcome : report.methods) {
-    // Eq. 24's trapezoid rule converges only algebraically on the forward-flight blade (reverse
-    // flow, docs/models.md N-5): say so where its own estimate is large, with the remedy.
+    // Eq. 24's quadrature reaches its tolerance unless the adaptive panels ran out (a feature
+    // narrower than 2048 panels resolve, docs/models.md N-5): say so where its own estimate is large.
     constexpr double kQuadratureNote = 1e-6;
     if (outcome.ok && outcome.method == rotorsens::SensitivityMethod::Adjoint &&
         outcome.exponents.quadrature_error > kQuadratureNote)
       std::cerr << "rotorsens: note: the adjoint derivatives' quadrature error estimate is "
-                << outcome.exponents.quadrature_error << " (relative, Eq. 24 with N = " << outcome.exponents.quadrature_nodes
-                << " azimuth nodes): raise floquet.azimuth_steps (cost linear in N) or use chain_rule where that matters\n";
+                << outcome.exponents.quadrature_error << " (relative, Eq. 24 with " << outcome.exponents.quadrature_nodes
+                << " nodes on " << outcome.exponents.quadrature_panels << " panels): use chain_rule where that matters\n";
     if (!outcome.ok) {
       all_ok = false;
       std::cerr << "rotorsens: " << rotorsens::methodName(outcome.method) << " failed: " << outcome.error << "\n";

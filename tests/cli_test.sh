@@ -44,7 +44,7 @@ grep -q "lock_number = 10.11928" "$work/opt.txt"; check "optimum gamma* = 16 sqr
 "$bin" check-gradients "$problems/optimize_flapping_blade_closed_form.json" -o "$work/cg.json" > "$work/cg.txt"; rc=$?
 check "check-gradients passes (got $rc)" $rc
 grep -q '"pass": true' "$work/cg.json"; check "check-gradients JSON says pass" $?
-# the trimmed rotor's adjoint gradients at the shipped N = 4096 agree with the chain rule and FD
+# the trimmed rotor's adjoint gradients (Eq. 24 on adaptive panels, N-5) agree with the chain rule and FD
 "$bin" check-gradients "$problems/optimize_precone_torque_offset.json" -o "$work/cg_rotor.json" > "$work/cg_rotor.txt"; rc=$?
 check "check-gradients passes on the trimmed rotor problem (got $rc)" $rc
 printf '{"model": {"type": "flapping_blade"}, "design": {"variables": [{"name": "k_beta", "lower": 1, "upper": 0}]}}' > "$work/badopt.json"

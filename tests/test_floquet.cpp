@@ -15,6 +15,7 @@
 #include "rotorsens/models/constant_oscillators.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
+#include "rotorsens/transition_matrix.hpp"
 
 namespace rotorsens {
 namespace {
@@ -293,6 +294,62 @@ TEST(AdjointQuadrature, NestedLevelsStopEarlyOnlyWhereTheFullRuleAgrees) {
           << "mode " << k << " " << all.names[i];
   }
   EXPECT_GE(checked, 6);
+}
+
+TEST(AdjointQuadrature, PanelsAgreeWithTheConvergedTrapezoidWhereTheNodesCannotCheckIt) {
+  // With an odd N the trapezoid levels cannot be compared, so Eq. 24 goes to the adaptive panels
+  // (Φ propagated between the samples, U and V rebuilt there). On the smooth hover rotor-body
+  // (with its repeated body roots, whose cluster blocks the panels integrate too) and the flapping
+  // blade in forward flight they must give what the converged trapezoid rule gives at N = 128.
+  auto check = [](const PeriodicSystem& system) {
+    FloquetOptions odd;
+    odd.azimuth_steps = 45;
+    const FloquetAnalysis reference_analysis = analyzeFloquet(system);
+    const FloquetAnalysis odd_analysis = analyzeFloquet(system, odd);
+    const ParameterSelection all = selectParameters(system, system.parameterNames());
+    const ExponentSensitivity reference = adjointExponentSensitivity(system, reference_analysis, all);
+    const ExponentSensitivity panels = adjointExponentSensitivity(system, odd_analysis, all);
+    ASSERT_EQ(reference.quadrature_panels, 0);
+    ASSERT_LE(reference.quadrature_error, kAdjointQuadratureTolerance);
+    EXPECT_GT(panels.quadrature_panels, 0);
+    EXPECT_LE(panels.quadrature_error, kAdjointAdaptiveTolerance);
+    for (Eigen::Index k = 0; k < reference.d_exponent.rows(); ++k)
+      for (int i = 0; i < all.size(); ++i)
+        EXPECT_LE(std::abs(panels.d_exponent(k, i) - reference.d_exponent(k, i)),
+                  1e-10 * std::max(1.0, std::abs(reference.d_exponent(k, i))))
+            << "mode " << k << " " << all.names[i];
+  };
+  AutoDiffSystem<RotorBodyHover> rotor;
+  ASSERT_FALSE(repeatedMultiplierClusters(analyzeFloquet(rotor)).empty());
+  check(rotor);
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.4);
+  check(blade);
+}
+
+TEST(TransitionPropagator, IsTheMatrixExponentialOfAConstantSystemAndComposesWithTheSamples) {
+  AutoDiffSystem<ConstantOscillators> oscillators;
+  oscillators.setParameter("coupling", 0.3);
+  Matrix A(4, 4);
+  oscillators.systemMatrix(0.0, A);
+  TransitionPropagator constant(oscillators, IntegratorOptions{});
+  const std::vector<double> targets = {0.4, 0.5, 1.0, 2.5};
+  const std::vector<Matrix> phi = constant.propagate(0.4, targets);
+  ASSERT_EQ(phi.size(), targets.size());
+  for (size_t q = 0; q < targets.size(); ++q) {
+    const Matrix exact = (A * (targets[q] - 0.4)).exp();
+    EXPECT_LE((phi[q] - exact).norm(), 1e-10 * exact.norm()) << "psi " << targets[q];
+  }
+  // A periodic system: Φ(ψ_5) = Φ(ψ_5, ψ_3) Φ(ψ_3), with Φ at the samples of one integration over
+  // the period and Φ(ψ_5, ψ_3) from the propagator (re-initialized at a second start).
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.4);
+  const TransitionMatrixHistory samples = integrateTransitionMatrix(blade, IntegratorOptions{}, 16);
+  TransitionPropagator periodic(blade, IntegratorOptions{});
+  periodic.propagate(samples.azimuths[1], {samples.azimuths[2]});
+  const Matrix step = periodic.propagate(samples.azimuths[3], {samples.azimuths[5]}).front();
+  EXPECT_LE((step * samples.phi[3] - samples.phi[5]).norm(), 1e-10 * samples.phi[5].norm());
+  EXPECT_GT(periodic.rhsEvaluations(), 0);
 }
 
 TEST(FrequencyLock, ConstantSystemWithIntegerFrequencyDifferenceIsFlagged) {

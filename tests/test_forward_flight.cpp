@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include "rotorsens/analysis.hpp"
+#include "rotorsens/chain_rule.hpp"
+#include "rotorsens/floquet_sensitivity.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 
 namespace rotorsens::trim {
@@ -260,6 +262,28 @@ TEST(Stability, TotalDerivativesThroughTheTrimAgreeByThreeMethods) {
       EXPECT_LE(std::abs(adjoint(k, i) - fd(k, i)), 1e-5 * scale + 1e-9) << request.parameters[i] << " mode " << k;
       EXPECT_LE(std::abs(chain(k, i) - fd(k, i)), 1e-5 * scale + 1e-9) << request.parameters[i] << " mode " << k;
     }
+}
+
+TEST(Stability, AdjointResolvesTheReverseFlowFeaturesFromFewAzimuthNodes) {
+  // docs/models.md N-5: reverse flow gives Eq. 24's integrand features about 0.004 rad wide; the
+  // trapezoid rule on N = 128 nodes put the lag decay's derivative by the torque offset 20% off.
+  // The adaptive panels must give every derivative, each relative to itself, as the chain rule
+  // (CVODES forward sensitivities, error-controlled) does.
+  RotorParameters p = rotorAt(0.3);
+  p.hinge_sequence = models::HingeSequence::kFlapLagPitch;
+  TrimmedBladeSystem system(p, TrimOptions{});
+  FloquetOptions options;
+  options.azimuth_steps = 128;
+  const FloquetAnalysis analysis = analyzeFloquet(system, options);
+  const auto selection = selectParameters(system, {"torque_offset", "precone", "cg_offset"});
+  const auto adjoint = adjointExponentSensitivity(system, analysis, selection);
+  const auto chain = chainRuleExponentSensitivity(system, analysis, selection, options.integrator);
+  EXPECT_GT(adjoint.quadrature_panels, 0);
+  EXPECT_LE(adjoint.quadrature_error, kAdjointAdaptiveTolerance);
+  for (Eigen::Index k = 0; k < adjoint.d_exponent.rows(); ++k)
+    for (int i = 0; i < selection.size(); ++i)
+      EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - chain.d_exponent(k, i)), 1e-8 * std::abs(chain.d_exponent(k, i)))
+          << selection.names[i] << " mode " << k << " (" << analysis.modes[k].label << ")";
 }
 
 TEST(Stability, PartialDerivativesAtFrozenTrimDifferFromTotalOnes) {

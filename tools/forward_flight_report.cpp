@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
   md << "# Forward-flight rotor beside the paper: Table 3, Fig. 2, Fig. 4\n\n"
         "Regenerate with `bash scripts/regenerate_results.sh` (runs `build/rotorsens_forward_flight_report results` and "
         "gnuplot). Rotor: Table 2 plus the assumed lost column (docs/forward_flight_model.md): γ = 5.5, σ = 0.07, a = 5.73, "
-        "B = 0.97, e = 0.05, C_T = 0.005, α = 0. Trim to |R| ≤ 1e-10, Floquet with 4096 azimuth steps (Eq. 24 needs them here, docs/models.md N-5), CVODES rtol 1e-12.\n\n";
+        "B = 0.97, e = 0.05, C_T = 0.005, α = 0. Trim to |R| ≤ 1e-10, Floquet with 1024 azimuth steps (Eq. 24 on adaptive panels where reverse flow needs them, docs/models.md N-5), CVODES rtol 1e-12.\n\n";
   try {
     for (int sequence = 0; sequence < 2; ++sequence) {
       const char* name = sequence == 0 ? "flap_pitch_lag" : "flap_lag_pitch";
@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
         have_warm = true;
         trim::TrimmedBladeSystem system(p, trim_options, trimmed);
         AnalysisRequest request;
-        request.floquet.azimuth_steps = 4096;  // docs/models.md N-5
+        request.floquet.azimuth_steps = 1024;  // the program's default for this model
         request.parameters = kFig4;
         request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::FiniteDifference};
         const AnalysisReport report = runAnalysis(system, request);

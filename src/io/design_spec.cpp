@@ -148,7 +148,7 @@ const char* defaultOptimizeSpec() {
   "description": "Maximize the lag decay rate of the forward-flight rotor at mu = 0.3 over precone, torque offset, cg offset and Lock number, re-trimming at every design point. The rotor uses the flap-lag-pitch hinge sequence: with the paper's literal flap-pitch-lag sequence the soft pitch spring of Table 2 carries sin(zeta) times the flap moment, and the design space is riddled with frequency-locked flap and lag roots (results/forward_flight.md). The frequency constraints keep flap and lag apart and away from the locks.",
   "model": {"type": "flap_lag_torsion_rotor",
             "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005, "hinge_sequence": "flap_lag_pitch"}},
-  "floquet": {"azimuth_steps": 4096},
+  "floquet": {"azimuth_steps": 1024},
   "design": {
     "variables": [
       {"name": "precone", "lower": -0.03, "upper": 0.05, "initial": 0.0},

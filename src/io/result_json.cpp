@@ -94,8 +94,11 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
     } else {
       m["wall_seconds"] = outcome.exponents.wall_seconds;
       m["rhs_evaluations"] = outcome.exponents.rhs_evaluations;
-      if (outcome.method == SensitivityMethod::Adjoint)
+      if (outcome.method == SensitivityMethod::Adjoint) {
         m["quadrature_error"] = finiteOrNull(outcome.exponents.quadrature_error);
+        m["quadrature_nodes"] = outcome.exponents.quadrature_nodes;
+        m["quadrature_panels"] = outcome.exponents.quadrature_panels;
+      }
       m["notes"] = outcome.exponents.notes;
     }
     methods[methodName(outcome.method)] = m;
