@@ -556,12 +556,13 @@ int main(int argc, char** argv) {
           << fixed(100 * perParameter(t, "forward", "trim_sensitivity"), 1)
        << "% of an analysis per parameter in this run). Where a floor is above its target, the target cannot "
           "be met by forward-mode AD at this node count: it needs a reverse (adjoint) pass through the blade "
-          "equations, or fewer quadrature nodes for the same accuracy; for `forward` also a trim "
+          "equations, or fewer quadrature nodes for the same accuracy (the nodes are those the adaptive panels "
+          "of Eq. 24 need to resolve reverse flow, docs/models.md N-5); for `forward` also a trim "
           "derivative whose cost does not grow with P (an adjoint of the periodic shooting).\n\n";
   }
 
   md << "### Where the time goes (this run)\n\n";
-  md << "| system | µs per RHS in one Floquet analysis | Eq. 24 nodes used (of 128) | µs per AD node, P = 1 | "
+  md << "| system | µs per RHS in one Floquet analysis | Eq. 24 nodes used (N = 128 samples; panels add nodes) | µs per AD node, P = 1 | "
         "µs per AD node, P max | modal matrices (extra, ms) |\n|---|---|---|---|---|---|\n";
   for (const std::string& s : kSystems) {
     const auto counts = t.counts(s);
@@ -597,9 +598,10 @@ int main(int argc, char** argv) {
           "largest derivative of any parameter, for parameters whose derivatives vanish by symmetry). `worst "
           "single`: each derivative relative to itself (those above 1e-3 of their parameter's largest), which "
           "shows where a small derivative is much less accurate than its parameter's largest (the forward-flight "
-          "adjoint at N = 128: docs/models.md N-5, which is why the program's forward-flight specs use N = 4096). "
-          "The last three columns: the adjoint with N = 16, 32, 64 azimuth nodes instead of 128 (its cost is "
-          "linear in N).\n\n";
+          "forward-flight adjoint's trapezoid rule was 20% off on a small derivative at N = 128; Eq. 24 now goes to "
+          "adaptive panels where the trapezoid rule does not converge, docs/models.md N-5). "
+          "The last three columns: the adjoint with N = 16, 32, 64 azimuth samples instead of 128 (fewer "
+          "trapezoid nodes; where the panels take over they decide the accuracy).\n\n";
     md << "| system | P | max abs exponent error | max abs exponent | ref check | adjoint | adjoint, worst single | "
           "chain rule | chain rule, worst single | central FD | forward FD | adjoint N = 16 | N = 32 | N = 64 |\n"
           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";

@@ -21,9 +21,9 @@ constexpr double kAdjointQuadratureTolerance = 1e-13;
 /// bisecting the worst until their summed rule differences, relative to each parameter's size,
 /// are below kAdjointAdaptiveTolerance (the 12-node results are far more accurate than that) or
 /// kAdjointMaxPanels are in use (then quadrature_error reports what was reached).
-constexpr int kAdjointTrapezoidMaxNodes = 256;
+constexpr int kAdjointTrapezoidMaxNodes = 128;
 constexpr int kAdjointInitialPanels = 16;
-constexpr double kAdjointAdaptiveTolerance = 1e-10;
+constexpr double kAdjointAdaptiveTolerance = 1e-8;
 constexpr int kAdjointMaxPanels = 2048;
 
 /// dλ_k/dp = (1/T) ∫₀ᵀ v_kᵀ (∂A/∂p) u_k dψ (Eq. 24) by the periodic trapezoid rule on nested
