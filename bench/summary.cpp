@@ -243,7 +243,8 @@ Accuracy accuracyFor(const std::string& label, const PeriodicSystem& system, con
     acc.elementwise[method] = elementwiseError(s.d_exponent, chain_ref.d_exponent, m);
   };
   record("adjoint", adjointExponentSensitivity(system, modal, sel), match_modal);
-  // The quadrature nodes: the adjoint's cost is linear in N (one AD evaluation per node).
+  // Fewer azimuth samples: fewer trapezoid nodes (one AD evaluation each); where the adaptive
+  // panels take over (forward flight) they set the accuracy and most of the cost.
   for (int N : {16, 32, 64}) {
     FloquetOptions o = rb::modalOptions();
     o.azimuth_steps = N;
@@ -581,8 +582,8 @@ int main(int argc, char** argv) {
         "products. The nodes are nested trapezoid levels (16, 32, …, 128) that stop when two agree to 1e-13: "
         "the smooth hover and blade integrands stop early. The forward-flight one (features about 0.004 rad "
         "wide where the relative wind vanishes in reverse flow, docs/models.md N-5) does not converge on them "
-        "and goes on to adaptive Gauss–Legendre panels (8- and 12-node rules, bisected until the 8-node "
-        "rule's error sums to 1e-8, Φ propagated by CVODES from the nearest sample to their nodes): their "
+        "and goes on to adaptive panels (7-point Gauss and 15-point Kronrod rules, bisected until the Gauss "
+        "rule's error sums to 1e-8, Φ propagated by CVODES from an analysis sample to their nodes): their "
         "nodes are the rest of the count above, and the propagation is part of its per-node cost. The AD scalar's gradient has a "
         "fixed size, the smallest of 2, 4, 8, 16, 32 directions that holds P (N-4), and "
         "M⁻¹K, M⁻¹C in the first-order form are differentiated by the solve rule d(M⁻¹K) = M⁻¹(dK − dM·M⁻¹K) "

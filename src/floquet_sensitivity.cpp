@@ -7,7 +7,7 @@
 
 #include <unsupported/Eigen/FFT>
 
-#include "rotorsens/gauss_legendre.hpp"
+#include "rotorsens/gauss_kronrod.hpp"
 #include "rotorsens/transition_matrix.hpp"
 
 namespace rotorsens {
@@ -51,6 +51,16 @@ struct ModalIntegrals {
       blocks[c].assign(P, ComplexMatrix::Zero(m, m));
     }
   }
+  void setZero() {
+    diagonal.setZero();
+    for (auto& per_parameter : blocks)
+      for (auto& block : per_parameter) block.setZero();
+  }
+  void addScaled(const ModalIntegrals& other, double factor) {
+    diagonal += factor * other.diagonal;
+    for (size_t c = 0; c < blocks.size(); ++c)
+      for (size_t i = 0; i < blocks[c].size(); ++i) blocks[c][i] += factor * other.blocks[c][i];
+  }
   ModalIntegrals& operator+=(const ModalIntegrals& other) {
     diagonal += other.diagonal;
     for (size_t c = 0; c < blocks.size(); ++c)
@@ -84,12 +94,25 @@ struct ModalIntegrals {
 // ∂A/∂p, then the products for every parameter.
 class Eq24Integrand {
  public:
-  Eq24Integrand(const PeriodicSystem& system, const ParameterSelection& parameters,
-                const std::vector<std::vector<int>>& clusters)
+  Eq24Integrand(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                const ParameterSelection& parameters, const std::vector<std::vector<int>>& clusters)
       : system_(system), parameters_(parameters), clusters_(clusters), n_(system.dimension()),
-        dAU_(n_, n_), U_re_(n_, n_), U_im_(n_, n_) {}
+        omega_(kTwoPi / analysis.period), dAU_(n_, n_), U_re_(n_, n_), U_im_(n_, n_) {
+    // A cluster's exponents may differ by i·m·2π/T (a repeated multiplier on different
+    // branches). Its block is W_c Φ⁻¹A′Φ S_c = e^{−λ_aψ} v_aᵀA′u_b e^{λ_bψ}: the entry (a, b)
+    // carries e^{i m_ab ωψ} with λ_b − λ_a ≈ i m_ab ω (kept exactly periodic).
+    for (const auto& cluster : clusters) {
+      const int m = static_cast<int>(cluster.size());
+      Eigen::MatrixXi harmonics(m, m);
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b)
+          distanceModuloHarmonics(analysis.modes[cluster[b]].exponent, analysis.modes[cluster[a]].exponent,
+                                  analysis.period, &harmonics(a, b));
+      harmonics_.push_back(harmonics);
+    }
+  }
 
-  // into += weight · integrand(ψ); `magnitude`, if given, += max_k |v_kᵀA′_iu_k| per parameter.
+  // into += weight · integrand(ψ); `magnitude`, if given, += weight · max_k |v_kᵀA′_iu_k| per parameter.
   void add(double psi, const ComplexMatrix& U, const ComplexMatrix& V, double weight,
            ModalIntegrals& into, Vector* magnitude = nullptr) {
     system_.systemMatrixDerivatives(psi, parameters_.indices, A_, dA_);
@@ -106,12 +129,14 @@ class Eq24Integrand {
         into.diagonal(k, i) += weight * integrand;
         largest = std::max(largest, std::abs(integrand));
       }
-      if (magnitude) (*magnitude)(i) += largest;
+      if (magnitude) (*magnitude)(i) += weight * largest;
       for (size_t c = 0; c < clusters_.size(); ++c)
         for (size_t a = 0; a < clusters_[c].size(); ++a)
-          for (size_t b = 0; b < clusters_[c].size(); ++b)
-            into.blocks[c][i](a, b) +=
-                weight * V.col(clusters_[c][a]).cwiseProduct(dAU_.col(clusters_[c][b])).sum();
+          for (size_t b = 0; b < clusters_[c].size(); ++b) {
+            const Complex entry = V.col(clusters_[c][a]).cwiseProduct(dAU_.col(clusters_[c][b])).sum();
+            const int m = harmonics_[c](a, b);
+            into.blocks[c][i](a, b) += weight * (m == 0 ? entry : entry * std::polar(1.0, m * omega_ * psi));
+          }
     }
   }
 
@@ -120,6 +145,8 @@ class Eq24Integrand {
   const ParameterSelection& parameters_;
   const std::vector<std::vector<int>>& clusters_;
   int n_;
+  double omega_;
+  std::vector<Eigen::MatrixXi> harmonics_;  // per cluster: m_ab
   Matrix A_;
   std::vector<Matrix> dA_;
   ComplexMatrix dAU_;
@@ -127,48 +154,44 @@ class Eq24Integrand {
 };
 
 // Eq. 24 on adaptive panels, for integrands the trapezoid rule on the analysis's nodes does not
-// resolve (reverse flow, docs/models.md N-5). Each panel carries two Gauss–Legendre rules; their
-// difference is the low rule's error, so the high rule's is far below it. The worst panel is
-// bisected until the summed differences, relative to each parameter's size, reach the tolerance.
-// At a Gauss node ψ the modal matrices come from the nearest analysis sample ψ_s at or before it:
+// resolve (reverse flow, docs/models.md N-5). Each panel carries a Gauss–Kronrod rule; its
+// difference from the embedded Gauss rule is the Gauss rule's error, so the Kronrod result's is
+// far below it. The worst panel is bisected until the summed differences, relative to each
+// parameter's size, reach the tolerance. The modal matrices at the nodes of one evaluate() come
+// from the analysis sample ψ_s at or before its first node (Φ propagated from there):
 // U(ψ) = Φ(ψ, ψ_s) U(ψ_s) e^(−Λ(ψ−ψ_s)) (Eq. 13), V(ψ) = Φ(ψ, ψ_s)^(−T) V(ψ_s) e^(Λ(ψ−ψ_s)) (Eq. 20).
 class AdaptivePanels {
  public:
-  using LowRule = GaussLegendreRule<8>;
-  using HighRule = GaussLegendreRule<12>;
-  static constexpr int kNodesPerPanel = LowRule::size + HighRule::size;
+  using Rule = GaussKronrodRule<kAdjointPanelGaussNodes>;
 
   struct Panel {
     double begin, end;
-    ModalIntegrals high;  // the integral over the panel by the high rule
-    Vector error;         // per parameter: the largest entry of |high − low|
+    ModalIntegrals high;  // the integral over the panel by the Kronrod rule
+    Vector error;         // per parameter: the largest entry of |Kronrod − Gauss|
+    Vector magnitude;     // per parameter: ∫ max_k |integrand| over the panel (Kronrod rule)
   };
 
   AdaptivePanels(const PeriodicSystem& system, const FloquetAnalysis& analysis,
                  const ParameterSelection& parameters, const std::vector<std::vector<int>>& clusters)
       : analysis_(analysis), parameters_(parameters), clusters_(clusters),
-        integrand_(system, parameters, clusters), propagator_(system, analysis.integrator),
+        integrand_(system, analysis, parameters, clusters), propagator_(system, analysis.integrator),
         spacing_(analysis.period / static_cast<double>(analysis.azimuths.size())) {}
 
   // The panels [a, b] of `spans`, with one propagation of Φ from the sample at or before the first.
   std::vector<Panel> evaluate(const std::vector<std::pair<double, double>>& spans) {
     const int n = analysis_.dimension, P = parameters_.size();
     const int N = static_cast<int>(analysis_.azimuths.size());
-    const auto& low = gaussLegendre<LowRule::size>();
-    const auto& high = gaussLegendre<HighRule::size>();
+    const Rule& rule = gaussKronrod<kAdjointPanelGaussNodes>();
     struct Node {
-      double psi, weight;
+      double psi, weight, gauss_weight;
       int panel;
-      bool high;
     };
     std::vector<Node> nodes;
     for (size_t p = 0; p < spans.size(); ++p) {
       const double middle = 0.5 * (spans[p].first + spans[p].second);
       const double half = 0.5 * (spans[p].second - spans[p].first);
-      for (int g = 0; g < LowRule::size; ++g)
-        nodes.push_back({middle + half * low.node[g], half * low.weight[g], int(p), false});
-      for (int g = 0; g < HighRule::size; ++g)
-        nodes.push_back({middle + half * high.node[g], half * high.weight[g], int(p), true});
+      for (int g = 0; g < Rule::size; ++g)
+        nodes.push_back({middle + half * rule.node[g], half * rule.weight[g], half * rule.gauss_weight[g], int(p)});
     }
     std::sort(nodes.begin(), nodes.end(), [](const Node& a, const Node& b) { return a.psi < b.psi; });
     const int s = std::clamp(static_cast<int>(std::floor(nodes.front().psi / spacing_)), 0, N - 1);
@@ -180,13 +203,16 @@ class AdaptivePanels {
     std::vector<Panel> panels;
     std::vector<ModalIntegrals> lows;
     for (const auto& span : spans) {
-      panels.push_back({span.first, span.second, ModalIntegrals(n, P, clusters_), Vector()});
+      panels.push_back({span.first, span.second, ModalIntegrals(n, P, clusters_), Vector(), Vector::Zero(P)});
       lows.emplace_back(n, P, clusters_);
     }
     const ComplexMatrix& U_s = analysis_.U[s];
     const ComplexMatrix& V_s = analysis_.V[s];
     ComplexMatrix U(n, n), V(n, n), V_shifted(n, n);
+    ModalIntegrals value(n, P, clusters_);  // the integrand at one node
+    Vector largest(P);
     for (size_t q = 0; q < nodes.size(); ++q) {
+      largest.setZero();
       const double offset = nodes[q].psi - psi_s;
       for (int k = 0; k < n; ++k) {
         const Complex growth = std::exp(-analysis_.modes[k].exponent * offset);
@@ -197,8 +223,11 @@ class AdaptivePanels {
       V.real() = lu.solve(Matrix(V_shifted.real()));
       V.imag() = lu.solve(Matrix(V_shifted.imag()));
       const Node& node = nodes[q];
-      integrand_.add(node.psi, U, V, node.weight,
-                     node.high ? panels[node.panel].high : lows[node.panel]);
+      value.setZero();
+      integrand_.add(node.psi, U, V, 1.0, value, &largest);
+      panels[node.panel].high.addScaled(value, node.weight);
+      lows[node.panel].addScaled(value, node.gauss_weight);
+      panels[node.panel].magnitude += node.weight * largest;
     }
     for (size_t p = 0; p < panels.size(); ++p) panels[p].error = panels[p].high.largestEntry(&lows[p]);
     nodes_ += static_cast<int>(nodes.size());
@@ -244,7 +273,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   out.method = SensitivityMethod::Adjoint;
   out.parameters = parameters.names;
   const auto clusters = repeatedMultiplierClusters(analysis);
-  Eq24Integrand integrand(system, parameters, clusters);
+  Eq24Integrand integrand(system, analysis, parameters, clusters);
   ModalIntegrals sum(n, P, clusters);
   Vector magnitude = Vector::Zero(P);  // Σ_j max_k |integrand|: the size round-off is relative to
   auto addNode = [&](int j) { integrand.add(analysis.azimuths[j], analysis.U[j], analysis.V[j], 1.0, sum, &magnitude); };
@@ -252,21 +281,30 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   // periodic integrand: nested node sets M = 16, 32, …, N (every N/M-th node; each level adds
   // the nodes between the previous ones), stopping once two levels agree to
   // kAdjointQuadratureTolerance. The hover rotor-body's converges at 32. A smooth integrand
-  // converges long before kAdjointTrapezoidMaxNodes; one that has not is left to the panels.
+  // converges long before kAdjointTrapezoidMaxNodes; one that has not is left to the panels,
+  // and so is an N whose coarsest level already exceeds it (N odd, or N/2 odd and large).
   int stride = 1;
   while (N % (2 * stride) == 0 && N / (2 * stride) >= std::min(16, N / 2)) stride *= 2;
-  for (int j = 0; j < N; j += stride) addNode(j);
-  int nodes = N / stride;
-  ModalIntegrals estimate = sum.scaled(1.0 / nodes);
+  const bool trapezoid = N / stride <= kAdjointTrapezoidMaxNodes;
+  int nodes = 0;
   double change = NAN;  // no second level to compare with (N odd or too small)
-  while (stride > 1 && N / (stride / 2) <= kAdjointTrapezoidMaxNodes) {
-    stride /= 2;
-    for (int j = stride; j < N; j += 2 * stride) addNode(j);
-    nodes *= 2;
-    ModalIntegrals refined = sum.scaled(1.0 / nodes);
-    change = largestRelative(refined.largestEntry(&estimate), parameterSizes(refined, magnitude / nodes));
-    estimate = std::move(refined);
-    if (change <= kAdjointQuadratureTolerance) break;
+  ModalIntegrals estimate(n, P, clusters);
+  if (trapezoid) {
+    for (int j = 0; j < N; j += stride) addNode(j);
+    nodes = N / stride;
+    estimate = sum.scaled(1.0 / nodes);
+    while (stride > 1 && N / (stride / 2) <= kAdjointTrapezoidMaxNodes) {
+      stride /= 2;
+      for (int j = stride; j < N; j += 2 * stride) addNode(j);
+      nodes *= 2;
+      ModalIntegrals refined = sum.scaled(1.0 / nodes);
+      change = largestRelative(refined.largestEntry(&estimate), parameterSizes(refined, magnitude / nodes));
+      estimate = std::move(refined);
+      if (change <= kAdjointQuadratureTolerance) break;
+    }
+    // A time-invariant system's integrand is constant (the cluster entries with their harmonic
+    // factor too): any level is exact.
+    if (system.isTimeInvariant()) change = 0;
   }
   out.quadrature_error = change;
   out.quadrature_nodes = nodes;
@@ -274,8 +312,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
 
   // Not resolved on the analysis's nodes (a sharp feature, or N too small or odd to check):
   // adaptive panels over the period, started from equal ones.
-  if (!(change <= kAdjointQuadratureTolerance) && !system.isTimeInvariant() && P > 0) {
-    const Vector size = parameterSizes(estimate, magnitude / nodes);
+  if (!(change <= kAdjointQuadratureTolerance) && P > 0) {
     AdaptivePanels adaptive(system, analysis, parameters, clusters);
     const double T = analysis.period;
     std::vector<AdaptivePanels::Panel> panels;
@@ -283,32 +320,49 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
       auto panel = adaptive.evaluate({{T * p / kAdjointInitialPanels, T * (p + 1) / kAdjointInitialPanels}});
       panels.push_back(std::move(panel.front()));
     }
-    Vector total = Vector::Zero(P);
-    for (const auto& panel : panels) total += panel.error;
-    const double narrowest = 1e-10 * T;  // bisected no further: a kink, not a resolvable feature
-    while (largestRelative(total, size) > kAdjointAdaptiveTolerance &&
+    // Each parameter's size from the first panels (the trapezoid estimate may be far off).
+    ModalIntegrals first(n, P, clusters);
+    Vector first_magnitude = Vector::Zero(P), total = Vector::Zero(P);
+    for (const auto& panel : panels) {
+      first += panel.high;
+      first_magnitude += panel.magnitude;
+      total += panel.error;
+    }
+    const Vector size = parameterSizes(first.scaled(1.0 / T), first_magnitude / T);
+    // Panels this narrow are bisected no further (a kink or a singularity, not a resolvable
+    // feature); once their error alone exceeds the tolerance, refining the others cannot help.
+    const double narrowest = 1e-10 * T;
+    Vector stuck = Vector::Zero(P);
+    while (largestRelative(total / T, size) > kAdjointAdaptiveTolerance &&
+           largestRelative(stuck / T, size) <= kAdjointAdaptiveTolerance &&
            static_cast<int>(panels.size()) < kAdjointMaxPanels) {
       int worst = -1;
       double worst_error = 0;
       for (size_t p = 0; p < panels.size(); ++p) {
         const double e = largestRelative(panels[p].error, size);
-        if (e > worst_error && panels[p].end - panels[p].begin > narrowest) worst = int(p), worst_error = e;
+        if (e > worst_error) worst = int(p), worst_error = e;
       }
       if (worst < 0) break;
       const double a = panels[worst].begin, b = panels[worst].end, middle = 0.5 * (a + b);
+      if (b - a <= narrowest) {
+        stuck += panels[worst].error;
+        panels[worst].error.setZero();  // counted in `stuck`; restored below
+        continue;
+      }
       auto halves = adaptive.evaluate({{a, middle}, {middle, b}});
       total += halves[0].error + halves[1].error - panels[worst].error;
       panels[worst] = std::move(halves[0]);
       panels.push_back(std::move(halves[1]));
     }
     ModalIntegrals integral(n, P, clusters);
-    Vector error = Vector::Zero(P);
+    Vector error = stuck, panel_magnitude = Vector::Zero(P);
     for (const auto& panel : panels) {
       integral += panel.high;
       error += panel.error;
+      panel_magnitude += panel.magnitude;
     }
     estimate = integral.scaled(1.0 / T);
-    out.quadrature_error = largestRelative(error / T, parameterSizes(estimate, magnitude / nodes));
+    out.quadrature_error = largestRelative(error / T, parameterSizes(estimate, panel_magnitude / T));
     out.quadrature_nodes = nodes + adaptive.nodes();
     out.quadrature_panels = static_cast<int>(panels.size());
     out.rhs_evaluations = nodes + adaptive.nodes() + adaptive.propagationEvaluations();

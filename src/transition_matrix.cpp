@@ -1,8 +1,10 @@
 #include "rotorsens/transition_matrix.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "cvodes_support.hpp"
@@ -201,6 +203,11 @@ std::vector<Matrix> TransitionPropagator::propagate(double start, const std::vec
   std::vector<Matrix> out;
   out.reserve(targets.size());
   if (targets.empty()) return out;
+  // Targets at the start itself (a panel node on a sample) are Φ = I: CVODES refuses tout = t0.
+  const double resolution = 1e-14 * std::max(1.0, std::abs(start));
+  for (size_t q = 0; q < targets.size(); ++q)
+    if (!(targets[q] >= start - resolution) || (q > 0 && !(targets[q] >= targets[q - 1])))
+      throw std::invalid_argument("TransitionPropagator::propagate: the targets must be non-decreasing and not before the start");
   Eigen::Map<Matrix> y(N_VGetArrayPointer(in.y.v), n, n);
   y.setIdentity();
   if (!in.initialized) {
@@ -211,8 +218,6 @@ std::vector<Matrix> TransitionPropagator::propagate(double start, const std::vec
     check(CVodeReInit(in.cvode.mem, start, in.y.v), "CVodeReInit");
   }
   check(CVodeSetStopTime(in.cvode.mem, targets.back()), "CVodeSetStopTime");
-  // Targets at the start itself (a panel node on a sample) are Φ = I: CVODES refuses tout = t0.
-  const double resolution = 1e-14 * std::max(1.0, std::abs(start));
   for (double target : targets) {
     if (target - start <= resolution) {
       out.push_back(Matrix::Identity(n, n));

@@ -12,6 +12,7 @@
 #include "reference_integration.hpp"
 #include "rotorsens/floquet.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
+#include "rotorsens/gauss_kronrod.hpp"
 #include "rotorsens/models/constant_oscillators.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
@@ -301,9 +302,9 @@ TEST(AdjointQuadrature, PanelsAgreeWithTheConvergedTrapezoidWhereTheNodesCannotC
   // (Φ propagated between the samples, U and V rebuilt there). On the smooth hover rotor-body
   // (with its repeated body roots, whose cluster blocks the panels integrate too) and the flapping
   // blade in forward flight they must give what the converged trapezoid rule gives at N = 128.
-  auto check = [](const PeriodicSystem& system) {
+  auto check = [](const PeriodicSystem& system, int odd_steps) {
     FloquetOptions odd;
-    odd.azimuth_steps = 45;
+    odd.azimuth_steps = odd_steps;
     const FloquetAnalysis reference_analysis = analyzeFloquet(system);
     const FloquetAnalysis odd_analysis = analyzeFloquet(system, odd);
     const ParameterSelection all = selectParameters(system, system.parameterNames());
@@ -313,6 +314,8 @@ TEST(AdjointQuadrature, PanelsAgreeWithTheConvergedTrapezoidWhereTheNodesCannotC
     ASSERT_LE(reference.quadrature_error, kAdjointQuadratureTolerance);
     EXPECT_GT(panels.quadrature_panels, 0);
     EXPECT_LE(panels.quadrature_error, kAdjointAdaptiveTolerance);
+    // N above kAdjointTrapezoidMaxNodes with no coarser level: the panels alone, not all N nodes.
+    if (odd_steps > kAdjointTrapezoidMaxNodes) EXPECT_EQ(panels.quadrature_nodes % 15, 0) << panels.quadrature_nodes;
     for (Eigen::Index k = 0; k < reference.d_exponent.rows(); ++k)
       for (int i = 0; i < all.size(); ++i)
         EXPECT_LE(std::abs(panels.d_exponent(k, i) - reference.d_exponent(k, i)),
@@ -321,10 +324,48 @@ TEST(AdjointQuadrature, PanelsAgreeWithTheConvergedTrapezoidWhereTheNodesCannotC
   };
   AutoDiffSystem<RotorBodyHover> rotor;
   ASSERT_FALSE(repeatedMultiplierClusters(analyzeFloquet(rotor)).empty());
-  check(rotor);
+  check(rotor, 45);
   AutoDiffSystem<FlappingBlade> blade;
   blade.setParameter("advance_ratio", 0.4);
-  check(blade);
+  check(blade, 45);
+  check(blade, 1023);
+}
+
+template <int N>
+void expectKronrodExactness() {
+  // Closed form: ∫₋₁¹ x^d dx = 2/(d+1) for even d, 0 for odd d. The (2N+1)-point Kronrod rule is
+  // exact through degree 3N+1 (and the next odd degree, by symmetry) and not beyond; the embedded
+  // Gauss rule through 2N−1, on the Gauss–Legendre nodes.
+  const GaussKronrodRule<N>& rule = gaussKronrod<N>();
+  const GaussLegendreRule<N>& gauss = gaussLegendre<N>();
+  int gauss_nodes = 0;
+  for (int i = 0; i < rule.size; ++i) {
+    EXPECT_GT(rule.weight[i], 0.0);
+    if (i > 0) EXPECT_LT(rule.node[i - 1], rule.node[i]);
+    if (rule.gauss_weight[i] != 0.0) {
+      ++gauss_nodes;
+      bool on_gauss_node = false;
+      for (int g = 0; g < N; ++g) on_gauss_node |= std::abs(rule.node[i] - gauss.node[g]) < 1e-15;
+      EXPECT_TRUE(on_gauss_node) << rule.node[i];
+    }
+  }
+  EXPECT_EQ(gauss_nodes, N);
+  auto integrate = [&](const double* weights, int degree) {
+    double sum = 0;
+    for (int i = 0; i < rule.size; ++i) sum += weights[i] * std::pow(rule.node[i], degree);
+    return sum;
+  };
+  auto exact = [](int degree) { return degree % 2 ? 0.0 : 2.0 / (degree + 1); };
+  for (int d = 0; d <= 3 * N + 1; ++d) EXPECT_NEAR(integrate(rule.weight, d), exact(d), 1e-14) << "Kronrod, degree " << d;
+  for (int d = 0; d <= 2 * N - 1; ++d) EXPECT_NEAR(integrate(rule.gauss_weight, d), exact(d), 1e-14) << "Gauss, degree " << d;
+  const int beyond = (3 * N + 2) % 2 == 0 ? 3 * N + 2 : 3 * N + 3;
+  EXPECT_GT(std::abs(integrate(rule.weight, beyond) - exact(beyond)), 1e-12) << "degree " << beyond;
+}
+
+TEST(GaussKronrod, ExactThroughDegree3NPlus1WithTheGaussRuleEmbedded) {
+  expectKronrodExactness<7>();
+  expectKronrodExactness<8>();
+  expectKronrodExactness<10>();
 }
 
 TEST(TransitionPropagator, IsTheMatrixExponentialOfAConstantSystemAndComposesWithTheSamples) {
@@ -350,6 +391,8 @@ TEST(TransitionPropagator, IsTheMatrixExponentialOfAConstantSystemAndComposesWit
   const Matrix step = periodic.propagate(samples.azimuths[3], {samples.azimuths[5]}).front();
   EXPECT_LE((step * samples.phi[3] - samples.phi[5]).norm(), 1e-10 * samples.phi[5].norm());
   EXPECT_GT(periodic.rhsEvaluations(), 0);
+  EXPECT_THROW(periodic.propagate(0.5, {0.4999, 0.6}), std::invalid_argument);
+  EXPECT_THROW(periodic.propagate(0.5, {0.7, 0.6}), std::invalid_argument);
 }
 
 TEST(FrequencyLock, ConstantSystemWithIntegerFrequencyDifferenceIsFlagged) {

@@ -77,6 +77,31 @@ TEST(RotorBodyHover, LockNumberDerivativeFourWaysAgree) {
   }
 }
 
+TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {
+  // Undamped oscillators at 0.7 and 1.7/rev: λ₂ − λ₁ = i, one repeated multiplier whose exponents
+  // lie on different branches. Its cluster block carries e^{(λ_b−λ_a)ψ} (the block is
+  // W_c Φ⁻¹A′Φ S_c); without it the adjoint split a derivative the chain rule (and finite
+  // differences) put at zero into ±0.46i.
+  AutoDiffSystem<ConstantOscillators> system;
+  system.setParameter("damping_1", 0.0);
+  system.setParameter("damping_2", 0.0);
+  system.setParameter("frequency_1", 0.7);
+  system.setParameter("frequency_2", 1.7);
+  const FloquetOptions options = tightOptions();
+  const FloquetAnalysis analysis = analyzeFloquet(system, options);
+  bool harmonic_cluster = false;
+  for (const auto& pair : analysis.locked_pairs) harmonic_cluster |= pair.harmonic != 0;
+  ASSERT_TRUE(harmonic_cluster);
+  const auto all = selectParameters(system, system.parameterNames());
+  const auto adjoint = adjointExponentSensitivity(system, analysis, all);
+  const auto chain = chainRuleExponentSensitivity(system, analysis, all, options.integrator);
+  for (Eigen::Index k = 0; k < adjoint.d_exponent.rows(); ++k)
+    for (int i = 0; i < all.size(); ++i)
+      EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - chain.d_exponent(k, i)), 1e-7 * std::max(1.0, std::abs(chain.d_exponent(k, i))))
+          << "mode " << k << " " << all.names[i] << ": adjoint " << adjoint.d_exponent(k, i) << ", chain rule "
+          << chain.d_exponent(k, i);
+}
+
 TEST(RotorBodyHover, EveryParameterAdjointMatchesChainRuleAndFiniteDifferences) {
   AutoDiffSystem<RotorBodyHover> periodic;
   const FloquetOptions options = tightOptions();

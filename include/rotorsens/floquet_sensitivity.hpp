@@ -16,12 +16,15 @@ namespace rotorsens {
 constexpr double kAdjointQuadratureTolerance = 1e-13;
 
 /// Where the trapezoid levels do not agree by all N nodes (at most kAdjointTrapezoidMaxNodes of
-/// them: a smooth integrand converges long before), Eq. 24 is integrated on adaptive
-/// Gauss–Legendre panels (8 and 12 nodes each), started from kAdjointInitialPanels equal ones,
-/// bisecting the worst until their summed rule differences, relative to each parameter's size,
-/// are below kAdjointAdaptiveTolerance (the 12-node results are far more accurate than that) or
-/// kAdjointMaxPanels are in use (then quadrature_error reports what was reached).
+/// them: a smooth integrand converges long before; an N whose coarsest level has more goes to
+/// the panels directly), Eq. 24 is integrated on adaptive Gauss–Kronrod panels (7-point Gauss,
+/// 15-point Kronrod), started from kAdjointInitialPanels equal ones, bisecting the worst until
+/// (1/T) Σ |Kronrod − Gauss|, relative to each parameter's size, is below
+/// kAdjointAdaptiveTolerance (the Kronrod sums are far more accurate than that), kAdjointMaxPanels
+/// are in use, or panels too narrow to bisect hold more than the tolerance (then
+/// quadrature_error reports what was reached).
 constexpr int kAdjointTrapezoidMaxNodes = 128;
+constexpr int kAdjointPanelGaussNodes = 7;  ///< the 7-point Gauss rule and its 15-point Kronrod extension
 constexpr int kAdjointInitialPanels = 16;
 constexpr double kAdjointAdaptiveTolerance = 1e-8;
 constexpr int kAdjointMaxPanels = 2048;

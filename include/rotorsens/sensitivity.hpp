@@ -23,13 +23,16 @@ struct ExponentSensitivity {
   std::vector<std::string> parameters;
   ComplexMatrix d_exponent;         ///< (modes × parameters)
   double wall_seconds = 0;          ///< this method's own cost (excluding the base analysis)
-  long rhs_evaluations = 0;         ///< right-hand-side / model evaluations it used
+  /// Right-hand-side / model evaluations it used. Adjoint: one AD evaluation of A and ∂A/∂p per
+  /// quadrature node, plus the CVODES right-hand sides (A alone) that propagate Φ to the panels.
+  long rhs_evaluations = 0;
   /// adjoint: the estimated error of Eq. 24's quadrature relative to each parameter's size (its
   /// largest derivative or the integrand's mean magnitude), the largest over the parameters:
-  /// |Q_M − Q_{M/2}| of the trapezoid levels, or Σ|G_high − G_low| over the adaptive panels.
+  /// |Q_M − Q_{M/2}| of the trapezoid levels, or (1/T)Σ|Kronrod − Gauss| over the adaptive
+  /// panels (the Gauss rule's error: the Kronrod sums kept are far more accurate).
   double quadrature_error = 0;
   int quadrature_nodes = 0;         ///< adjoint: nodes of Eq. 24's quadrature (trapezoid, plus panels')
-  int quadrature_panels = 0;        ///< adjoint: adaptive Gauss–Legendre panels (0: the trapezoid rule sufficed)
+  int quadrature_panels = 0;        ///< adjoint: adaptive Gauss–Kronrod panels (0: the trapezoid rule sufficed)
   std::vector<std::string> notes;   ///< caveats (repeated roots, …)
 };
 

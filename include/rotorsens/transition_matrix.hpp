@@ -50,7 +50,8 @@ class TransitionPropagator {
   TransitionPropagator(const TransitionPropagator&) = delete;
   TransitionPropagator& operator=(const TransitionPropagator&) = delete;
 
-  /// Φ(targets[i], start) for non-decreasing targets ≥ start. Throws IntegrationError.
+  /// Φ(targets[i], start) for non-decreasing targets ≥ start (std::invalid_argument otherwise).
+  /// Throws IntegrationError when CVODES fails.
   std::vector<Matrix> propagate(double start, const std::vector<double>& targets);
   /// CVODES right-hand-side calls over all propagations so far.
   long rhsEvaluations() const;
