@@ -1,10 +1,19 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Per-test limit: a hung test fails instead of stalling the suite. The sanitized build (-O1 with
+# ASan + UBSan, scripts/run_sanitizers.sh) runs the nested AD of the trimmed-rotor optimizations
+# many times slower than Release, so it gets a longer one.
+if(ROTORSENS_SANITIZE)
+  set(ROTORSENS_TEST_TIMEOUT 2400)
+else()
+  set(ROTORSENS_TEST_TIMEOUT 600)
+endif()
+
 function(rotorsens_add_test name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE rotorsens GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ROTORSENS_TEST_TIMEOUT})
 endfunction()
 
 rotorsens_add_test(test_floquet)
