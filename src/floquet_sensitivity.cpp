@@ -62,9 +62,7 @@ struct ModalIntegrals {
       for (size_t i = 0; i < blocks[c].size(); ++i) blocks[c][i] += factor * other.blocks[c][i];
   }
   ModalIntegrals& operator+=(const ModalIntegrals& other) {
-    diagonal += other.diagonal;
-    for (size_t c = 0; c < blocks.size(); ++c)
-      for (size_t i = 0; i < blocks[c].size(); ++i) blocks[c][i] += other.blocks[c][i];
+    addScaled(other, 1.0);
     return *this;
   }
   ModalIntegrals scaled(double factor) const {
