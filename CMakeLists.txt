@@ -29,6 +29,7 @@ endif()
 add_library(rotorsens
   src/periodic_system.cpp
   src/allocator_tuning.cpp
+  src/transition_interpolant.cpp
   src/transition_matrix.cpp
   src/floquet.cpp
   src/sensitivity.cpp

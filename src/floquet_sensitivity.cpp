@@ -8,7 +8,6 @@
 #include <unsupported/Eigen/FFT>
 
 #include "rotorsens/gauss_kronrod.hpp"
-#include "rotorsens/transition_matrix.hpp"
 
 namespace rotorsens {
 namespace {
@@ -155,9 +154,9 @@ class Eq24Integrand {
 // resolve (reverse flow, docs/models.md N-5). Each panel carries a Gauss–Kronrod rule; its
 // difference from the embedded Gauss rule is the Gauss rule's error, so the Kronrod result's is
 // far below it. The worst panel is bisected until the summed differences, relative to each
-// parameter's size, reach the tolerance. The modal matrices at the nodes of one evaluate() come
-// from the analysis sample ψ_s at or before its first node (Φ propagated from there):
-// U(ψ) = Φ(ψ, ψ_s) U(ψ_s) e^(−Λ(ψ−ψ_s)) (Eq. 13), V(ψ) = Φ(ψ, ψ_s)^(−T) V(ψ_s) e^(Λ(ψ−ψ_s)) (Eq. 20).
+// parameter's size, reach the tolerance. The modal matrices at a node come from Φ(ψ) between the
+// samples (the analysis's CVODES polynomial, transition_interpolant.hpp), as at the samples:
+// U(ψ) = Φ(ψ) U(0) e^(−Λψ) (Eq. 13), V(ψ) = Φ(ψ)^(−T) V(0) e^(Λψ) (Eq. 20).
 class AdaptivePanels {
  public:
   using Rule = GaussKronrodRule<kAdjointPanelGaussNodes>;
@@ -172,76 +171,53 @@ class AdaptivePanels {
   AdaptivePanels(const PeriodicSystem& system, const FloquetAnalysis& analysis,
                  const ParameterSelection& parameters, const std::vector<std::vector<int>>& clusters)
       : analysis_(analysis), parameters_(parameters), clusters_(clusters),
-        integrand_(system, analysis, parameters, clusters), propagator_(system, analysis.integrator),
-        spacing_(analysis.period / static_cast<double>(analysis.azimuths.size())) {}
+        integrand_(system, analysis, parameters, clusters) {
+    if (!analysis.transition)
+      throw std::invalid_argument("adjoint sensitivities on panels need the analysis's transition matrix between samples");
+  }
 
-  // The panels [a, b] of `spans`, with one propagation of Φ from the sample at or before the first.
-  std::vector<Panel> evaluate(const std::vector<std::pair<double, double>>& spans) {
+  // The panel [begin, end].
+  Panel evaluate(double begin, double end) {
     const int n = analysis_.dimension, P = parameters_.size();
-    const int N = static_cast<int>(analysis_.azimuths.size());
     const Rule& rule = gaussKronrod<kAdjointPanelGaussNodes>();
-    struct Node {
-      double psi, weight, gauss_weight;
-      int panel;
-    };
-    std::vector<Node> nodes;
-    for (size_t p = 0; p < spans.size(); ++p) {
-      const double middle = 0.5 * (spans[p].first + spans[p].second);
-      const double half = 0.5 * (spans[p].second - spans[p].first);
-      for (int g = 0; g < Rule::size; ++g)
-        nodes.push_back({middle + half * rule.node[g], half * rule.weight[g], half * rule.gauss_weight[g], int(p)});
-    }
-    std::sort(nodes.begin(), nodes.end(), [](const Node& a, const Node& b) { return a.psi < b.psi; });
-    const int s = std::clamp(static_cast<int>(std::floor(nodes.front().psi / spacing_)), 0, N - 1);
-    const double psi_s = analysis_.azimuths[s];
-    std::vector<double> targets;
-    for (const Node& node : nodes) targets.push_back(node.psi);
-    const std::vector<Matrix> phi = propagator_.propagate(psi_s, targets);
-
-    std::vector<Panel> panels;
-    std::vector<ModalIntegrals> lows;
-    for (const auto& span : spans) {
-      panels.push_back({span.first, span.second, ModalIntegrals(n, P, clusters_), Vector(), Vector::Zero(P)});
-      lows.emplace_back(n, P, clusters_);
-    }
-    const ComplexMatrix& U_s = analysis_.U[s];
-    const ComplexMatrix& V_s = analysis_.V[s];
-    ComplexMatrix U(n, n), V(n, n), V_shifted(n, n);
+    Panel panel{begin, end, ModalIntegrals(n, P, clusters_), Vector(), Vector::Zero(P)};
+    ModalIntegrals low(n, P, clusters_);
+    const ComplexMatrix& U_0 = analysis_.U.front();
+    const ComplexMatrix& V_0 = analysis_.V.front();
+    ComplexMatrix U(n, n), V(n, n), V_grown(n, n);
     ModalIntegrals value(n, P, clusters_);  // the integrand at one node
     Vector largest(P);
-    for (size_t q = 0; q < nodes.size(); ++q) {
-      largest.setZero();
-      const double offset = nodes[q].psi - psi_s;
+    const double middle = 0.5 * (begin + end), half = 0.5 * (end - begin);
+    for (int g = 0; g < Rule::size; ++g) {
+      const double psi = middle + half * rule.node[g];
+      const Matrix phi = (*analysis_.transition)(psi);
       for (int k = 0; k < n; ++k) {
-        const Complex growth = std::exp(-analysis_.modes[k].exponent * offset);
-        U.col(k) = (phi[q] * U_s.col(k).real() + kI * (phi[q] * U_s.col(k).imag())) * growth;
-        V_shifted.col(k) = V_s.col(k) / growth;
+        const Complex decay = std::exp(-analysis_.modes[k].exponent * psi);
+        U.col(k) = (phi * U_0.col(k).real() + kI * (phi * U_0.col(k).imag())) * decay;
+        V_grown.col(k) = V_0.col(k) / decay;
       }
-      const Eigen::PartialPivLU<Matrix> lu(phi[q].transpose());
-      V.real() = lu.solve(Matrix(V_shifted.real()));
-      V.imag() = lu.solve(Matrix(V_shifted.imag()));
-      const Node& node = nodes[q];
+      const Eigen::PartialPivLU<Matrix> lu(phi.transpose());
+      V.real() = lu.solve(Matrix(V_grown.real()));
+      V.imag() = lu.solve(Matrix(V_grown.imag()));
       value.setZero();
-      integrand_.add(node.psi, U, V, 1.0, value, &largest);
-      panels[node.panel].high.addScaled(value, node.weight);
-      lows[node.panel].addScaled(value, node.gauss_weight);
-      panels[node.panel].magnitude += node.weight * largest;
+      largest.setZero();
+      integrand_.add(psi, U, V, 1.0, value, &largest);
+      panel.high.addScaled(value, half * rule.weight[g]);
+      low.addScaled(value, half * rule.gauss_weight[g]);
+      panel.magnitude += half * rule.weight[g] * largest;
     }
-    for (size_t p = 0; p < panels.size(); ++p) panels[p].error = panels[p].high.largestEntry(&lows[p]);
-    nodes_ += static_cast<int>(nodes.size());
-    return panels;
+    panel.error = panel.high.largestEntry(&low);
+    nodes_ += Rule::size;
+    return panel;
   }
 
   int nodes() const { return nodes_; }
-  long propagationEvaluations() const { return propagator_.rhsEvaluations(); }
 
  private:
   const FloquetAnalysis& analysis_;
   const ParameterSelection& parameters_;
   const std::vector<std::vector<int>>& clusters_;
   Eq24Integrand integrand_;
-  TransitionPropagator propagator_;
-  double spacing_;
   int nodes_ = 0;
 };
 
@@ -314,10 +290,8 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
     AdaptivePanels adaptive(system, analysis, parameters, clusters);
     const double T = analysis.period;
     std::vector<AdaptivePanels::Panel> panels;
-    for (int p = 0; p < kAdjointInitialPanels; ++p) {
-      auto panel = adaptive.evaluate({{T * p / kAdjointInitialPanels, T * (p + 1) / kAdjointInitialPanels}});
-      panels.push_back(std::move(panel.front()));
-    }
+    for (int p = 0; p < kAdjointInitialPanels; ++p)
+      panels.push_back(adaptive.evaluate(T * p / kAdjointInitialPanels, T * (p + 1) / kAdjointInitialPanels));
     // Each parameter's size from the first panels (the trapezoid estimate may be far off).
     ModalIntegrals first(n, P, clusters);
     Vector first_magnitude = Vector::Zero(P), total = Vector::Zero(P);
@@ -347,10 +321,10 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
         panels[worst].error.setZero();  // counted in `stuck`; restored below
         continue;
       }
-      auto halves = adaptive.evaluate({{a, middle}, {middle, b}});
-      total += halves[0].error + halves[1].error - panels[worst].error;
-      panels[worst] = std::move(halves[0]);
-      panels.push_back(std::move(halves[1]));
+      AdaptivePanels::Panel left = adaptive.evaluate(a, middle), right = adaptive.evaluate(middle, b);
+      total += left.error + right.error - panels[worst].error;
+      panels[worst] = std::move(left);
+      panels.push_back(std::move(right));
     }
     ModalIntegrals integral(n, P, clusters);
     Vector error = stuck, panel_magnitude = Vector::Zero(P);
@@ -363,7 +337,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
     out.quadrature_error = largestRelative(error / T, parameterSizes(estimate, panel_magnitude / T));
     out.quadrature_nodes = nodes + adaptive.nodes();
     out.quadrature_panels = static_cast<int>(panels.size());
-    out.rhs_evaluations = nodes + adaptive.nodes() + adaptive.propagationEvaluations();
+    out.rhs_evaluations = nodes + adaptive.nodes();
   }
   out.d_exponent = estimate.diagonal;
   for (size_t c = 0; c < clusters.size(); ++c) {

@@ -70,8 +70,7 @@ int sensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector* yS, N_
 }
 
 // CVODES set up for dΦ/dψ = A(ψ)Φ from y at `start`: Adams with fixed-point iteration, or BDF
-// with Newton on the block-diagonal Jacobian. Shared by the one-period integration and the
-// propagator between samples, so both integrate Φ with the same method and tolerances.
+// with Newton on the block-diagonal Jacobian.
 void configureTransitionIntegrator(CvodeOwner& cvode, SolverOwner& solver, LinearOwner& linear,
                                    VectorOwner& y, RhsData& data, const IntegratorOptions& options,
                                    double start, SUNContext ctx) {
@@ -97,7 +96,8 @@ void configureTransitionIntegrator(CvodeOwner& cvode, SolverOwner& solver, Linea
 
 TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
                                                   const IntegratorOptions& options, int intervals,
-                                                  const ParameterSelection* sensitivities) {
+                                                  const ParameterSelection* sensitivities,
+                                                  TransitionInterpolant* interpolant) {
   if (intervals < 1) throw std::invalid_argument("integrateTransitionMatrix: intervals < 1");
   const int n = system.dimension();
   const sunindextype size = static_cast<sunindextype>(n) * n;
@@ -140,18 +140,57 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
   history.phi.reserve(intervals + 1);
   history.azimuths.push_back(0.0);
   history.phi.push_back(Matrix::Identity(n, n));
-  for (int j = 1; j <= intervals; ++j) {
-    const double target = (j == intervals) ? period : period * j / intervals;
-    realtype reached = 0.0;
-    const int flag = CVode(cvode.mem, target, y.v, &reached, CV_NORMAL);
-    if (flag < 0) {
-      std::ostringstream out;
-      out << "CVODES failed integrating the transition matrix at psi = " << reached << " (target "
-          << target << "): " << flagName(flag);
-      throw IntegrationError(out.str());
+  auto fail = [](int flag, double reached, double target) {
+    std::ostringstream out;
+    out << "CVODES failed integrating the transition matrix at psi = " << reached << " (target " << target
+        << "): " << flagName(flag);
+    throw IntegrationError(out.str());
+  };
+  auto sampleAzimuth = [&](int j) { return j == intervals ? period : period * j / intervals; };
+  if (!interpolant) {
+    for (int j = 1; j <= intervals; ++j) {
+      const double target = sampleAzimuth(j);
+      realtype reached = 0.0;
+      const int flag = CVode(cvode.mem, target, y.v, &reached, CV_NORMAL);
+      if (flag < 0) fail(flag, reached, target);
+      history.azimuths.push_back(target);
+      history.phi.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(y.v), n, n));
     }
-    history.azimuths.push_back(target);
-    history.phi.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(y.v), n, n));
+  } else {
+    // Step by step (what CV_NORMAL does inside), recording each step's polynomial from its
+    // derivatives at the step's end, and sampling the azimuths the step passed from the same
+    // polynomial (CVodeGetDky, as CV_NORMAL does).
+    *interpolant = TransitionInterpolant(n);
+    VectorOwner derivative(size, context.ctx);
+    std::vector<Matrix> derivatives;
+    int j = 1;
+    long steps_since_sample = 0;  // CV_NORMAL's limit per output interval, kept by hand here
+    while (j <= intervals) {
+      realtype reached = 0.0;
+      const int flag = CVode(cvode.mem, period, y.v, &reached, CV_ONE_STEP);
+      if (flag < 0) fail(flag, reached, sampleAzimuth(j));
+      if (++steps_since_sample > options.max_steps) fail(CV_TOO_MUCH_WORK, reached, sampleAzimuth(j));
+      realtype step = 0.0;
+      int order = 0;
+      check(CVodeGetLastStep(cvode.mem, &step), "CVodeGetLastStep");
+      check(CVodeGetLastOrder(cvode.mem, &order), "CVodeGetLastOrder");
+      derivatives.resize(order + 1);
+      for (int k = 0; k <= order; ++k) {
+        check(CVodeGetDky(cvode.mem, reached, k, derivative.v), "CVodeGetDky");
+        derivatives[k] = Eigen::Map<Matrix>(N_VGetArrayPointer(derivative.v), n, n);
+      }
+      // A step below the resolution of ψ (CVODES warns "t + h = t" and goes on) spans nothing.
+      if (interpolant->steps() == 0 || reached > interpolant->end()) interpolant->appendStep(reached, step, derivatives);
+      // At the stop time CVODES returns ψ = T exactly (its t_n may be below by round-off).
+      const bool at_end = flag == CV_TSTOP_RETURN;
+      for (; j <= intervals && (at_end || sampleAzimuth(j) <= reached); ++j) {
+        const double target = j == intervals ? reached : sampleAzimuth(j);
+        check(CVodeGetDky(cvode.mem, target, 0, derivative.v), "CVodeGetDky");
+        history.azimuths.push_back(sampleAzimuth(j));
+        history.phi.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(derivative.v), n, n));
+        steps_since_sample = 0;
+      }
+    }
   }
   if (sensitivity_count > 0) {
     realtype reached = 0.0;
@@ -170,73 +209,6 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
   history.rhs_evaluations += nfe;
   history.steps = nst;
   return history;
-}
-
-struct TransitionPropagator::Integrator {
-  cvodes::ContextOwner context;
-  cvodes::VectorOwner y;
-  RhsData data;
-  cvodes::CvodeOwner cvode;
-  cvodes::SolverOwner solver;
-  cvodes::LinearOwner linear;
-  IntegratorOptions options;
-  bool initialized = false;
-  long rhs_evaluations = 0;
-  Integrator(const PeriodicSystem& system, const IntegratorOptions& opts)
-      : y(static_cast<sunindextype>(system.dimension()) * system.dimension(), context.ctx),
-        data{&system, nullptr, system.dimension(), Matrix(system.dimension(), system.dimension()),
-             Matrix(), {}, std::nan("")},
-        cvode(opts.method == IntegratorOptions::Method::Bdf ? CV_BDF : CV_ADAMS, context.ctx),
-        options(opts) {}
-};
-
-TransitionPropagator::TransitionPropagator(const PeriodicSystem& system, const IntegratorOptions& options)
-    : integrator_(std::make_unique<Integrator>(system, options)) {}
-
-TransitionPropagator::~TransitionPropagator() = default;
-
-long TransitionPropagator::rhsEvaluations() const { return integrator_->rhs_evaluations; }
-
-std::vector<Matrix> TransitionPropagator::propagate(double start, const std::vector<double>& targets) {
-  Integrator& in = *integrator_;
-  const int n = in.data.n;
-  std::vector<Matrix> out;
-  out.reserve(targets.size());
-  if (targets.empty()) return out;
-  // Targets at the start itself (a panel node on a sample) are Φ = I: CVODES refuses tout = t0.
-  const double resolution = 1e-14 * std::max(1.0, std::abs(start));
-  for (size_t q = 0; q < targets.size(); ++q)
-    if (!(targets[q] >= start - resolution) || (q > 0 && !(targets[q] >= targets[q - 1])))
-      throw std::invalid_argument("TransitionPropagator::propagate: the targets must be non-decreasing and not before the start");
-  Eigen::Map<Matrix> y(N_VGetArrayPointer(in.y.v), n, n);
-  y.setIdentity();
-  if (!in.initialized) {
-    configureTransitionIntegrator(in.cvode, in.solver, in.linear, in.y, in.data, in.options, start,
-                                  in.context.ctx);
-    in.initialized = true;
-  } else {
-    check(CVodeReInit(in.cvode.mem, start, in.y.v), "CVodeReInit");
-  }
-  check(CVodeSetStopTime(in.cvode.mem, targets.back()), "CVodeSetStopTime");
-  for (double target : targets) {
-    if (target - start <= resolution) {
-      out.push_back(Matrix::Identity(n, n));
-      continue;
-    }
-    realtype reached = start;
-    const int flag = CVode(in.cvode.mem, target, in.y.v, &reached, CV_NORMAL);
-    if (flag < 0) {
-      std::ostringstream message;
-      message << "CVODES failed propagating the transition matrix from psi = " << start << " at psi = "
-              << reached << " (target " << target << "): " << flagName(flag);
-      throw IntegrationError(message.str());
-    }
-    out.push_back(y);
-  }
-  long nfe = 0;
-  CVodeGetNumRhsEvals(in.cvode.mem, &nfe);
-  in.rhs_evaluations += nfe;
-  return out;
 }
 
 }  // namespace rotorsens

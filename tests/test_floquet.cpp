@@ -299,7 +299,7 @@ TEST(AdjointQuadrature, NestedLevelsStopEarlyOnlyWhereTheFullRuleAgrees) {
 
 TEST(AdjointQuadrature, PanelsAgreeWithTheConvergedTrapezoidWhereTheNodesCannotCheckIt) {
   // With an odd N the trapezoid levels cannot be compared, so Eq. 24 goes to the adaptive panels
-  // (Φ propagated between the samples, U and V rebuilt there). On the smooth hover rotor-body
+  // (Φ interpolated between the samples, U and V rebuilt there). On the smooth hover rotor-body
   // (with its repeated body roots, whose cluster blocks the panels integrate too) and the flapping
   // blade in forward flight they must give what the converged trapezoid rule gives at N = 128.
   auto check = [](const PeriodicSystem& system, int odd_steps) {
@@ -368,31 +368,47 @@ TEST(GaussKronrod, ExactThroughDegree3NPlus1WithTheGaussRuleEmbedded) {
   expectKronrodExactness<10>();
 }
 
-TEST(TransitionPropagator, IsTheMatrixExponentialOfAConstantSystemAndComposesWithTheSamples) {
+TEST(TransitionInterpolant, IsTheMatrixExponentialOfAConstantSystemAndMatchesSamplesItDidNotProduce) {
   AutoDiffSystem<ConstantOscillators> oscillators;
   oscillators.setParameter("coupling", 0.3);
   Matrix A(4, 4);
   oscillators.systemMatrix(0.0, A);
-  TransitionPropagator constant(oscillators, IntegratorOptions{});
-  const std::vector<double> targets = {0.4, 0.5, 1.0, 2.5};
-  const std::vector<Matrix> phi = constant.propagate(0.4, targets);
-  ASSERT_EQ(phi.size(), targets.size());
-  for (size_t q = 0; q < targets.size(); ++q) {
-    const Matrix exact = (A * (targets[q] - 0.4)).exp();
-    EXPECT_LE((phi[q] - exact).norm(), 1e-10 * exact.norm()) << "psi " << targets[q];
+  TransitionInterpolant constant;
+  const TransitionMatrixHistory samples = integrateTransitionMatrix(oscillators, IntegratorOptions{}, 4, nullptr, &constant);
+  EXPECT_GT(constant.steps(), 4);
+  EXPECT_NEAR(constant.start(), 0.0, 1e-15);
+  EXPECT_NEAR(constant.end(), kTwoPi, 1e-14);
+  for (double psi : {0.0, 1e-3, 0.4, 1.0, 2.5, 4.0, kTwoPi}) {
+    const Matrix exact = (A * psi).exp();
+    EXPECT_LE((constant(psi) - exact).norm(), 1e-10 * exact.norm()) << "psi " << psi;
   }
-  // A periodic system: Φ(ψ_5) = Φ(ψ_5, ψ_3) Φ(ψ_3), with Φ at the samples of one integration over
-  // the period and Φ(ψ_5, ψ_3) from the propagator (re-initialized at a second start).
+  // The samples are the interpolant's values (the same polynomial, sampled by CVODES).
+  for (size_t j = 0; j < samples.phi.size(); ++j)
+    EXPECT_LE((constant(samples.azimuths[j]) - samples.phi[j]).norm(), 1e-14 * samples.phi[j].norm()) << "sample " << j;
+  EXPECT_THROW(constant(-0.01), std::out_of_range);
+  EXPECT_THROW(constant(kTwoPi + 0.01), std::out_of_range);
+
+  // A periodic system: between 16 samples, against the samples of an independent integration at
+  // 48 azimuths (two of every three fall between the first integration's samples).
   AutoDiffSystem<FlappingBlade> blade;
   blade.setParameter("advance_ratio", 0.4);
-  const TransitionMatrixHistory samples = integrateTransitionMatrix(blade, IntegratorOptions{}, 16);
-  TransitionPropagator periodic(blade, IntegratorOptions{});
-  periodic.propagate(samples.azimuths[1], {samples.azimuths[2]});
-  const Matrix step = periodic.propagate(samples.azimuths[3], {samples.azimuths[5]}).front();
-  EXPECT_LE((step * samples.phi[3] - samples.phi[5]).norm(), 1e-10 * samples.phi[5].norm());
-  EXPECT_GT(periodic.rhsEvaluations(), 0);
-  EXPECT_THROW(periodic.propagate(0.5, {0.4999, 0.6}), std::invalid_argument);
-  EXPECT_THROW(periodic.propagate(0.5, {0.7, 0.6}), std::invalid_argument);
+  TransitionInterpolant periodic;
+  integrateTransitionMatrix(blade, IntegratorOptions{}, 16, nullptr, &periodic);
+  const TransitionMatrixHistory finer = integrateTransitionMatrix(blade, IntegratorOptions{}, 48);
+  double worst = 0;
+  for (size_t j = 0; j < finer.phi.size(); ++j)
+    worst = std::max(worst, (periodic(finer.azimuths[j]) - finer.phi[j]).norm() / finer.phi[j].norm());
+  EXPECT_LE(worst, 1e-10);
+  EXPECT_GT(worst, 0.0);  // different step sequences: agreement to the tolerance, not identity
+}
+
+TEST(TransitionInterpolant, KeepsTheStepLimitPerSampleInterval) {
+  AutoDiffSystem<FlappingBlade> blade;
+  IntegratorOptions few;
+  few.max_steps = 5;
+  TransitionInterpolant interpolant;
+  EXPECT_THROW(integrateTransitionMatrix(blade, few, 2, nullptr, &interpolant), IntegrationError);
+  EXPECT_THROW(integrateTransitionMatrix(blade, few, 2), IntegrationError);
 }
 
 TEST(FrequencyLock, ConstantSystemWithIntegerFrequencyDifferenceIsFlagged) {

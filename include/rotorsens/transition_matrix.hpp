@@ -4,10 +4,10 @@
 /// SUNDIALS CVODES and sampled at N equally spaced azimuths; optionally with CVODES forward
 /// sensitivities dΦ/dp (the augmented system of Lim & Chopra).
 
-#include <memory>
 #include <vector>
 
 #include "rotorsens/periodic_system.hpp"
+#include "rotorsens/transition_interpolant.hpp"
 
 namespace rotorsens {
 
@@ -34,31 +34,12 @@ struct TransitionMatrixHistory {
 /// Integrates Φ over one period with output at `intervals` (N ≥ 1) equal steps.
 /// With a non-empty `sensitivities` selection, also integrates dΦ/dp with CVODES forward
 /// sensitivity analysis (simultaneous corrector, error control on the sensitivities).
-/// Throws IntegrationError (with CVODES' flag name) when the integrator fails.
+/// With `interpolant`, also records CVODES's polynomial of every step into it (Φ anywhere in
+/// the period; the samples are that polynomial's values). Throws IntegrationError (with CVODES'
+/// flag name) when the integrator fails.
 TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
                                                   const IntegratorOptions& options, int intervals,
-                                                  const ParameterSelection* sensitivities = nullptr);
-
-/// Φ(ψ, ψ₀), with Φ(ψ₀, ψ₀) = I, at azimuths after ψ₀: the transition matrix between the
-/// analysis's samples, where the adaptive panels of Eq. 24 place their Gauss nodes
-/// (docs/models.md N-5). Same method and tolerances as integrateTransitionMatrix; one CVODES
-/// instance serves every call (re-initialized at each start).
-class TransitionPropagator {
- public:
-  TransitionPropagator(const PeriodicSystem& system, const IntegratorOptions& options);
-  ~TransitionPropagator();
-  TransitionPropagator(const TransitionPropagator&) = delete;
-  TransitionPropagator& operator=(const TransitionPropagator&) = delete;
-
-  /// Φ(targets[i], start) for non-decreasing targets ≥ start (std::invalid_argument otherwise).
-  /// Throws IntegrationError when CVODES fails.
-  std::vector<Matrix> propagate(double start, const std::vector<double>& targets);
-  /// CVODES right-hand-side calls over all propagations so far.
-  long rhsEvaluations() const;
-
- private:
-  struct Integrator;
-  std::unique_ptr<Integrator> integrator_;
-};
+                                                  const ParameterSelection* sensitivities = nullptr,
+                                                  TransitionInterpolant* interpolant = nullptr);
 
 }  // namespace rotorsens

@@ -1,0 +1,44 @@
+#pragma once
+/// \file transition_interpolant.hpp
+/// Φ(ψ) anywhere in one period, from the integration that produced the analysis's samples: CVODES
+/// carries, over each step [t_{n−1}, t_n], the interpolating polynomial of its method (the
+/// Nordsieck history, y(t) = Σ_k y⁽ᵏ⁾(t_n)(t − t_n)ᵏ/k!, k ≤ the step's order). It is the
+/// polynomial CVODES itself samples the output azimuths from, so Φ between the samples is as
+/// accurate as at them and costs a polynomial evaluation instead of a new integration (the
+/// adaptive panels of Eq. 24 place their nodes there, docs/models.md N-5).
+
+#include <vector>
+
+#include "rotorsens/types.hpp"
+
+namespace rotorsens {
+
+class TransitionInterpolant {
+ public:
+  explicit TransitionInterpolant(int dimension = 0) : n_(dimension) {}
+
+  /// Appends the step ending at `step_end` of size `step_size` > 0, whose polynomial has the
+  /// Taylor coefficients `derivatives[k]` = d^kΦ/dψ^k at the step's end (k = 0..order, n×n each).
+  /// Steps are appended in increasing ψ, each starting where the previous one ended.
+  void appendStep(double step_end, double step_size, const std::vector<Matrix>& derivatives);
+
+  /// Φ(ψ) for ψ in [start(), end()] (std::out_of_range outside, up to round-off).
+  Matrix operator()(double psi) const;
+
+  double start() const { return steps_.empty() ? 0.0 : steps_.front().end - steps_.front().size; }
+  double end() const { return steps_.empty() ? 0.0 : steps_.back().end; }
+  int steps() const { return static_cast<int>(steps_.size()); }
+  int dimension() const { return n_; }
+
+ private:
+  struct Step {
+    double end, size;
+    int order;
+    size_t offset;  // into coefficients_: (order + 1) blocks of n² entries, h^k/k! d^kΦ/dψ^k
+  };
+  int n_;
+  std::vector<Step> steps_;
+  std::vector<double> coefficients_;
+};
+
+}  // namespace rotorsens

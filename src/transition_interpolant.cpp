@@ -1,0 +1,50 @@
+#include "rotorsens/transition_interpolant.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace rotorsens {
+
+void TransitionInterpolant::appendStep(double step_end, double step_size,
+                                       const std::vector<Matrix>& derivatives) {
+  if (!(step_size > 0) || derivatives.empty())
+    throw std::invalid_argument("TransitionInterpolant::appendStep: a step needs a positive size and a value");
+  if (!steps_.empty() && !(step_end > steps_.back().end))
+    throw std::invalid_argument("TransitionInterpolant::appendStep: steps must be appended in increasing psi");
+  const size_t block = static_cast<size_t>(n_) * n_;
+  Step step{step_end, step_size, static_cast<int>(derivatives.size()) - 1, coefficients_.size()};
+  coefficients_.resize(coefficients_.size() + derivatives.size() * block);
+  // Scaled so that Φ(t_n + s h) = Σ_k c_k s^k with s in [−1, 0]: Horner's rule needs no powers of h.
+  double scale = 1.0;
+  for (size_t k = 0; k < derivatives.size(); ++k) {
+    if (derivatives[k].rows() != n_ || derivatives[k].cols() != n_)
+      throw std::invalid_argument("TransitionInterpolant::appendStep: derivative of the wrong size");
+    if (k > 0) scale *= step_size / static_cast<double>(k);
+    Eigen::Map<Matrix>(coefficients_.data() + step.offset + k * block, n_, n_) = scale * derivatives[k];
+  }
+  steps_.push_back(step);
+}
+
+Matrix TransitionInterpolant::operator()(double psi) const {
+  const double resolution = 1e-13 * std::max(1.0, std::abs(end()));
+  if (steps_.empty() || !(psi >= start() - resolution && psi <= end() + resolution)) {
+    std::ostringstream message;
+    message << "TransitionInterpolant: psi = " << psi << " is outside the integrated span [" << start() << ", "
+            << end() << "]";
+    throw std::out_of_range(message.str());
+  }
+  // The first step whose end is at or after ψ.
+  const auto found = std::lower_bound(steps_.begin(), steps_.end(), psi,
+                                      [](const Step& step, double value) { return step.end < value; });
+  const Step& step = found == steps_.end() ? steps_.back() : *found;
+  const double s = (psi - step.end) / step.size;
+  const size_t block = static_cast<size_t>(n_) * n_;
+  Matrix phi = Eigen::Map<const Matrix>(coefficients_.data() + step.offset + step.order * block, n_, n_);
+  for (int k = step.order - 1; k >= 0; --k)
+    phi = s * phi + Eigen::Map<const Matrix>(coefficients_.data() + step.offset + k * block, n_, n_);
+  return phi;
+}
+
+}  // namespace rotorsens
