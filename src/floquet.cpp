@@ -246,16 +246,14 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   const double T = system.period();
   const double omega = kTwoPi / T;
 
-  // With modal matrices, Φ between the samples too (the adjoint's panels need it).
-  auto transition = options.modal_matrices ? std::make_shared<TransitionInterpolant>() : nullptr;
-  TransitionMatrixHistory history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get());
+  TransitionMatrixHistory history = integrateTransitionMatrix(system, options.integrator, N);
 
   FloquetAnalysis result;
   result.dimension = n;
   result.period = T;
   result.monodromy = history.phi.back();
   result.azimuths.assign(history.azimuths.begin(), history.azimuths.end() - 1);
-  result.transition = std::move(transition);
+  result.integrator = options.integrator;
   result.diagnostics.rhs_evaluations = history.rhs_evaluations;
   result.diagnostics.steps = history.steps;
 

@@ -8,6 +8,7 @@
 #include <unsupported/Eigen/FFT>
 
 #include "rotorsens/gauss_kronrod.hpp"
+#include "rotorsens/transition_matrix.hpp"
 
 namespace rotorsens {
 namespace {
@@ -154,9 +155,10 @@ class Eq24Integrand {
 // resolve (reverse flow, docs/models.md N-5). Each panel carries a Gauss–Kronrod rule; its
 // difference from the embedded Gauss rule is the Gauss rule's error, so the Kronrod result's is
 // far below it. The worst panel is bisected until the summed differences, relative to each
-// parameter's size, reach the tolerance. The modal matrices at a node come from Φ(ψ) between the
-// samples (the analysis's CVODES polynomial, transition_interpolant.hpp), as at the samples:
-// U(ψ) = Φ(ψ) U(0) e^(−Λψ) (Eq. 13), V(ψ) = Φ(ψ)^(−T) V(0) e^(Λψ) (Eq. 20).
+// parameter's size, reach the tolerance. The modal matrices at a node are those of the samples,
+// U(ψ) = Φ(ψ) U(0) e^(−Λψ) (Eq. 13), V(ψ) = Φ(ψ)^(−T) V(0) e^(Λψ) (Eq. 20), with Φ(ψ) from the
+// polynomials of the analysis's CVODES steps: the integration is repeated once, keeping them
+// (transition_interpolant.hpp). Analyses that never need panels do not pay for keeping them.
 class AdaptivePanels {
  public:
   using Rule = GaussKronrodRule<kAdjointPanelGaussNodes>;
@@ -172,8 +174,9 @@ class AdaptivePanels {
                  const ParameterSelection& parameters, const std::vector<std::vector<int>>& clusters)
       : analysis_(analysis), parameters_(parameters), clusters_(clusters),
         integrand_(system, analysis, parameters, clusters) {
-    if (!analysis.transition)
-      throw std::invalid_argument("adjoint sensitivities on panels need the analysis's transition matrix between samples");
+    integration_rhs_ = integrateTransitionMatrix(system, analysis.integrator, static_cast<int>(analysis.azimuths.size()),
+                                                 nullptr, &transition_)
+                           .rhs_evaluations;
   }
 
   // The panel [begin, end].
@@ -190,7 +193,7 @@ class AdaptivePanels {
     const double middle = 0.5 * (begin + end), half = 0.5 * (end - begin);
     for (int g = 0; g < Rule::size; ++g) {
       const double psi = middle + half * rule.node[g];
-      const Matrix phi = (*analysis_.transition)(psi);
+      const Matrix phi = transition_(psi);
       for (int k = 0; k < n; ++k) {
         const Complex decay = std::exp(-analysis_.modes[k].exponent * psi);
         U.col(k) = (phi * U_0.col(k).real() + kI * (phi * U_0.col(k).imag())) * decay;
@@ -212,12 +215,15 @@ class AdaptivePanels {
   }
 
   int nodes() const { return nodes_; }
+  long integrationEvaluations() const { return integration_rhs_; }
 
  private:
   const FloquetAnalysis& analysis_;
   const ParameterSelection& parameters_;
   const std::vector<std::vector<int>>& clusters_;
   Eq24Integrand integrand_;
+  TransitionInterpolant transition_;
+  long integration_rhs_ = 0;
   int nodes_ = 0;
 };
 
@@ -337,7 +343,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
     out.quadrature_error = largestRelative(error / T, parameterSizes(estimate, panel_magnitude / T));
     out.quadrature_nodes = nodes + adaptive.nodes();
     out.quadrature_panels = static_cast<int>(panels.size());
-    out.rhs_evaluations = nodes + adaptive.nodes();
+    out.rhs_evaluations = nodes + adaptive.nodes() + adaptive.integrationEvaluations();
   }
   out.d_exponent = estimate.diagonal;
   for (size_t c = 0; c < clusters.size(); ++c) {

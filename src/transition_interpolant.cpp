@@ -13,18 +13,16 @@ void TransitionInterpolant::appendStep(double step_end, double step_size,
     throw std::invalid_argument("TransitionInterpolant::appendStep: a step needs a positive size and a value");
   if (!steps_.empty() && !(step_end > steps_.back().end))
     throw std::invalid_argument("TransitionInterpolant::appendStep: steps must be appended in increasing psi");
-  const size_t block = static_cast<size_t>(n_) * n_;
-  Step step{step_end, step_size, static_cast<int>(derivatives.size()) - 1, coefficients_.size()};
-  coefficients_.resize(coefficients_.size() + derivatives.size() * block);
+  Step step{step_end, step_size, Matrix(static_cast<Eigen::Index>(n_) * n_, static_cast<Eigen::Index>(derivatives.size()))};
   // Scaled so that Φ(t_n + s h) = Σ_k c_k s^k with s in [−1, 0]: Horner's rule needs no powers of h.
   double scale = 1.0;
   for (size_t k = 0; k < derivatives.size(); ++k) {
     if (derivatives[k].rows() != n_ || derivatives[k].cols() != n_)
       throw std::invalid_argument("TransitionInterpolant::appendStep: derivative of the wrong size");
     if (k > 0) scale *= step_size / static_cast<double>(k);
-    Eigen::Map<Matrix>(coefficients_.data() + step.offset + k * block, n_, n_) = scale * derivatives[k];
+    step.coefficients.col(k) = scale * Eigen::Map<const Vector>(derivatives[k].data(), step.coefficients.rows());
   }
-  steps_.push_back(step);
+  steps_.push_back(std::move(step));
 }
 
 Matrix TransitionInterpolant::operator()(double psi) const {
@@ -40,11 +38,10 @@ Matrix TransitionInterpolant::operator()(double psi) const {
                                       [](const Step& step, double value) { return step.end < value; });
   const Step& step = found == steps_.end() ? steps_.back() : *found;
   const double s = (psi - step.end) / step.size;
-  const size_t block = static_cast<size_t>(n_) * n_;
-  Matrix phi = Eigen::Map<const Matrix>(coefficients_.data() + step.offset + step.order * block, n_, n_);
-  for (int k = step.order - 1; k >= 0; --k)
-    phi = s * phi + Eigen::Map<const Matrix>(coefficients_.data() + step.offset + k * block, n_, n_);
-  return phi;
+  const Matrix& c = step.coefficients;
+  Vector phi = c.col(c.cols() - 1);
+  for (Eigen::Index k = c.cols() - 2; k >= 0; --k) phi = s * phi + c.col(k);
+  return Eigen::Map<const Matrix>(phi.data(), n_, n_);
 }
 
 }  // namespace rotorsens

@@ -167,7 +167,8 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
     long steps_since_sample = 0;  // CV_NORMAL's limit per output interval, kept by hand here
     while (j <= intervals) {
       realtype reached = 0.0;
-      const int flag = CVode(cvode.mem, period, y.v, &reached, CV_ONE_STEP);
+      // tout only sets the first step's bound, as in CV_NORMAL: the same steps, the same samples.
+      const int flag = CVode(cvode.mem, sampleAzimuth(j), y.v, &reached, CV_ONE_STEP);
       if (flag < 0) fail(flag, reached, sampleAzimuth(j));
       if (++steps_since_sample > options.max_steps) fail(CV_TOO_MUCH_WORK, reached, sampleAzimuth(j));
       realtype step = 0.0;

@@ -374,7 +374,8 @@ TEST(TransitionInterpolant, IsTheMatrixExponentialOfAConstantSystemAndMatchesSam
   Matrix A(4, 4);
   oscillators.systemMatrix(0.0, A);
   TransitionInterpolant constant;
-  const TransitionMatrixHistory samples = integrateTransitionMatrix(oscillators, IntegratorOptions{}, 4, nullptr, &constant);
+  const TransitionMatrixHistory dense = integrateTransitionMatrix(oscillators, IntegratorOptions{}, 4, nullptr, &constant);
+  const TransitionMatrixHistory samples = integrateTransitionMatrix(oscillators, IntegratorOptions{}, 4);
   EXPECT_GT(constant.steps(), 4);
   EXPECT_NEAR(constant.start(), 0.0, 1e-15);
   EXPECT_NEAR(constant.end(), kTwoPi, 1e-14);
@@ -382,9 +383,14 @@ TEST(TransitionInterpolant, IsTheMatrixExponentialOfAConstantSystemAndMatchesSam
     const Matrix exact = (A * psi).exp();
     EXPECT_LE((constant(psi) - exact).norm(), 1e-10 * exact.norm()) << "psi " << psi;
   }
-  // The samples are the interpolant's values (the same polynomial, sampled by CVODES).
-  for (size_t j = 0; j < samples.phi.size(); ++j)
+  // Keeping the polynomials changes nothing: the same steps (step by step instead of CV_NORMAL's
+  // loop), and the samples of an integration without them are the polynomials' values.
+  EXPECT_EQ(dense.steps, samples.steps);
+  EXPECT_EQ(dense.rhs_evaluations, samples.rhs_evaluations);
+  for (size_t j = 0; j < samples.phi.size(); ++j) {
+    EXPECT_LE((dense.phi[j] - samples.phi[j]).norm(), 1e-15 * samples.phi[j].norm()) << "sample " << j;
     EXPECT_LE((constant(samples.azimuths[j]) - samples.phi[j]).norm(), 1e-14 * samples.phi[j].norm()) << "sample " << j;
+  }
   EXPECT_THROW(constant(-0.01), std::out_of_range);
   EXPECT_THROW(constant(kTwoPi + 0.01), std::out_of_range);
 

@@ -4,7 +4,6 @@
 /// exponents λ = ln Λ / T on a chosen branch (Eq. 11), the periodic modal matrix
 /// U(ψ) = Φ(ψ) S e^(−λψ) (Eq. 13) normalized by Eq. 28, and its biorthogonal V(ψ) = U(ψ)^(−T) (Eq. 20).
 
-#include <memory>
 #include <string>
 #include <vector>
 
@@ -91,9 +90,7 @@ struct FloquetAnalysis {
   std::vector<ComplexMatrix> U;        ///< U(ψ_j), j = 0..N−1, Eq. 28-normalized columns
   std::vector<ComplexMatrix> V;        ///< V(ψ_j) = U(ψ_j)^(−T)
   std::vector<LockedPair> locked_pairs;
-  /// Φ(ψ) anywhere in [0, T] (with modal matrices): CVODES's polynomial per step, which the
-  /// adjoint's panels evaluate U and V from between the samples.
-  std::shared_ptr<const TransitionInterpolant> transition;
+  IntegratorOptions integrator;        ///< how Φ was integrated (the adjoint's panels repeat it)
   FloquetDiagnostics diagnostics;
 
   ComplexVector exponents() const;

@@ -24,7 +24,8 @@ struct ExponentSensitivity {
   ComplexMatrix d_exponent;         ///< (modes × parameters)
   double wall_seconds = 0;          ///< this method's own cost (excluding the base analysis)
   /// Right-hand-side / model evaluations it used. Adjoint: one AD evaluation of A and ∂A/∂p per
-  /// quadrature node.
+  /// quadrature node, plus, with panels, the CVODES right-hand sides (A alone) of the repeated
+  /// integration that keeps Φ between the samples.
   long rhs_evaluations = 0;
   /// adjoint: the estimated error of Eq. 24's quadrature relative to each parameter's size (its
   /// largest derivative or the integrand's mean magnitude), the largest over the parameters:

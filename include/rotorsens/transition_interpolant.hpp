@@ -33,12 +33,10 @@ class TransitionInterpolant {
  private:
   struct Step {
     double end, size;
-    int order;
-    size_t offset;  // into coefficients_: (order + 1) blocks of n² entries, h^k/k! d^kΦ/dψ^k
+    Matrix coefficients;  // n² × (order + 1): column k is h^k/k! d^kΦ/dψ^k (column-major Φ)
   };
   int n_;
   std::vector<Step> steps_;
-  std::vector<double> coefficients_;
 };
 
 }  // namespace rotorsens
