@@ -246,7 +246,9 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   const double T = system.period();
   const double omega = kTwoPi / T;
 
-  TransitionMatrixHistory history = integrateTransitionMatrix(system, options.integrator, N);
+  std::shared_ptr<TransitionInterpolant> transition;
+  if (options.modal_matrices && !system.azimuthallySmooth()) transition = std::make_shared<TransitionInterpolant>();
+  TransitionMatrixHistory history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get());
 
   FloquetAnalysis result;
   result.dimension = n;
@@ -254,6 +256,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   result.monodromy = history.phi.back();
   result.azimuths.assign(history.azimuths.begin(), history.azimuths.end() - 1);
   result.integrator = options.integrator;
+  result.transition = std::move(transition);
   result.diagnostics.rhs_evaluations = history.rhs_evaluations;
   result.diagnostics.steps = history.steps;
 

@@ -157,8 +157,9 @@ class Eq24Integrand {
 // far below it. The worst panel is bisected until the summed differences, relative to each
 // parameter's size, reach the tolerance. The modal matrices at a node are those of the samples,
 // U(ψ) = Φ(ψ) U(0) e^(−Λψ) (Eq. 13), V(ψ) = Φ(ψ)^(−T) V(0) e^(Λψ) (Eq. 20), with Φ(ψ) from the
-// polynomials of the analysis's CVODES steps: the integration is repeated once, keeping them
-// (transition_interpolant.hpp). Analyses that never need panels do not pay for keeping them.
+// polynomials of the analysis's CVODES steps (transition_interpolant.hpp): kept by the analysis
+// of a system that is not azimuthally smooth, else the integration is repeated once to get them
+// (analyses that never need panels do not pay for keeping them).
 class AdaptivePanels {
  public:
   using Rule = GaussKronrodRule<kAdjointPanelGaussNodes>;
@@ -173,10 +174,14 @@ class AdaptivePanels {
   AdaptivePanels(const PeriodicSystem& system, const FloquetAnalysis& analysis,
                  const ParameterSelection& parameters, const std::vector<std::vector<int>>& clusters)
       : analysis_(analysis), parameters_(parameters), clusters_(clusters),
-        integrand_(system, analysis, parameters, clusters) {
-    integration_rhs_ = integrateTransitionMatrix(system, analysis.integrator, static_cast<int>(analysis.azimuths.size()),
-                                                 nullptr, &transition_)
-                           .rhs_evaluations;
+        integrand_(system, analysis, parameters, clusters), transition_(analysis.transition) {
+    if (!transition_) {
+      auto repeated = std::make_shared<TransitionInterpolant>();
+      integration_rhs_ = integrateTransitionMatrix(system, analysis.integrator, static_cast<int>(analysis.azimuths.size()),
+                                                   nullptr, repeated.get())
+                             .rhs_evaluations;
+      transition_ = std::move(repeated);
+    }
   }
 
   // The panel [begin, end].
@@ -193,7 +198,7 @@ class AdaptivePanels {
     const double middle = 0.5 * (begin + end), half = 0.5 * (end - begin);
     for (int g = 0; g < Rule::size; ++g) {
       const double psi = middle + half * rule.node[g];
-      const Matrix phi = transition_(psi);
+      const Matrix phi = (*transition_)(psi);
       for (int k = 0; k < n; ++k) {
         const Complex decay = std::exp(-analysis_.modes[k].exponent * psi);
         U.col(k) = (phi * U_0.col(k).real() + kI * (phi * U_0.col(k).imag())) * decay;
@@ -222,8 +227,8 @@ class AdaptivePanels {
   const ParameterSelection& parameters_;
   const std::vector<std::vector<int>>& clusters_;
   Eq24Integrand integrand_;
-  TransitionInterpolant transition_;
-  long integration_rhs_ = 0;
+  std::shared_ptr<const TransitionInterpolant> transition_;
+  long integration_rhs_ = 0;  // of the repeated integration, if the analysis did not keep Φ
   int nodes_ = 0;
 };
 
@@ -265,7 +270,8 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   // and so is an N whose coarsest level already exceeds it (N odd, or N/2 odd and large).
   int stride = 1;
   while (N % (2 * stride) == 0 && N / (2 * stride) >= std::min(16, N / 2)) stride *= 2;
-  const bool trapezoid = N / stride <= kAdjointTrapezoidMaxNodes;
+  // A system with features the samples cannot resolve goes to the panels directly.
+  const bool trapezoid = system.azimuthallySmooth() && N / stride <= kAdjointTrapezoidMaxNodes;
   int nodes = 0;
   double change = NAN;  // no second level to compare with (N odd or too small)
   ModalIntegrals estimate(n, P, clusters);

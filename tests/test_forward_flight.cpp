@@ -284,6 +284,43 @@ TEST(Stability, AdjointResolvesTheReverseFlowFeaturesFromFewAzimuthNodes) {
     for (int i = 0; i < selection.size(); ++i)
       EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - chain.d_exponent(k, i)), 1e-8 * std::abs(chain.d_exponent(k, i)))
           << selection.names[i] << " mode " << k << " (" << analysis.modes[k].label << ")";
+  // The analysis kept Φ between its samples for the panels; without it the panels repeat the
+  // integration (more right-hand sides) and must get the same derivatives: the same steps.
+  ASSERT_TRUE(analysis.transition);
+  EXPECT_EQ(adjoint.rhs_evaluations, adjoint.quadrature_nodes);
+  FloquetAnalysis without = analysis;
+  without.transition.reset();
+  const auto repeated = adjointExponentSensitivity(system, without, selection);
+  EXPECT_GT(repeated.rhs_evaluations, repeated.quadrature_nodes);
+  EXPECT_LE((repeated.d_exponent - adjoint.d_exponent).cwiseAbs().maxCoeff(),
+            1e-14 * adjoint.d_exponent.cwiseAbs().maxCoeff());
+}
+
+TEST(Stability, BelowTheRootCutoutsAdvanceRatioTheTrapezoidLevelsSuffice) {
+  // No lifting section meets reverse flow when μ < e_rc: the system says it is azimuthally smooth,
+  // its analysis keeps no polynomials, and Eq. 24 converges on the trapezoid levels (no panels).
+  // Above it, the trapezoid is not tried: every node is a panel node.
+  RotorParameters slow = rotorAt(0.04);
+  slow.root_cutout = 0.05;
+  TrimmedBladeSystem smooth(slow, TrimOptions{});
+  EXPECT_TRUE(smooth.azimuthallySmooth());
+  const FloquetAnalysis analysis = analyzeFloquet(smooth);
+  EXPECT_FALSE(analysis.transition);
+  const auto selection = selectParameters(smooth, {"torque_offset", "lock_number"});
+  const auto adjoint = adjointExponentSensitivity(smooth, analysis, selection);
+  EXPECT_EQ(adjoint.quadrature_panels, 0);
+  EXPECT_LE(adjoint.quadrature_error, kAdjointQuadratureTolerance);
+  const auto chain = chainRuleExponentSensitivity(smooth, analysis, selection, FloquetOptions{}.integrator);
+  for (Eigen::Index k = 0; k < adjoint.d_exponent.rows(); ++k)
+    for (int i = 0; i < selection.size(); ++i)
+      EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - chain.d_exponent(k, i)), 1e-8 * std::abs(chain.d_exponent(k, i)))
+          << selection.names[i] << " mode " << k;
+  TrimmedBladeSystem reverse(rotorAt(0.3), TrimOptions{});
+  EXPECT_FALSE(reverse.azimuthallySmooth());
+  const auto fast = adjointExponentSensitivity(reverse, analyzeFloquet(reverse), selection);
+  EXPECT_GT(fast.quadrature_panels, 0);
+  // Each bisection evaluates two panels and keeps them instead of one: no node left for a trapezoid level.
+  EXPECT_EQ(fast.quadrature_nodes, (2 * fast.quadrature_panels - kAdjointInitialPanels) * (2 * kAdjointPanelGaussNodes + 1));
 }
 
 TEST(Stability, PartialDerivativesAtFrozenTrimDifferFromTotalOnes) {

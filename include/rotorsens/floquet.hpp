@@ -4,6 +4,7 @@
 /// exponents λ = ln Λ / T on a chosen branch (Eq. 11), the periodic modal matrix
 /// U(ψ) = Φ(ψ) S e^(−λψ) (Eq. 13) normalized by Eq. 28, and its biorthogonal V(ψ) = U(ψ)^(−T) (Eq. 20).
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -90,7 +91,11 @@ struct FloquetAnalysis {
   std::vector<ComplexMatrix> U;        ///< U(ψ_j), j = 0..N−1, Eq. 28-normalized columns
   std::vector<ComplexMatrix> V;        ///< V(ψ_j) = U(ψ_j)^(−T)
   std::vector<LockedPair> locked_pairs;
-  IntegratorOptions integrator;        ///< how Φ was integrated (the adjoint's panels repeat it)
+  IntegratorOptions integrator;        ///< how Φ was integrated (the adjoint's panels may repeat it)
+  /// Φ(ψ) anywhere in [0, T], CVODES's polynomial per step: kept by modal analyses of systems
+  /// that are not azimuthally smooth (their adjoint goes to panels); otherwise null, and the
+  /// panels, if an odd N sends a smooth system there, repeat the integration to get it.
+  std::shared_ptr<const TransitionInterpolant> transition;
   FloquetDiagnostics diagnostics;
 
   ComplexVector exponents() const;

@@ -25,6 +25,11 @@ class PeriodicSystem {
   virtual double period() const { return kTwoPi; }
   /// True when A does not depend on ψ (a constant-coefficient system).
   virtual bool isTimeInvariant() const = 0;
+  /// False where A(ψ) has features far narrower than any practical azimuth sampling resolves (a
+  /// blade section crossing into reverse flow, docs/models.md N-5). A hint for cost, not for
+  /// correctness: Eq. 24 then goes to its adaptive panels without trying the trapezoid levels
+  /// first, and modal Floquet analyses keep Φ between the samples for them.
+  virtual bool azimuthallySmooth() const { return true; }
 
   /// Names of the states, e.g. "beta", "beta_dot" (dim n).
   virtual std::vector<std::string> stateNames() const = 0;

@@ -25,6 +25,8 @@ class TrimmedBladeSystem final : public PeriodicSystem {
 
   int dimension() const override { return kStates; }
   bool isTimeInvariant() const override { return false; }
+  /// No section of the lifting span [e_rc, 1] meets reverse flow (r + μ sin ψ > 0) when μ < e_rc.
+  bool azimuthallySmooth() const override { return parameters_.advance_ratio < parameters_.root_cutout; }
   std::vector<std::string> stateNames() const override;
   std::vector<std::string> parameterNames() const override { return rotorParameterNames(); }
   double parameter(const std::string& name) const override { return rotorParameter(parameters_, name); }
