@@ -31,8 +31,9 @@ constexpr int kAdjointMaxPanels = 2048;
 
 /// dλ_k/dp = (1/T) ∫₀ᵀ v_kᵀ (∂A/∂p) u_k dψ (Eq. 24) by the periodic trapezoid rule on nested
 /// subsets of the analysis azimuths (16, 32, … up to N nodes, stopping when two levels agree
-/// to kAdjointQuadratureTolerance), else on adaptive panels with Φ between the samples from the
-/// analysis's interpolant (docs/models.md N-5). `analysis` must have modal matrices.
+/// to kAdjointQuadratureTolerance), else on adaptive panels with Φ between the samples from
+/// CVODES's step polynomials (docs/models.md N-5); a system that is not azimuthally smooth goes
+/// to the panels directly. `analysis` must have modal matrices.
 ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
                                                const FloquetAnalysis& analysis,
                                                const ParameterSelection& parameters);
