@@ -69,29 +69,6 @@ int sensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector* yS, N_
   return 0;
 }
 
-// CVODES set up for dΦ/dψ = A(ψ)Φ from y at `start`: Adams with fixed-point iteration, or BDF
-// with Newton on the block-diagonal Jacobian.
-void configureTransitionIntegrator(CvodeOwner& cvode, SolverOwner& solver, LinearOwner& linear,
-                                   VectorOwner& y, RhsData& data, const IntegratorOptions& options,
-                                   double start, SUNContext ctx) {
-  const sunindextype size = static_cast<sunindextype>(data.n) * data.n;
-  check(CVodeInit(cvode.mem, transitionRhs, start, y.v), "CVodeInit");
-  check(CVodeSetUserData(cvode.mem, &data), "CVodeSetUserData");
-  check(CVodeSStolerances(cvode.mem, options.relative_tolerance, options.absolute_tolerance),
-        "CVodeSStolerances");
-  check(CVodeSetMaxNumSteps(cvode.mem, options.max_steps), "CVodeSetMaxNumSteps");
-  if (options.max_order > 0) check(CVodeSetMaxOrd(cvode.mem, options.max_order), "CVodeSetMaxOrd");
-  if (options.method == IntegratorOptions::Method::Bdf) {
-    linear.J = SUNDenseMatrix(size, size, ctx);
-    linear.ls = SUNLinSol_Dense(y.v, linear.J, ctx);
-    check(CVodeSetLinearSolver(cvode.mem, linear.ls, linear.J), "CVodeSetLinearSolver");
-    check(CVodeSetJacFn(cvode.mem, transitionJacobian), "CVodeSetJacFn");
-  } else {
-    solver.nls = SUNNonlinSol_FixedPoint(y.v, 0, ctx);
-    check(CVodeSetNonlinearSolver(cvode.mem, solver.nls), "CVodeSetNonlinearSolver");
-  }
-}
-
 }  // namespace
 
 TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
@@ -114,7 +91,21 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
   CvodeOwner cvode(bdf ? CV_BDF : CV_ADAMS, context.ctx);
   SolverOwner solver;
   LinearOwner linear;
-  configureTransitionIntegrator(cvode, solver, linear, y, data, options, 0.0, context.ctx);
+  // Adams with fixed-point iteration, or BDF with Newton on the block-diagonal Jacobian.
+  check(CVodeInit(cvode.mem, transitionRhs, 0.0, y.v), "CVodeInit");
+  check(CVodeSetUserData(cvode.mem, &data), "CVodeSetUserData");
+  check(CVodeSStolerances(cvode.mem, options.relative_tolerance, options.absolute_tolerance),
+        "CVodeSStolerances");
+  if (options.max_order > 0) check(CVodeSetMaxOrd(cvode.mem, options.max_order), "CVodeSetMaxOrd");
+  if (bdf) {
+    linear.J = SUNDenseMatrix(size, size, context.ctx);
+    linear.ls = SUNLinSol_Dense(y.v, linear.J, context.ctx);
+    check(CVodeSetLinearSolver(cvode.mem, linear.ls, linear.J), "CVodeSetLinearSolver");
+    check(CVodeSetJacFn(cvode.mem, transitionJacobian), "CVodeSetJacFn");
+  } else {
+    solver.nls = SUNNonlinSol_FixedPoint(y.v, 0, context.ctx);
+    check(CVodeSetNonlinearSolver(cvode.mem, solver.nls), "CVodeSetNonlinearSolver");
+  }
   check(CVodeSetStopTime(cvode.mem, period), "CVodeSetStopTime");
 
   std::unique_ptr<VectorArrayOwner> yS;
@@ -147,30 +138,20 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
     throw IntegrationError(out.str());
   };
   auto sampleAzimuth = [&](int j) { return j == intervals ? period : period * j / intervals; };
-  if (!interpolant) {
-    for (int j = 1; j <= intervals; ++j) {
-      const double target = sampleAzimuth(j);
-      realtype reached = 0.0;
-      const int flag = CVode(cvode.mem, target, y.v, &reached, CV_NORMAL);
-      if (flag < 0) fail(flag, reached, target);
-      history.azimuths.push_back(target);
-      history.phi.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(y.v), n, n));
-    }
-  } else {
-    // Step by step (what CV_NORMAL does inside), recording each step's polynomial from its
-    // derivatives at the step's end, and sampling the azimuths the step passed from the same
-    // polynomial (CVodeGetDky, as CV_NORMAL does).
-    *interpolant = TransitionInterpolant(n);
-    VectorOwner derivative(size, context.ctx);
-    std::vector<Matrix> derivatives;
-    int j = 1;
-    long steps_since_sample = 0;  // CV_NORMAL's limit per output interval, kept by hand here
-    while (j <= intervals) {
-      realtype reached = 0.0;
-      // tout only sets the first step's bound, as in CV_NORMAL: the same steps, the same samples.
-      const int flag = CVode(cvode.mem, sampleAzimuth(j), y.v, &reached, CV_ONE_STEP);
-      if (flag < 0) fail(flag, reached, sampleAzimuth(j));
-      if (++steps_since_sample > options.max_steps) fail(CV_TOO_MUCH_WORK, reached, sampleAzimuth(j));
+  // Step by step (what CV_NORMAL does inside): the azimuths a step passed are sampled from its
+  // polynomial (CVodeGetDky, as CV_NORMAL does), and with `interpolant` the polynomial is kept.
+  if (interpolant) *interpolant = TransitionInterpolant(n);
+  VectorOwner derivative(size, context.ctx);
+  std::vector<Matrix> derivatives;
+  long steps_since_sample = 0;  // CV_NORMAL's max_steps counts per output interval
+  for (int j = 1; j <= intervals;) {
+    realtype reached = 0.0;
+    // tout only bounds the first step, as in CV_NORMAL: the same steps, the same samples.
+    const int flag = CVode(cvode.mem, sampleAzimuth(j), y.v, &reached, CV_ONE_STEP);
+    if (flag < 0) fail(flag, reached, sampleAzimuth(j));
+    if (++steps_since_sample > options.max_steps) fail(CV_TOO_MUCH_WORK, reached, sampleAzimuth(j));
+    // A step below the resolution of ψ (CVODES warns "t + h = t" and goes on) spans nothing.
+    if (interpolant && (interpolant->steps() == 0 || reached > interpolant->end())) {
       realtype step = 0.0;
       int order = 0;
       check(CVodeGetLastStep(cvode.mem, &step), "CVodeGetLastStep");
@@ -180,17 +161,15 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
         check(CVodeGetDky(cvode.mem, reached, k, derivative.v), "CVodeGetDky");
         derivatives[k] = Eigen::Map<Matrix>(N_VGetArrayPointer(derivative.v), n, n);
       }
-      // A step below the resolution of ψ (CVODES warns "t + h = t" and goes on) spans nothing.
-      if (interpolant->steps() == 0 || reached > interpolant->end()) interpolant->appendStep(reached, step, derivatives);
-      // At the stop time CVODES returns ψ = T exactly (its t_n may be below by round-off).
-      const bool at_end = flag == CV_TSTOP_RETURN;
-      for (; j <= intervals && (at_end || sampleAzimuth(j) <= reached); ++j) {
-        const double target = j == intervals ? reached : sampleAzimuth(j);
-        check(CVodeGetDky(cvode.mem, target, 0, derivative.v), "CVodeGetDky");
-        history.azimuths.push_back(sampleAzimuth(j));
-        history.phi.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(derivative.v), n, n));
-        steps_since_sample = 0;
-      }
+      interpolant->appendStep(reached, step, derivatives);
+    }
+    // At the stop time CVODES returns ψ = T exactly (its t_n may be below by round-off).
+    const bool at_end = flag == CV_TSTOP_RETURN;
+    for (; j <= intervals && (at_end || sampleAzimuth(j) <= reached); ++j) {
+      check(CVodeGetDky(cvode.mem, j == intervals ? reached : sampleAzimuth(j), 0, derivative.v), "CVodeGetDky");
+      history.azimuths.push_back(sampleAzimuth(j));
+      history.phi.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(derivative.v), n, n));
+      steps_since_sample = 0;
     }
   }
   if (sensitivity_count > 0) {
