@@ -383,8 +383,8 @@ TEST(TransitionInterpolant, IsTheMatrixExponentialOfAConstantSystemAndMatchesSam
     const Matrix exact = (A * psi).exp();
     EXPECT_LE((constant(psi) - exact).norm(), 1e-10 * exact.norm()) << "psi " << psi;
   }
-  // Keeping the polynomials changes nothing: the same steps (step by step instead of CV_NORMAL's
-  // loop), and the samples of an integration without them are the polynomials' values.
+  // Keeping the polynomials changes nothing: the same steps, and the samples of an integration
+  // without them are the polynomials' values.
   EXPECT_EQ(dense.steps, samples.steps);
   EXPECT_EQ(dense.rhs_evaluations, samples.rhs_evaluations);
   for (size_t j = 0; j < samples.phi.size(); ++j) {
