@@ -151,15 +151,93 @@ class Eq24Integrand {
   Matrix U_re_, U_im_;
 };
 
+// The parameter's size that quadrature errors are relative to (a parameter in large units has
+// small derivatives): its largest derivative, or the integrand's mean magnitude where the
+// integral cancels to round-off (a derivative that vanishes by symmetry).
+Vector parameterSizes(const ModalIntegrals& estimate, const Vector& mean_magnitude) {
+  return estimate.largestEntry().cwiseMax(mean_magnitude).cwiseMax(1e-300);
+}
+
+double largestRelative(const Vector& error, const Vector& size) {
+  return error.size() == 0 ? 0.0 : error.cwiseQuotient(size).maxCoeff();
+}
+
+// The modal matrices anywhere in the period, in their Floquet (non-periodic) form
+// Φ(ψ) U(0) and Φ(ψ)^(−T) V(0) (Eqs. 13 and 20 without the factors e^(∓Λψ)), with Φ(ψ) from the
+// polynomials of the analysis's CVODES steps (transition_interpolant.hpp): kept by the analysis
+// of a system that is not azimuthally smooth, else the integration is repeated once to get them
+// (analyses that never need values between their samples do not pay for keeping them).
+class ModalMatricesBetweenSamples {
+ public:
+  ModalMatricesBetweenSamples(const PeriodicSystem& system, const FloquetAnalysis& analysis)
+      : U_0_(analysis.U.front()), V_0_(analysis.V.front()), transition_(analysis.transition) {
+    if (!transition_) {
+      auto repeated = std::make_shared<TransitionInterpolant>();
+      integration_rhs_ = integrateTransitionMatrix(system, analysis.integrator, static_cast<int>(analysis.azimuths.size()),
+                                                   nullptr, repeated.get())
+                             .rhs_evaluations;
+      transition_ = std::move(repeated);
+    }
+  }
+
+  void floquetForms(double psi, ComplexMatrix& U, ComplexMatrix& V) const {
+    const Matrix phi = (*transition_)(psi);
+    U.real().noalias() = phi * U_0_.real();
+    U.imag().noalias() = phi * U_0_.imag();
+    const Eigen::PartialPivLU<Matrix> lu(phi.transpose());
+    V.real() = lu.solve(Matrix(V_0_.real()));
+    V.imag() = lu.solve(Matrix(V_0_.imag()));
+  }
+
+  long integrationEvaluations() const { return integration_rhs_; }
+
+ private:
+  const ComplexMatrix& U_0_;
+  const ComplexMatrix& V_0_;
+  std::shared_ptr<const TransitionInterpolant> transition_;
+  long integration_rhs_ = 0;  // of the repeated integration, if the analysis did not keep Φ
+};
+
+// Adaptive refinement shared by Eq. 24 and the eigenvector derivatives: bisects the panel whose
+// error (per parameter, relative to `size`) is largest until (1/T) Σ error is below `tolerance`
+// or kAdjointMaxPanels are in use. Panels narrower than 1e-10 T are bisected no further (a kink or
+// a singularity, not a resolvable feature); once their error alone exceeds the tolerance,
+// refining the others cannot help. Returns the error of those panels (each one's own is zeroed).
+template <class Panel, class Evaluate>
+Vector refineWorstPanels(std::vector<Panel>& panels, const Vector& size, double T, double tolerance,
+                         Evaluate&& evaluate) {
+  Vector total = Vector::Zero(size.size());
+  for (const auto& panel : panels) total += panel.error;
+  const double narrowest = 1e-10 * T;
+  Vector stuck = Vector::Zero(size.size());
+  while (largestRelative(total / T, size) > tolerance && largestRelative(stuck / T, size) <= tolerance &&
+         static_cast<int>(panels.size()) < kAdjointMaxPanels) {
+    int worst = -1;
+    double worst_error = 0;
+    for (size_t p = 0; p < panels.size(); ++p) {
+      const double e = largestRelative(panels[p].error, size);
+      if (e > worst_error) worst = int(p), worst_error = e;
+    }
+    if (worst < 0) break;
+    const double a = panels[worst].begin, b = panels[worst].end, middle = 0.5 * (a + b);
+    if (b - a <= narrowest) {
+      stuck += panels[worst].error;  // still in `total`
+      panels[worst].error.setZero();
+      continue;
+    }
+    Panel left = evaluate(a, middle), right = evaluate(middle, b);
+    total += left.error + right.error - panels[worst].error;
+    panels[worst] = std::move(left);
+    panels.push_back(std::move(right));
+  }
+  return stuck;
+}
+
 // Eq. 24 on adaptive panels, for integrands the trapezoid rule on the analysis's nodes does not
 // resolve (reverse flow, docs/models.md N-5). Each panel carries a Gauss–Kronrod rule; its
 // difference from the embedded Gauss rule is the Gauss rule's error, so the Kronrod result's is
-// far below it. The worst panel is bisected until the summed differences, relative to each
-// parameter's size, reach the tolerance. The modal matrices at a node are those of the samples,
-// U(ψ) = Φ(ψ) U(0) e^(−Λψ) (Eq. 13), V(ψ) = Φ(ψ)^(−T) V(0) e^(Λψ) (Eq. 20), with Φ(ψ) from the
-// polynomials of the analysis's CVODES steps (transition_interpolant.hpp): kept by the analysis
-// of a system that is not azimuthally smooth, else the integration is repeated once to get them
-// (analyses that never need panels do not pay for keeping them).
+// far below it. The modal matrices at a node are those of the samples,
+// U(ψ) = Φ(ψ) U(0) e^(−Λψ) (Eq. 13), V(ψ) = Φ(ψ)^(−T) V(0) e^(Λψ) (Eq. 20).
 class AdaptivePanels {
  public:
   using Rule = GaussKronrodRule<kAdjointPanelGaussNodes>;
@@ -174,15 +252,7 @@ class AdaptivePanels {
   AdaptivePanels(const PeriodicSystem& system, const FloquetAnalysis& analysis,
                  const ParameterSelection& parameters, const std::vector<std::vector<int>>& clusters)
       : analysis_(analysis), parameters_(parameters), clusters_(clusters),
-        integrand_(system, analysis, parameters, clusters), transition_(analysis.transition) {
-    if (!transition_) {
-      auto repeated = std::make_shared<TransitionInterpolant>();
-      integration_rhs_ = integrateTransitionMatrix(system, analysis.integrator, static_cast<int>(analysis.azimuths.size()),
-                                                   nullptr, repeated.get())
-                             .rhs_evaluations;
-      transition_ = std::move(repeated);
-    }
-  }
+        integrand_(system, analysis, parameters, clusters), modal_(system, analysis) {}
 
   // The panel [begin, end].
   Panel evaluate(double begin, double end) {
@@ -190,23 +260,18 @@ class AdaptivePanels {
     const Rule& rule = gaussKronrod<kAdjointPanelGaussNodes>();
     Panel panel{begin, end, ModalIntegrals(n, P, clusters_), Vector(), Vector::Zero(P)};
     ModalIntegrals low(n, P, clusters_);
-    const ComplexMatrix& U_0 = analysis_.U.front();
-    const ComplexMatrix& V_0 = analysis_.V.front();
-    ComplexMatrix U(n, n), V(n, n), V_grown(n, n);
+    ComplexMatrix U(n, n), V(n, n);
     ModalIntegrals value(n, P, clusters_);  // the integrand at one node
     Vector largest(P);
     const double middle = 0.5 * (begin + end), half = 0.5 * (end - begin);
     for (int g = 0; g < Rule::size; ++g) {
       const double psi = middle + half * rule.node[g];
-      const Matrix phi = (*transition_)(psi);
+      modal_.floquetForms(psi, U, V);
       for (int k = 0; k < n; ++k) {
         const Complex decay = std::exp(-analysis_.modes[k].exponent * psi);
-        U.col(k) = (phi * U_0.col(k).real() + kI * (phi * U_0.col(k).imag())) * decay;
-        V_grown.col(k) = V_0.col(k) / decay;
+        U.col(k) *= decay;
+        V.col(k) /= decay;
       }
-      const Eigen::PartialPivLU<Matrix> lu(phi.transpose());
-      V.real() = lu.solve(Matrix(V_grown.real()));
-      V.imag() = lu.solve(Matrix(V_grown.imag()));
       value.setZero();
       largest.setZero();
       integrand_.add(psi, U, V, 1.0, value, &largest);
@@ -220,27 +285,134 @@ class AdaptivePanels {
   }
 
   int nodes() const { return nodes_; }
-  long integrationEvaluations() const { return integration_rhs_; }
+  long integrationEvaluations() const { return modal_.integrationEvaluations(); }
 
  private:
   const FloquetAnalysis& analysis_;
   const ParameterSelection& parameters_;
   const std::vector<std::vector<int>>& clusters_;
   Eq24Integrand integrand_;
-  std::shared_ptr<const TransitionInterpolant> transition_;
-  long integration_rhs_ = 0;  // of the repeated integration, if the analysis did not keep Φ
+  ModalMatricesBetweenSamples modal_;
   int nodes_ = 0;
 };
 
-// The parameter's size that quadrature errors are relative to (a parameter in large units has
-// small derivatives): its largest derivative, or the integrand's mean magnitude where the
-// integral cancels to round-off (a derivative that vanishes by symmetry).
-Vector parameterSizes(const ModalIntegrals& estimate, const Vector& mean_magnitude) {
-  return estimate.largestEntry().cwiseMax(mean_magnitude).cwiseMax(1e-300);
-}
+// The eigenvector derivatives of a system with features the samples cannot resolve (reverse flow,
+// docs/models.md N-6): Eq. 27a's variation of constants needs, over every sample interval
+// [ψ_m, ψ_m+1], the integral of the forcing in Floquet form,
+//   H_rk(ψ) = e^((λ_k−λ_r)ψ) g_rk(ψ) = (Φ^(−T)V(0))_rᵀ A′ (Φ U(0))_k,
+// which has the features of A′ but none of the periodic factors. Adaptive Gauss–Kronrod panels
+// refine on the whole matrix (each entry's error brought to the periodic scale); inside a panel,
+// the integral up to a sample comes from the polynomial through its 15 nodes (exact where the
+// Kronrod rule is, partialIntegralWeights), so the samples cost no evaluations of their own.
+class SampleIntervalForcing {
+ public:
+  using Rule = GaussKronrodRule<kAdjointPanelGaussNodes>;
 
-double largestRelative(const Vector& error, const Vector& size) {
-  return error.size() == 0 ? 0.0 : error.cwiseQuotient(size).maxCoeff();
+  struct Panel {
+    double begin, end;
+    std::vector<ComplexMatrix> integral;  // per parameter: ∫ H over the panel (Kronrod)
+    Vector error;                         // per parameter: max_rk |Kronrod − Gauss| at the periodic scale
+    Vector magnitude;                     // per parameter: ∫ max_rk |g_rk| (Kronrod)
+    std::vector<int> samples;             // the sample indices strictly inside the panel
+    std::vector<std::vector<ComplexMatrix>> partial;  // [sample][parameter]: ∫ H from begin to it
+  };
+
+  SampleIntervalForcing(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                        const ParameterSelection& parameters)
+      : system_(system), analysis_(analysis), parameters_(parameters), modal_(system, analysis),
+        n_(analysis.dimension), decay_rate_(n_) {
+    for (int k = 0; k < n_; ++k) decay_rate_(k) = analysis.modes[k].exponent.real();
+  }
+
+  Panel evaluate(double begin, double end) {
+    const int n = n_, P = parameters_.size();
+    const Rule& rule = gaussKronrod<kAdjointPanelGaussNodes>();
+    const double middle = 0.5 * (begin + end), half = 0.5 * (end - begin);
+    Panel panel{begin, end, std::vector<ComplexMatrix>(P, ComplexMatrix::Zero(n, n)), Vector::Zero(P),
+                Vector::Zero(P), {}, {}};
+    std::vector<ComplexMatrix> low(P, ComplexMatrix::Zero(n, n));
+    std::vector<std::vector<ComplexMatrix>> at_node(Rule::size, std::vector<ComplexMatrix>(P));
+    ComplexMatrix U(n, n), V(n, n), dAU(n, n);
+    Matrix A;
+    std::vector<Matrix> dA;
+    // |e^(−(λ_k−λ_r)ψ)|: from H back to the periodic g, at the node and at the panel's middle.
+    auto periodicScale = [&](double psi) {
+      Matrix scale(n, n);
+      for (int r = 0; r < n; ++r)
+        for (int k = 0; k < n; ++k) scale(r, k) = std::exp(-(decay_rate_(k) - decay_rate_(r)) * psi);
+      return scale;
+    };
+    for (int g = 0; g < Rule::size; ++g) {
+      const double psi = middle + half * rule.node[g];
+      modal_.floquetForms(psi, U, V);
+      system_.systemMatrixDerivatives(psi, parameters_.indices, A, dA);
+      const Matrix scale = periodicScale(psi);
+      for (int i = 0; i < P; ++i) {
+        dAU.real().noalias() = dA[i] * U.real();
+        dAU.imag().noalias() = dA[i] * U.imag();
+        at_node[g][i] = V.transpose() * dAU;
+        panel.integral[i] += (half * rule.weight[g]) * at_node[g][i];
+        low[i] += (half * rule.gauss_weight[g]) * at_node[g][i];
+        panel.magnitude(i) += half * rule.weight[g] * at_node[g][i].cwiseAbs().cwiseProduct(scale).maxCoeff();
+      }
+    }
+    const Matrix scale = periodicScale(middle);
+    for (int i = 0; i < P; ++i)
+      panel.error(i) = (panel.integral[i] - low[i]).cwiseAbs().cwiseProduct(scale).maxCoeff();
+    const std::vector<double>& azimuths = analysis_.azimuths;
+    double weights[Rule::size];
+    for (int m = 0; m < static_cast<int>(azimuths.size()); ++m) {
+      if (!(azimuths[m] > begin && azimuths[m] < end)) continue;
+      partialIntegralWeights(rule, (azimuths[m] - middle) / half, weights);
+      std::vector<ComplexMatrix> partial(P, ComplexMatrix::Zero(n, n));
+      for (int g = 0; g < Rule::size; ++g)
+        for (int i = 0; i < P; ++i) partial[i] += (half * weights[g]) * at_node[g][i];
+      panel.samples.push_back(m);
+      panel.partial.push_back(std::move(partial));
+    }
+    nodes_ += Rule::size;
+    return panel;
+  }
+
+  int nodes() const { return nodes_; }
+  long integrationEvaluations() const { return modal_.integrationEvaluations(); }
+
+ private:
+  const PeriodicSystem& system_;
+  const FloquetAnalysis& analysis_;
+  const ParameterSelection& parameters_;
+  ModalMatricesBetweenSamples modal_;
+  int n_;
+  Vector decay_rate_;  // Re λ_k
+  int nodes_ = 0;
+};
+
+// J[i][m] = ∫ H_i over [ψ_m, ψ_m+1] (ψ_N = T) from converged panels, which tile the period.
+std::vector<std::vector<ComplexMatrix>> sampleIntervalIntegrals(std::vector<SampleIntervalForcing::Panel> panels,
+                                                                const std::vector<double>& azimuths, int P, int n) {
+  std::sort(panels.begin(), panels.end(), [](const auto& a, const auto& b) { return a.begin < b.begin; });
+  const int N = static_cast<int>(azimuths.size());
+  std::vector<std::vector<ComplexMatrix>> J(P, std::vector<ComplexMatrix>(N, ComplexMatrix::Zero(n, n)));
+  // The sample interval holding a piece of a panel, found from the piece's middle.
+  auto interval = [&](double a, double b) {
+    const double middle = 0.5 * (a + b);
+    const auto above = std::upper_bound(azimuths.begin(), azimuths.end(), middle);
+    return std::max(0, static_cast<int>(above - azimuths.begin()) - 1);
+  };
+  for (const auto& panel : panels) {
+    double from = panel.begin;
+    std::vector<ComplexMatrix> previous(P, ComplexMatrix::Zero(n, n));
+    for (size_t s = 0; s <= panel.samples.size(); ++s) {
+      const bool last = s == panel.samples.size();
+      const double to = last ? panel.end : azimuths[panel.samples[s]];
+      const auto& upto = last ? panel.integral : panel.partial[s];
+      const int m = interval(from, to);
+      for (int i = 0; i < P; ++i) J[i][m] += upto[i] - previous[i];
+      if (!last) previous = upto;
+      from = to;
+    }
+  }
+  return J;
 }
 
 }  // namespace
@@ -306,38 +478,14 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
       panels.push_back(adaptive.evaluate(T * p / kAdjointInitialPanels, T * (p + 1) / kAdjointInitialPanels));
     // Each parameter's size from the first panels (the trapezoid estimate may be far off).
     ModalIntegrals first(n, P, clusters);
-    Vector first_magnitude = Vector::Zero(P), total = Vector::Zero(P);
+    Vector first_magnitude = Vector::Zero(P);
     for (const auto& panel : panels) {
       first += panel.high;
       first_magnitude += panel.magnitude;
-      total += panel.error;
     }
     const Vector size = parameterSizes(first.scaled(1.0 / T), first_magnitude / T);
-    // Panels this narrow are bisected no further (a kink or a singularity, not a resolvable
-    // feature); once their error alone exceeds the tolerance, refining the others cannot help.
-    const double narrowest = 1e-10 * T;
-    Vector stuck = Vector::Zero(P);
-    while (largestRelative(total / T, size) > kAdjointAdaptiveTolerance &&
-           largestRelative(stuck / T, size) <= kAdjointAdaptiveTolerance &&
-           static_cast<int>(panels.size()) < kAdjointMaxPanels) {
-      int worst = -1;
-      double worst_error = 0;
-      for (size_t p = 0; p < panels.size(); ++p) {
-        const double e = largestRelative(panels[p].error, size);
-        if (e > worst_error) worst = int(p), worst_error = e;
-      }
-      if (worst < 0) break;
-      const double a = panels[worst].begin, b = panels[worst].end, middle = 0.5 * (a + b);
-      if (b - a <= narrowest) {
-        stuck += panels[worst].error;
-        panels[worst].error.setZero();  // counted in `stuck`; restored below
-        continue;
-      }
-      AdaptivePanels::Panel left = adaptive.evaluate(a, middle), right = adaptive.evaluate(middle, b);
-      total += left.error + right.error - panels[worst].error;
-      panels[worst] = std::move(left);
-      panels.push_back(std::move(right));
-    }
+    const Vector stuck = refineWorstPanels(panels, size, T, kAdjointAdaptiveTolerance,
+                                           [&](double a, double b) { return adaptive.evaluate(a, b); });
     ModalIntegrals integral(n, P, clusters);
     Vector error = stuck, panel_magnitude = Vector::Zero(P);
     for (const auto& panel : panels) {
@@ -388,36 +536,106 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
       if (out.unavailable_reason[mode].empty()) out.unavailable_reason[mode] = why.str();
     }
 
-  const auto G = modalForcing(system, analysis, parameters);
-  Eigen::FFT<double> fft;
-  std::vector<Complex> series(N), spectrum(N);
-  auto harmonic = [N](int q) { return q < (N + 1) / 2 ? q : q - N; };
+  // dη/dp at the samples (Eq. 27a for r ≠ k, Eq. 22a for the ψ-varying part of dη_kk); the
+  // constant part of dη_kk is set by the normalization below.
+  std::vector<std::vector<ComplexMatrix>> eta(P, std::vector<ComplexMatrix>(N, ComplexMatrix::Zero(n, n)));
+  if (system.azimuthallySmooth()) {
+    // A smooth periodic forcing: harmonic by harmonic on its DFT over the N samples (Eq. 27b).
+    const auto G = modalForcing(system, analysis, parameters);
+    Eigen::FFT<double> fft;
+    std::vector<Complex> series(N), spectrum(N);
+    auto harmonic = [N](int q) { return q < (N + 1) / 2 ? q : q - N; };
+    for (int i = 0; i < P; ++i)
+      for (int k = 0; k < n; ++k) {
+        if (!out.available[k]) continue;
+        const Complex lambda_k = analysis.modes[k].exponent;
+        for (int r = 0; r < n; ++r) {
+          for (int j = 0; j < N; ++j) series[j] = G[i][j](r, k);
+          fft.fwd(spectrum, series);
+          if (r == k) {
+            // dη_kk' = g_kk − λ′_k (Eq. 22a), and the mean of g_kk is λ′_k (Eq. 24): integrate the
+            // zero-mean part harmonic by harmonic.
+            spectrum[0] = 0.0;
+            for (int q = 1; q < N; ++q)
+              spectrum[q] = diagonal == EigenvectorDiagonal::Exact
+                                ? spectrum[q] / (kI * (harmonic(q) * omega))
+                                : Complex(0.0);
+          } else {
+            // Periodic solution of dη_rk' + (λ_k − λ_r) dη_rk = g_rk (Eq. 27a) harmonic by harmonic.
+            const Complex shift = lambda_k - analysis.modes[r].exponent;
+            for (int q = 0; q < N; ++q) spectrum[q] /= kI * (harmonic(q) * omega) + shift;
+          }
+          fft.inv(series, spectrum);
+          for (int j = 0; j < N; ++j) eta[i][j](r, k) = series[j];
+        }
+      }
+    out.rhs_evaluations = N;
+  } else {
+    // Features the samples cannot resolve (docs/models.md N-6): the periodic solution of Eq. 27a
+    // by variation of constants over the sample intervals, from the forcing's integrals over them
+    // on adaptive panels.
+    SampleIntervalForcing forcing(system, analysis, parameters);
+    const double T = analysis.period;
+    std::vector<SampleIntervalForcing::Panel> panels;
+    for (int p = 0; p < kAdjointInitialPanels; ++p)
+      panels.push_back(forcing.evaluate(T * p / kAdjointInitialPanels, T * (p + 1) / kAdjointInitialPanels));
+    Vector magnitude = Vector::Zero(P);
+    for (const auto& panel : panels) magnitude += panel.magnitude;
+    const Vector size = (magnitude / T).cwiseMax(1e-300);
+    Vector error = refineWorstPanels(panels, size, T, kAdjointAdaptiveTolerance,
+                                     [&](double a, double b) { return forcing.evaluate(a, b); });
+    for (const auto& panel : panels) error += panel.error;
+    out.quadrature_error = largestRelative(error / T, size);
+    out.quadrature_nodes = forcing.nodes();
+    out.quadrature_panels = static_cast<int>(panels.size());
+    out.rhs_evaluations = forcing.nodes() + forcing.integrationEvaluations();
+    const auto J = sampleIntervalIntegrals(std::move(panels), analysis.azimuths, P, n);
+    std::vector<double> psi(analysis.azimuths);
+    psi.push_back(T);
+    for (int i = 0; i < P; ++i)
+      for (int k = 0; k < n; ++k) {
+        if (!out.available[k]) continue;
+        for (int r = 0; r < n; ++r) {
+          if (r == k) {
+            // dη_kk(ψ) = ∫₀^ψ (g_kk − λ′_k) (Eq. 22a; H_kk = g_kk), λ′_k its mean (Eq. 24).
+            if (diagonal != EigenvectorDiagonal::Exact) continue;
+            Complex total = 0.0;
+            for (int m = 0; m < N; ++m) total += J[i][m](k, k);
+            const Complex rate = total / T;
+            Complex running = 0.0;
+            for (int m = 0; m < N; ++m) {
+              eta[i][m](k, k) = running - rate * psi[m];
+              running += J[i][m](k, k);
+            }
+            continue;
+          }
+          // x_m = dη_rk(ψ_m) with x_m+1 = e^(−cΔ_m) x_m + I_m, I_m = ∫ e^(−c(ψ_m+1 − s)) g_rk(s) ds
+          // = e^(−cψ_m+1) J_m, c = λ_k − λ_r, and x_N = x_0 (periodic). Run in the direction in
+          // which e^(∓cΔ) decays, so no factor larger than one multiplies the integrals.
+          const Complex c = analysis.modes[k].exponent - analysis.modes[r].exponent;
+          std::vector<Complex> I(N);
+          for (int m = 0; m < N; ++m) I[m] = std::exp(-c * psi[m + 1]) * J[i][m](r, k);
+          if (c.real() >= 0) {
+            Complex sum = 0.0;
+            for (int m = 0; m < N; ++m) sum += std::exp(-c * (T - psi[m + 1])) * I[m];
+            Complex x = sum / (1.0 - std::exp(-c * T));
+            eta[i][0](r, k) = x;
+            for (int m = 0; m + 1 < N; ++m) eta[i][m + 1](r, k) = x = std::exp(-c * (psi[m + 1] - psi[m])) * x + I[m];
+          } else {
+            Complex sum = 0.0;
+            for (int m = 0; m < N; ++m) sum += std::exp(c * psi[m + 1]) * I[m];
+            Complex x = -sum / (1.0 - std::exp(c * T));
+            eta[i][0](r, k) = x;
+            for (int m = N - 1; m >= 1; --m) eta[i][m](r, k) = x = std::exp(c * (psi[m + 1] - psi[m])) * (x - I[m]);
+          }
+        }
+      }
+  }
 
   out.dU.assign(P, std::vector<ComplexMatrix>(N, ComplexMatrix::Zero(n, n)));
   for (int i = 0; i < P; ++i) {
-    std::vector<ComplexMatrix> eta(N, ComplexMatrix::Zero(n, n));  // dη/dp at the nodes
     for (int k = 0; k < n; ++k) {
       if (!out.available[k]) continue;
-      const Complex lambda_k = analysis.modes[k].exponent;
-      for (int r = 0; r < n; ++r) {
-        for (int j = 0; j < N; ++j) series[j] = G[i][j](r, k);
-        fft.fwd(spectrum, series);
-        if (r == k) {
-          // dη_kk' = g_kk − λ′_k (Eq. 22a), and the mean of g_kk is λ′_k (Eq. 24): integrate the
-          // zero-mean part harmonic by harmonic; the constant is set by Eq. 29 below.
-          spectrum[0] = 0.0;
-          for (int q = 1; q < N; ++q)
-            spectrum[q] = diagonal == EigenvectorDiagonal::Exact
-                              ? spectrum[q] / (kI * (harmonic(q) * omega))
-                              : Complex(0.0);
-        } else {
-          // Periodic solution of dη_rk' + (λ_k − λ_r) dη_rk = g_rk (Eq. 27a) harmonic by harmonic.
-          const Complex shift = lambda_k - analysis.modes[r].exponent;
-          for (int q = 0; q < N; ++q) spectrum[q] /= kI * (harmonic(q) * omega) + shift;
-        }
-        fft.inv(series, spectrum);
-        for (int j = 0; j < N; ++j) eta[j](r, k) = series[j];
-      }
       // The constant part c of dη_kk keeps the normalization: for Eq. 28, ∫ u_kᵀ δu_k = 0
       // (Eq. 29/30, divided by ∫u_kᵀu_k: ERRATA 9); for the Hermitian one, Re ∫ u_kᴴ δu_k = 0 and
       // Im of the phase state's mean of δu_k = 0.
@@ -426,7 +644,7 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
       if (normalization.kind == EigenvectorNormalization::Kind::Transpose) {
         Complex projection = 0.0, norm = 0.0;
         for (int j = 0; j < N; ++j) {
-          const ComplexVector du = analysis.U[j] * eta[j].col(k);
+          const ComplexVector du = analysis.U[j] * eta[i][j].col(k);
           projection += analysis.U[j].col(k).cwiseProduct(du).sum();
           norm += analysis.U[j].col(k).cwiseProduct(analysis.U[j].col(k)).sum();
         }
@@ -435,7 +653,7 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
         Complex projection = 0.0, phase_shift = 0.0;
         double norm = 0.0, phase_mean = 0.0;
         for (int j = 0; j < N; ++j) {
-          const ComplexVector du = analysis.U[j] * eta[j].col(k);
+          const ComplexVector du = analysis.U[j] * eta[i][j].col(k);
           projection += analysis.U[j].col(k).dot(du);
           norm += analysis.U[j].col(k).squaredNorm();
           phase_shift += du(normalization.phase_state);
@@ -443,11 +661,10 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
         }
         c = Complex(-projection.real() / norm, -phase_shift.imag() / phase_mean);
       }
-      for (int j = 0; j < N; ++j) eta[j](k, k) += c;
+      for (int j = 0; j < N; ++j) eta[i][j](k, k) += c;
     }
-    for (int j = 0; j < N; ++j) out.dU[i][j] = analysis.U[j] * eta[j];  // Eq. 31
+    for (int j = 0; j < N; ++j) out.dU[i][j] = analysis.U[j] * eta[i][j];  // Eq. 31
   }
-  out.rhs_evaluations = N;
   out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return out;
 }

@@ -368,6 +368,27 @@ TEST(GaussKronrod, ExactThroughDegree3NPlus1WithTheGaussRuleEmbedded) {
   expectKronrodExactness<10>();
 }
 
+TEST(GaussKronrod, PartialIntegralWeightsIntegrateTheInterpolantUpToAnyPoint) {
+  // Closed form: ∫₋₁ᵗ x^d dx = (t^(d+1) − (−1)^(d+1))/(d+1), exact through the interpolant's
+  // degree 2N = 14; at t = 1 the weights are the Kronrod weights; beyond degree 14 they are not exact.
+  const GaussKronrodRule<7>& rule = gaussKronrod<7>();
+  double w[GaussKronrodRule<7>::size];
+  for (double t : {-1.0, -0.73, -0.2, 0.0, 0.31, 0.9, 1.0}) {
+    partialIntegralWeights(rule, t, w);
+    for (int d = 0; d <= 14; ++d) {
+      double sum = 0;
+      for (int g = 0; g < rule.size; ++g) sum += w[g] * std::pow(rule.node[g], d);
+      EXPECT_NEAR(sum, (std::pow(t, d + 1) - std::pow(-1.0, d + 1)) / (d + 1), 1e-14) << "t " << t << " degree " << d;
+    }
+  }
+  partialIntegralWeights(rule, 1.0, w);
+  for (int g = 0; g < rule.size; ++g) EXPECT_NEAR(w[g], rule.weight[g], 1e-15);
+  partialIntegralWeights(rule, 0.31, w);
+  double sum = 0;
+  for (int g = 0; g < rule.size; ++g) sum += w[g] * std::pow(rule.node[g], 15);
+  EXPECT_GT(std::abs(sum - (std::pow(0.31, 16) - 1.0) / 16), 1e-10);
+}
+
 TEST(TransitionInterpolant, IsTheMatrixExponentialOfAConstantSystemAndMatchesSamplesItDidNotProduce) {
   AutoDiffSystem<ConstantOscillators> oscillators;
   oscillators.setParameter("coupling", 0.3);

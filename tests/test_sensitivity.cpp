@@ -12,6 +12,7 @@
 #include "rotorsens/models/constant_oscillators.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
+#include "observed_from.hpp"
 
 namespace rotorsens {
 namespace {
@@ -202,6 +203,40 @@ TEST(EigenvectorDerivatives, AdjointEqualsFiniteDifferencesOfNormalizedU) {
     }
     EXPECT_GE(checked, 2 * all.size());
   }
+}
+
+TEST(EigenvectorDerivatives, PanelsEqualTheSpectralSolutionOnSmoothSystems) {
+  // docs/models.md N-6: a system that says it is not azimuthally smooth gets Eq. 27a by
+  // variation of constants over the sample intervals, with the forcing integrated on adaptive
+  // panels. On smooth systems the DFT of the samples (Eq. 27b) is spectrally exact; the two must
+  // agree for both diagonal treatments, for odd N, on the flapping blade in forward flight and the
+  // rotor-body in hover (10 states, damping rates far apart: both recurrence directions).
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.4);
+  AutoDiffSystem<RotorBodyHover> hover;
+  for (const PeriodicSystem* system : {static_cast<const PeriodicSystem*>(&blade),
+                                       static_cast<const PeriodicSystem*>(&hover)})
+    for (int N : {64, 129}) {
+      FloquetOptions options = tightOptions();
+      options.azimuth_steps = N;
+      const testing::ObservedFrom rough(*system, 0.0, false);
+      const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+      const auto all = selectParameters(*system, system->parameterNames());
+      for (auto diagonal : {EigenvectorDiagonal::Exact, EigenvectorDiagonal::PaperConstant}) {
+        const auto spectral = adjointEigenvectorSensitivity(*system, analysis, all, diagonal);
+        const auto panels = adjointEigenvectorSensitivity(rough, analysis, all, diagonal);
+        EXPECT_EQ(spectral.quadrature_panels, 0);
+        EXPECT_GE(panels.quadrature_panels, kAdjointInitialPanels);
+        EXPECT_LE(panels.quadrature_error, kAdjointAdaptiveTolerance);
+        EXPECT_GT(panels.rhs_evaluations, panels.quadrature_nodes);  // Φ between the samples: one more integration
+        for (size_t k = 0; k < analysis.modes.size(); ++k) {
+          if (!spectral.available[k]) continue;
+          for (int i = 0; i < all.size(); ++i)
+            EXPECT_LE(relativeError(panels.dU[i], spectral.dU[i], k), 1e-11)
+                << all.names[i] << " mode " << k << " N " << N;
+        }
+      }
+    }
 }
 
 TEST(EigenvectorDerivatives, PaperConstantDiagonalDiffersFromFiniteDifferences) {

@@ -44,9 +44,12 @@ enum class EigenvectorDiagonal {
   PaperConstant,  ///< the paper's Tables 5/6 variant: dη_kk constant (drops the ψ-varying part)
 };
 
-/// dU/dp at the analysis azimuths (Eq. 31). Pairs with λ_k − λ_j ∈ i(2π/T)ℤ (frequency lock or
-/// repeated roots) make Eq. 27a singular: those modes are marked unavailable with the reason.
-/// The mean of v_kᵀA′u_k is λ′_k (Eq. 24), so dη_kk needs no separate eigenvalue derivative.
+/// dU/dp at the analysis azimuths (Eq. 31). Eq. 27a is solved on the DFT of the forcing at the N
+/// samples (Eq. 27b) for an azimuthally smooth system, else by variation of constants over the
+/// sample intervals with the forcing integrated on adaptive Gauss–Kronrod panels to
+/// kAdjointAdaptiveTolerance (docs/models.md N-6). Pairs with λ_k − λ_j ∈ i(2π/T)ℤ (frequency
+/// lock or repeated roots) make Eq. 27a singular: those modes are marked unavailable with the
+/// reason. The mean of v_kᵀA′u_k is λ′_k (Eq. 24), so dη_kk needs no separate eigenvalue derivative.
 EigenvectorSensitivity adjointEigenvectorSensitivity(
     const PeriodicSystem& system, const FloquetAnalysis& analysis,
     const ParameterSelection& parameters,

@@ -86,6 +86,29 @@ struct GaussKronrodRule {
   }
 };
 
+/// Weights of ∫_{−1}^{t} of the polynomial (degree 2N) interpolating the rule's 2N+1 nodes:
+/// w_g(t) = ∫_{−1}^{t} ℓ_g(τ) dτ with ℓ_g the Lagrange basis, so Σ_g w_g(t) f(x_g) integrates a
+/// panel's function up to any t in [−1, 1] from the panel's own evaluations (the eigenvector
+/// derivatives need the integral up to each sample, docs/models.md N-6). ℓ_g has degree 2N, which
+/// the (N+1)-point Gauss rule on [−1, t] integrates exactly; w_g(1) are the Kronrod weights (the
+/// rule is interpolatory).
+template <int N>
+void partialIntegralWeights(const GaussKronrodRule<N>& rule, double t, double* weights) {
+  constexpr int size = GaussKronrodRule<N>::size;
+  const GaussLegendreRule<N + 1>& gauss = gaussLegendre<N + 1>();
+  const double middle = 0.5 * (t - 1.0), half = 0.5 * (t + 1.0);
+  for (int g = 0; g < size; ++g) weights[g] = 0.0;
+  for (int q = 0; q < N + 1; ++q) {
+    const double tau = middle + half * gauss.node[q];
+    for (int g = 0; g < size; ++g) {
+      double basis = 1.0;
+      for (int h = 0; h < size; ++h)
+        if (h != g) basis *= (tau - rule.node[h]) / (rule.node[g] - rule.node[h]);
+      weights[g] += half * gauss.weight[q] * basis;
+    }
+  }
+}
+
 template <int N>
 const GaussKronrodRule<N>& gaussKronrod() {
   static const GaussKronrodRule<N> rule;

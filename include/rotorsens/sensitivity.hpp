@@ -46,7 +46,16 @@ struct EigenvectorSensitivity {
   std::vector<bool> available;          ///< per mode
   std::vector<std::string> unavailable_reason;  ///< per mode ("" when available)
   double wall_seconds = 0;
+  /// adjoint: N evaluations of A and ∂A/∂p at the samples (the DFT of Eq. 27b), or, for a system
+  /// that is not azimuthally smooth, the panel nodes plus the repeated integration's right-hand sides.
   long rhs_evaluations = 0;
+  /// adjoint on panels (a system that is not azimuthally smooth, docs/models.md N-6): the
+  /// estimated error of the forcing's sample-interval integrals, (1/T)Σ|Kronrod − Gauss| relative
+  /// to each parameter's mean forcing magnitude, the largest over the parameters; its nodes and
+  /// panels. 0 (and 0 panels) on the DFT of the samples.
+  double quadrature_error = 0;
+  int quadrature_nodes = 0;
+  int quadrature_panels = 0;
 };
 
 /// Groups of modes whose multipliers are (numerically) repeated — exponents equal modulo

@@ -98,6 +98,12 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
         m["quadrature_error"] = finiteOrNull(outcome.exponents.quadrature_error);
         m["quadrature_nodes"] = outcome.exponents.quadrature_nodes;
         m["quadrature_panels"] = outcome.exponents.quadrature_panels;
+        if (outcome.has_eigenvectors)
+          m["eigenvectors"] = {{"quadrature_error", finiteOrNull(outcome.eigenvectors.quadrature_error)},
+                               {"quadrature_nodes", outcome.eigenvectors.quadrature_nodes},
+                               {"quadrature_panels", outcome.eigenvectors.quadrature_panels},
+                               {"rhs_evaluations", outcome.eigenvectors.rhs_evaluations},
+                               {"wall_seconds", outcome.eigenvectors.wall_seconds}};
       }
       m["notes"] = outcome.exponents.notes;
     }

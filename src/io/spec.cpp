@@ -172,10 +172,6 @@ AnalyzeSpec readAnalyzeSpec(const Json& json, SpecIssues& issues, const std::vec
   }
 
   spec.request.floquet = readFloquetOptions(root.object("floquet"));
-  // Reverse flow gives the forward-flight blade features about 0.004 rad wide (docs/models.md N-5).
-  // Eq. 24 resolves them on its adaptive panels at any N; the eigenvector derivatives (Eq. 27b, on
-  // the N samples) converge only algebraically: 1e-5 relative at N = 1024.
-  if (is_rotor && !root.object("floquet").has("azimuth_steps")) spec.request.floquet.azimuth_steps = 1024;
 
   JsonReader sensitivity = root.object("sensitivity");
   sensitivity.rejectUnknownKeys({"parameters", "methods", "eigenvectors", "eigenvector_diagonal",
