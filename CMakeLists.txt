@@ -28,6 +28,7 @@ endif()
 # CVODES is a superset of CVODE (same symbols), so only CVODES is linked.
 add_library(rotorsens
   src/periodic_system.cpp
+  src/memoized_system.cpp
   src/allocator_tuning.cpp
   src/transition_interpolant.cpp
   src/transition_matrix.cpp

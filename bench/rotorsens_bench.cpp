@@ -21,6 +21,7 @@
 ///   adjoint_total        analyzeFloquet(modal) + adjointExponentSensitivity
 ///   adjoint_derivative   adjointExponentSensitivity alone (analysis given)
 ///   adjoint_eigvec_total analyzeFloquet(modal) + adjointExponentSensitivity + adjointEigenvectorSensitivity
+///                        (both on one MemoizedSystem, as `rotorsens analyze` runs them)
 ///   chain_rule_total     analyzeFloquet(plain) + chainRuleExponentSensitivity
 ///   fd_central_total     analyzeFloquet(plain) + finiteDifferenceExponentSensitivity (central)
 ///   fd_forward_total     the same, forward differences
@@ -40,6 +41,7 @@
 
 #include "bench_common.hpp"
 #include "rotorsens/allocator_tuning.hpp"
+#include "rotorsens/memoized_system.hpp"
 
 namespace rb = rotorsens::bench;
 using namespace rotorsens;
@@ -139,9 +141,12 @@ void adjointBody(benchmark::State& state, const SystemCase& c, int P, bool total
     if (total) fresh = analyzeFloquet(*system, rb::modalOptions());
     const FloquetAnalysis& analysis = total ? fresh : given;
     const auto derivative_start = Clock::now();
-    ExponentSensitivity d = adjointExponentSensitivity(*system, analysis, selection);
+    // With eigenvectors, both on one MemoizedSystem, as `rotorsens analyze` runs them.
+    const MemoizedSystem memoized(*system);
+    const PeriodicSystem& evaluated = eigenvectors ? static_cast<const PeriodicSystem&>(memoized) : *system;
+    ExponentSensitivity d = adjointExponentSensitivity(evaluated, analysis, selection);
     if (eigenvectors) {
-      EigenvectorSensitivity e = adjointEigenvectorSensitivity(*system, analysis, selection);
+      EigenvectorSensitivity e = adjointEigenvectorSensitivity(evaluated, analysis, selection);
       benchmark::DoNotOptimize(e.dU.data());
     }
     const double elapsed = seconds(start);

@@ -1,6 +1,7 @@
 #include "rotorsens/analysis.hpp"
 
 #include "rotorsens/chain_rule.hpp"
+#include "rotorsens/memoized_system.hpp"
 
 namespace rotorsens {
 
@@ -21,11 +22,15 @@ AnalysisReport runAnalysis(const PeriodicSystem& system, const AnalysisRequest& 
     try {
       switch (method) {
         case SensitivityMethod::Adjoint:
-          outcome.exponents = adjointExponentSensitivity(system, report.floquet, selection);
           if (request.eigenvector_derivatives) {
-            outcome.eigenvectors = adjointEigenvectorSensitivity(system, report.floquet, selection,
+            // Both evaluate ∂A/∂p at the same nodes: the second recalls them.
+            const MemoizedSystem memoized(system);
+            outcome.exponents = adjointExponentSensitivity(memoized, report.floquet, selection);
+            outcome.eigenvectors = adjointEigenvectorSensitivity(memoized, report.floquet, selection,
                                                                  request.eigenvector_diagonal);
             outcome.has_eigenvectors = true;
+          } else {
+            outcome.exponents = adjointExponentSensitivity(system, report.floquet, selection);
           }
           break;
         case SensitivityMethod::ChainRule:

@@ -9,6 +9,7 @@
 #include "rotorsens/analysis.hpp"
 #include "rotorsens/chain_rule.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
+#include "rotorsens/memoized_system.hpp"
 #include "rotorsens/transition_matrix.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 #include "observed_from.hpp"
@@ -380,6 +381,16 @@ TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample
   EXPECT_EQ(derivatives.rhs_evaluations, derivatives.quadrature_nodes);  // the analysis kept Φ
   for (int j : {0, 19, 70, 83, 127})
     EXPECT_LE(largestShiftedMonodromyError(system, analysis, derivatives, selection, j), 1e-8) << "sample " << j;
+
+  // As `rotorsens analyze` runs them, after Eq. 24 on one MemoizedSystem: the eigenvector panels
+  // refine where Eq. 24's did, so their nodes are recalled, not evaluated again; same numbers.
+  const MemoizedSystem memoized(system);
+  const auto eq24 = adjointExponentSensitivity(memoized, analysis, selection);
+  EXPECT_EQ(memoized.evaluations(), eq24.quadrature_nodes);
+  const auto recalled = adjointEigenvectorSensitivity(memoized, analysis, selection);
+  EXPECT_EQ(memoized.recalled(), recalled.quadrature_nodes);
+  for (int i = 0; i < selection.size(); ++i)
+    for (size_t j = 0; j < analysis.azimuths.size(); ++j) ASSERT_EQ(recalled.dU[i][j], derivatives.dU[i][j]);
 
   const testing::ObservedFrom claimed_smooth(system, 0.0, true);
   const auto on_samples = adjointEigenvectorSensitivity(claimed_smooth, analysis, selection);

@@ -9,6 +9,7 @@
 #include "rotorsens/chain_rule.hpp"
 #include "rotorsens/finite_difference.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
+#include "rotorsens/memoized_system.hpp"
 #include "rotorsens/models/constant_oscillators.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
@@ -237,6 +238,35 @@ TEST(EigenvectorDerivatives, PanelsEqualTheSpectralSolutionOnSmoothSystems) {
         }
       }
     }
+}
+
+TEST(MemoizedSystem, RecallsTheNodesEq24EvaluatedWithTheSameNumbers) {
+  // The hover rotor-body's Eq. 24 converges on 32 of the 128 samples; the eigenvector
+  // derivatives then need all 128: 32 recalled, 96 evaluated, every number bitwise the same.
+  AutoDiffSystem<RotorBodyHover> hover;
+  const FloquetAnalysis analysis = analyzeFloquet(hover, tightOptions());
+  const auto all = selectParameters(hover, hover.parameterNames());
+  const auto exponents = adjointExponentSensitivity(hover, analysis, all);
+  const auto eigenvectors = adjointEigenvectorSensitivity(hover, analysis, all);
+  const MemoizedSystem memoized(hover);
+  const auto memo_exponents = adjointExponentSensitivity(memoized, analysis, all);
+  const auto memo_eigenvectors = adjointEigenvectorSensitivity(memoized, analysis, all);
+  EXPECT_EQ(exponents.quadrature_nodes, 32);
+  EXPECT_EQ(memoized.recalled(), 32);
+  EXPECT_EQ(memoized.evaluations(), 128);
+  EXPECT_EQ(memo_exponents.d_exponent, exponents.d_exponent);
+  for (int i = 0; i < all.size(); ++i)
+    for (size_t j = 0; j < analysis.azimuths.size(); ++j) ASSERT_EQ(memo_eigenvectors.dU[i][j], eigenvectors.dU[i][j]);
+  // Another selection is passed through; no capacity keeps nothing; the view is read-only.
+  const auto one = selectParameters(hover, {"lock_number"});
+  adjointExponentSensitivity(memoized, analysis, one);
+  EXPECT_EQ(memoized.recalled(), 32);
+  const MemoizedSystem forgetful(hover, 0);
+  adjointExponentSensitivity(forgetful, analysis, all);
+  adjointExponentSensitivity(forgetful, analysis, all);
+  EXPECT_EQ(forgetful.recalled(), 0);
+  MemoizedSystem view(hover);
+  EXPECT_THROW(view.setParameter("lock_number", 6.0), std::logic_error);
 }
 
 TEST(EigenvectorDerivatives, PaperConstantDiagonalDiffersFromFiniteDifferences) {
