@@ -50,6 +50,7 @@ add_library(rotorsens
   src/design/design_problem.cpp
   src/design/design_evaluator.cpp
   src/design/optimizer.cpp
+  src/design/optimality.cpp
   src/study/sweep_plan.cpp
   src/study/sweep.cpp
   src/study/mode_tracking.cpp

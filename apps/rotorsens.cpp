@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "rotorsens/allocator_tuning.hpp"
+#include "rotorsens/design/optimality.hpp"
 #include "rotorsens/io/atomic_file.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/io/design_spec.hpp"
@@ -430,10 +431,29 @@ int runOptimize(const Arguments& args) {
     out["initial"] = {{"design", designJson(spec.problem, result.history.front().x)},
                       {"objective", result.history.front().ok ? Json(result.history.front().objective) : Json(nullptr)}};
   }
+  const auto optimality = rotorsens::design::checkOptimality(spec.problem, result, spec.optimizer.constraint_tolerance);
   if (result.x.size() > 0) {
     out["optimum"] = {{"design", designJson(spec.problem, result.x)}, {"objective", result.objective},
                       {"feasible", result.feasible}};
     out["conditions"] = designReport(spec, result.x);
+  }
+  if (optimality.available) {
+    Json active = Json::array();
+    for (const auto& a : optimality.active) {
+      Json entry = Json::object();
+      entry["name"] = a.name;
+      entry["value"] = a.value;
+      entry["multiplier"] = a.multiplier;
+      active.push_back(entry);
+    }
+    Json check = Json::object();
+    check["first_order_optimal"] = optimality.first_order_optimal;
+    check["stationarity"] = optimality.stationarity;
+    check["active"] = active;
+    out["optimality"] = check;
+  } else {
+    out["optimality"] = Json::object();
+    out["optimality"]["unavailable"] = optimality.reason;
   }
   rotorsens::io::writeFileAtomically((dir / "result.json").string(), out.dump(2) + "\n");
   std::cout << "\n" << (result.success ? "converged" : "NOT converged") << ": " << result.message << " (" << result.status
@@ -444,7 +464,18 @@ int runOptimize(const Arguments& args) {
               << std::setprecision(8) << result.objective << " at";
     for (size_t i = 0; i < spec.problem.variables.size(); ++i)
       std::cout << " " << spec.problem.variables[i].name << " = " << result.x(i);
-    std::cout << "\nresults in " << dir.string() << "/\n";
+    std::cout << "\n";
+    if (optimality.available) {
+      std::cout << "first-order optimality (KKT): stationarity " << std::scientific << std::setprecision(2)
+                << optimality.stationarity << (optimality.first_order_optimal ? " (optimal)" : " (NOT first-order optimal)")
+                << "\n";
+      for (const auto& a : optimality.active)
+        std::cout << "  active: " << a.name << ", multiplier " << a.multiplier << "\n";
+      std::cout << std::defaultfloat;
+    } else {
+      std::cout << "first-order optimality not checked: " << optimality.reason << "\n";
+    }
+    std::cout << "results in " << dir.string() << "/\n";
   }
   return result.success ? kSuccess : kRunFailure;
 }

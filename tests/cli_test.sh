@@ -41,6 +41,9 @@ grep -q "CV_TOO_MUCH_WORK" "$work/err2.txt"; check "integrator failure is named"
 check "closed-form optimization exits 0 (got $rc)" $rc
 for f in spec.json history.jsonl result.json; do [ -s "$work/opt/$f" ]; check "optimize wrote $f" $?; done
 grep -q "lock_number = 10.11928" "$work/opt.txt"; check "optimum gamma* = 16 sqrt(0.4)" $?
+# the KKT check: the flap-frequency constraint active, its shadow price 16 * 0.9 / gamma* = 1.42302
+grep -q '"first_order_optimal": true' "$work/opt/result.json"; check "optimize reports a first-order optimum" $?
+grep -q "active: frequency\[flap\] >= 0.900000, multiplier 1.42e+00" "$work/opt.txt"; check "optimize names the active constraint and its multiplier" $?
 "$bin" check-gradients "$problems/optimize_flapping_blade_closed_form.json" -o "$work/cg.json" > "$work/cg.txt"; rc=$?
 check "check-gradients passes (got $rc)" $rc
 grep -q '"pass": true' "$work/cg.json"; check "check-gradients JSON says pass" $?

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "rotorsens/design/optimality.hpp"
 #include "rotorsens/design/optimizer.hpp"
 #include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/optimization_history.hpp"
@@ -47,6 +48,35 @@ TEST_P(ClosedForm, OptimumFoundTo1e6) {
   }
 }
 
+TEST_P(ClosedForm, TheOptimumIsFirstOrderOptimalWithTheClosedFormMultiplier) {
+  // At γ* the frequency constraint ν(γ) = √(1 + k_β − γ²/256) ≥ ω_min is active; stationarity
+  // 1/16 + μ dν/dγ = 0 with dν/dγ = −γ/(256ν) gives the shadow price μ = 16 ω_min / γ*
+  // (decay per unit of frequency margin). The start (γ = 4, nothing active) is not stationary.
+  const double k = 0.21, w = 0.9, optimum = 16.0 * std::sqrt(1.0 + k - w * w);
+  const DesignProblem problem = closedFormProblem(k, w);
+  DesignEvaluator evaluator(problem);
+  OptimizerOptions options;
+  options.algorithm = GetParam();
+  options.max_evaluations = 100;
+  options.relative_tolerance = 1e-10;
+  const OptimizationResult result = optimize(evaluator, options);
+  const OptimalityCheck check = checkOptimality(problem, result, options.constraint_tolerance);
+  ASSERT_TRUE(check.available) << check.reason;
+  EXPECT_TRUE(check.first_order_optimal) << check.stationarity;
+  EXPECT_LE(check.stationarity, 1e-5);
+  ASSERT_EQ(check.active.size(), 1u);
+  EXPECT_NEAR(check.active[0].multiplier, 16.0 * w / optimum, 1e-5 * 16.0 * w / optimum) << algorithmName(GetParam());
+
+  OptimizationResult start = result;
+  start.history.resize(1);
+  start.x = start.history[0].x;
+  const OptimalityCheck at_start = checkOptimality(problem, start, options.constraint_tolerance);
+  ASSERT_TRUE(at_start.available);
+  EXPECT_TRUE(at_start.active.empty());
+  EXPECT_FALSE(at_start.first_order_optimal);
+  EXPECT_NEAR(at_start.stationarity, 1.0, 1e-12);  // the whole gradient is left
+}
+
 INSTANTIATE_TEST_SUITE_P(Optimizers, ClosedForm,
                          ::testing::Values(Algorithm::NloptSlsqp, Algorithm::NloptMma, Algorithm::NloptCcsaq,
                                            Algorithm::Ipopt));
@@ -59,6 +89,9 @@ TEST(ClosedForm, GradientFreeCobylaReachesTheSameOptimum) {
   options.relative_tolerance = 1e-10;
   const OptimizationResult result = optimize(evaluator, options);
   EXPECT_NEAR(result.x(0), 16.0 * std::sqrt(0.4), 1e-4);
+  const OptimalityCheck check = checkOptimality(closedFormProblem(0.21, 0.9), result, options.constraint_tolerance);
+  EXPECT_FALSE(check.available);
+  EXPECT_NE(check.reason.find("no gradients"), std::string::npos) << check.reason;
 }
 
 TEST(GradientSources, AllThreeGiveTheSameTotalGradients) {
@@ -237,6 +270,12 @@ TEST(Bounds, NoDesignOutsideTheBoundsIsEvaluatedOrReported) {
       EXPECT_LE(h.x(0), 8.0) << algorithmName(algorithm) << " evaluation " << h.evaluation;
     }
     EXPECT_LE(result.evaluations, options.max_evaluations) << algorithmName(algorithm);
+    // The optimum is the bound: its multiplier is d(γ/16)/dγ = 1/16 per unit of γ.
+    const OptimalityCheck check = checkOptimality(problem, result, options.constraint_tolerance);
+    EXPECT_TRUE(check.first_order_optimal) << algorithmName(algorithm) << " " << check.stationarity;
+    ASSERT_EQ(check.active.size(), 1u) << algorithmName(algorithm);
+    EXPECT_EQ(check.active[0].name, "lock_number upper bound");
+    EXPECT_NEAR(check.active[0].multiplier, 1.0 / 16.0, 1e-9) << algorithmName(algorithm);
   }
 }
 
@@ -268,6 +307,13 @@ TEST(Epigraph, TwoFlightConditionsOfTheTrimmedRotorGiveOneOptimumBySlsqpMmaAndIp
     results[a] = optimize(evaluator, spec.optimizer);
     EXPECT_TRUE(results[a].success) << names[a] << ": " << results[a].message;
     ASSERT_EQ(results[a].x.size(), 2);
+    // Each reaches a first-order optimum of the max-min: the active conditions' weights sum to 1.
+    const OptimalityCheck check = checkOptimality(spec.problem, results[a], spec.optimizer.constraint_tolerance);
+    EXPECT_TRUE(check.first_order_optimal) << names[a] << ": stationarity " << check.stationarity;
+    double weights = 0;
+    for (const auto& active : check.active)
+      if (active.name.rfind("condition ", 0) == 0) weights += active.multiplier;
+    EXPECT_NEAR(weights, 1.0, kFirstOrderOptimalStationarity) << names[a];
   }
   for (int a = 1; a < 3; ++a) {
     EXPECT_NEAR(results[0].objective, results[a].objective, 1e-7) << names[a];

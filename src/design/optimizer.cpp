@@ -128,7 +128,8 @@ class ScaledProblem {
     h.objective = e.ok ? e.objective : NAN;
     h.constraints = e.constraints;
     h.wall_seconds = e.wall_seconds;
-    if (e.ok && gradients_) {
+    h.has_gradients = e.ok && gradients_;
+    if (h.has_gradients) {
       double norm = 0;
       for (const auto& c : e.conditions) norm = std::max(norm, c.measure_gradient.norm());
       h.gradient_norm = norm;

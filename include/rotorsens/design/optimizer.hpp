@@ -36,6 +36,7 @@ struct HistoryEntry {
   double objective = 0;
   Vector constraints;
   double gradient_norm = 0;
+  bool has_gradients = false;  ///< the gradients below were computed (not for a gradient-free optimizer)
   double wall_seconds = 0;
   bool feasible = false;
   /// Everything the optimizer used, so that a resumed run can replay the evaluation exactly:

@@ -1,0 +1,53 @@
+#pragma once
+/// \file optimality.hpp
+/// First-order optimality (Karush–Kuhn–Tucker) at a design, from its own objective and
+/// constraint gradients: checked after every optimization, independently of the library's stopping
+/// test (NLopt stops on small steps or objective changes and reports no multipliers).
+///
+/// With the objective f maximized subject to c_i(x) ≥ 0 and l ≤ x ≤ u, a local optimum has
+/// multipliers μ ≥ 0 on the active constraints and bounds with
+///   ∇f + Σ μ_i ∇c_i + Σ ν_lower e_j − Σ ν_upper e_j = 0.
+/// Several flight conditions (maximize t ≤ measure_c) add the active measures with Σ μ_c = 1.
+/// The multipliers are found by bound-constrained least squares (NLopt), in the optimizer's scaled
+/// variables; the residual left, relative to the objective's gradient, is the stationarity. A
+/// multiplier is a shadow price: how fast the objective would grow per unit the constraint or
+/// bound were relaxed (in the constraint's units; per unit of the variable for a bound).
+
+#include <string>
+#include <vector>
+
+#include "rotorsens/design/optimizer.hpp"
+
+namespace rotorsens::design {
+
+struct ActiveConstraint {
+  std::string name;        ///< a constraint name, "<variable> lower/upper bound", or "condition <c>"
+  double value = 0;        ///< the constraint's value (at a bound: the distance to it)
+  double multiplier = 0;   ///< ≥ 0
+};
+
+struct OptimalityCheck {
+  bool available = false;
+  std::string reason;      ///< why not (no gradients, failed design)
+  /// max-norm of the stationarity residual over max-norm of the objective's gradient (scaled
+  /// variables; with several conditions, of the largest active measure's gradient, plus |1 − Σ μ_c|).
+  double stationarity = 0;
+  /// stationarity ≤ kFirstOrderOptimalStationarity.
+  bool first_order_optimal = false;
+  std::vector<ActiveConstraint> active;
+};
+
+/// Stationarity below this passes: far above the multiplier fit's round-off, far below the residual
+/// of a design that is still moving (a step of 1e-3 of a variable's scale from the optimum leaves
+/// about that much, relative, on a smooth problem).
+constexpr double kFirstOrderOptimalStationarity = 1e-4;
+
+/// The check at the result's design (its evaluation in the history must carry gradients). A
+/// constraint counts as active when its value is below max(10 · constraint_tolerance, 1e-6 × its
+/// gradient's max-norm in the scaled variables), a bound when the design is within 1e-6 of the
+/// variable's range of it. The residual is relative to the largest term of the sum, or to the
+/// objective's gradient at the first design if larger (an interior optimum has ∇f → 0).
+OptimalityCheck checkOptimality(const DesignProblem& problem, const OptimizationResult& result,
+                                double constraint_tolerance);
+
+}  // namespace rotorsens::design

@@ -1,0 +1,140 @@
+#include "rotorsens/design/optimality.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <nlopt.hpp>
+
+namespace rotorsens::design {
+namespace {
+
+// min ½‖g + Bμ‖² over μ ≥ 0 (NLopt SLSQP: exact on a quadratic, bounds native).
+Vector nonNegativeLeastSquares(const Matrix& B, const Vector& g) {
+  const int m = static_cast<int>(B.cols());
+  if (m == 0) return Vector();
+  struct Data {
+    const Matrix& B;
+    const Vector& g;
+  } data{B, g};
+  nlopt::opt opt(nlopt::LD_SLSQP, m);
+  opt.set_lower_bounds(std::vector<double>(m, 0.0));
+  opt.set_min_objective(
+      [](unsigned n, const double* mu, double* gradient, void* user) {
+        const auto& d = *static_cast<const Data*>(user);
+        const Vector r = d.g + d.B * Eigen::Map<const Vector>(mu, n);
+        if (gradient) Eigen::Map<Vector>(gradient, n) = d.B.transpose() * r;
+        return 0.5 * r.squaredNorm();
+      },
+      &data);
+  opt.set_xtol_rel(1e-15);
+  opt.set_ftol_abs(1e-300);
+  opt.set_maxeval(1000);
+  // Start from the unconstrained least-squares fit, clipped at 0.
+  const Vector start = B.completeOrthogonalDecomposition().solve(-g).cwiseMax(0.0);
+  std::vector<double> mu(start.data(), start.data() + m);
+  double value = 0;
+  try {
+    opt.optimize(mu, value);
+  } catch (const nlopt::roundoff_limited&) {
+    // the fit is as good as double allows
+  }
+  return Eigen::Map<const Vector>(mu.data(), m);
+}
+
+}  // namespace
+
+OptimalityCheck checkOptimality(const DesignProblem& problem, const OptimizationResult& result,
+                                double constraint_tolerance) {
+  OptimalityCheck out;
+  const int P = static_cast<int>(problem.variables.size());
+  const HistoryEntry* at = nullptr;
+  const HistoryEntry* first = nullptr;
+  for (const auto& h : result.history) {
+    if (h.ok && !first) first = &h;
+    if (result.x.size() == P && h.x.size() == P && h.x == result.x) at = &h;
+  }
+  auto hasGradients = [P](const HistoryEntry& h) {
+    if (!h.ok || !h.has_gradients || h.measure_gradients.empty()) return false;
+    for (const auto& g : h.measure_gradients)
+      if (g.size() != P) return false;
+    return h.constraints.size() == 0 || h.constraint_gradients.cols() == P;
+  };
+  if (!at) {
+    out.reason = "no evaluated design to check";
+    return out;
+  }
+  if (!hasGradients(*at)) {
+    out.reason = "the design's evaluation has no gradients (a gradient-free optimizer)";
+    return out;
+  }
+  Vector s(P), lower(P), upper(P);
+  for (int i = 0; i < P; ++i) {
+    s(i) = problem.variables[i].scale;
+    lower(i) = problem.variables[i].lower;
+    upper(i) = problem.variables[i].upper;
+  }
+  const bool several = at->measures.size() > 1;
+  const int n = P + (several ? 1 : 0);  // (y[, t])
+  Vector g = Vector::Zero(n);
+  if (several) g(P) = 1.0;
+  else g.head(P) = at->measure_gradients[0].cwiseProduct(s);
+  std::vector<Vector> columns;
+  std::vector<double> per_unit;  // multiplier factor: 1, or 1/scale for a bound (per unit of the variable)
+  auto activate = [&](Vector column, std::string name, double value, double factor) {
+    columns.push_back(std::move(column));
+    per_unit.push_back(factor);
+    out.active.push_back({std::move(name), value, 0.0});
+  };
+  auto threshold = [&](const Vector& scaled_gradient) {
+    return std::max(10.0 * constraint_tolerance, 1e-6 * scaled_gradient.lpNorm<Eigen::Infinity>());
+  };
+  if (several) {
+    const double least = *std::min_element(at->measures.begin(), at->measures.end());
+    for (size_t c = 0; c < at->measures.size(); ++c) {
+      const Vector scaled = at->measure_gradients[c].cwiseProduct(s);
+      if (at->measures[c] - least > threshold(scaled)) continue;
+      Vector column(n);
+      column << scaled, -1.0;
+      const std::string name = c < problem.conditions.size() ? problem.conditions[c].name : std::to_string(c);
+      activate(column, "condition " + name, at->measures[c] - least, 1.0);
+    }
+  }
+  for (Eigen::Index k = 0; k < at->constraints.size(); ++k) {
+    const Vector scaled = at->constraint_gradients.row(k).transpose().cwiseProduct(s);
+    if (at->constraints(k) > threshold(scaled)) continue;
+    Vector column = Vector::Zero(n);
+    column.head(P) = scaled;
+    activate(column, k < static_cast<Eigen::Index>(at->constraint_names.size()) ? at->constraint_names[k] : std::to_string(k),
+             at->constraints(k), 1.0);
+  }
+  for (int i = 0; i < P; ++i) {
+    const double near = 1e-6 * (upper(i) - lower(i));
+    Vector column = Vector::Zero(n);
+    if (at->x(i) - lower(i) <= near) {
+      column(i) = 1.0;
+      activate(column, problem.variables[i].name + " lower bound", at->x(i) - lower(i), 1.0 / s(i));
+    } else if (upper(i) - at->x(i) <= near) {
+      column(i) = -1.0;
+      activate(column, problem.variables[i].name + " upper bound", upper(i) - at->x(i), 1.0 / s(i));
+    }
+  }
+  Matrix B(n, static_cast<Eigen::Index>(columns.size()));
+  for (size_t j = 0; j < columns.size(); ++j) B.col(j) = columns[j];
+  const Vector mu = nonNegativeLeastSquares(B, g);
+  const Vector residual = columns.empty() ? g : Vector(g + B * mu);
+  // The size the residual is relative to: the largest term of the sum in the design variables,
+  // and the objective's gradient at the first design (an interior optimum has ∇f → 0).
+  double size = g.head(P).lpNorm<Eigen::Infinity>();
+  for (size_t j = 0; j < columns.size(); ++j) size = std::max(size, mu(j) * B.col(j).head(P).lpNorm<Eigen::Infinity>());
+  if (first && hasGradients(*first))
+    for (const auto& gradient : first->measure_gradients)
+      size = std::max(size, gradient.cwiseProduct(s).lpNorm<Eigen::Infinity>());
+  out.stationarity = residual.head(P).lpNorm<Eigen::Infinity>() / std::max(size, 1e-300);
+  if (several) out.stationarity = std::max(out.stationarity, std::abs(residual(P)));
+  for (size_t j = 0; j < columns.size(); ++j) out.active[j].multiplier = mu(j) * per_unit[j];
+  out.available = true;
+  out.first_order_optimal = out.stationarity <= kFirstOrderOptimalStationarity;
+  return out;
+}
+
+}  // namespace rotorsens::design
