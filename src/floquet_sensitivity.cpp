@@ -582,7 +582,7 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
     Vector magnitude = Vector::Zero(P);
     for (const auto& panel : panels) magnitude += panel.magnitude;
     const Vector size = (magnitude / T).cwiseMax(1e-300);
-    Vector error = refineWorstPanels(panels, size, T, kAdjointAdaptiveTolerance,
+    Vector error = refineWorstPanels(panels, size, T, kAdjointEigenvectorTolerance,
                                      [&](double a, double b) { return forcing.evaluate(a, b); });
     for (const auto& panel : panels) error += panel.error;
     out.quadrature_error = largestRelative(error / T, size);

@@ -228,7 +228,7 @@ TEST(EigenvectorDerivatives, PanelsEqualTheSpectralSolutionOnSmoothSystems) {
         const auto panels = adjointEigenvectorSensitivity(rough, analysis, all, diagonal);
         EXPECT_EQ(spectral.quadrature_panels, 0);
         EXPECT_GE(panels.quadrature_panels, kAdjointInitialPanels);
-        EXPECT_LE(panels.quadrature_error, kAdjointAdaptiveTolerance);
+        EXPECT_LE(panels.quadrature_error, kAdjointEigenvectorTolerance);
         EXPECT_GT(panels.rhs_evaluations, panels.quadrature_nodes);  // Φ between the samples: one more integration
         for (size_t k = 0; k < analysis.modes.size(); ++k) {
           if (!spectral.available[k]) continue;

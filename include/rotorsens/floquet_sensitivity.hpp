@@ -28,6 +28,11 @@ constexpr int kAdjointPanelGaussNodes = 7;  ///< the 7-point Gauss rule and its 
 constexpr int kAdjointInitialPanels = 16;
 constexpr double kAdjointAdaptiveTolerance = 1e-8;
 constexpr int kAdjointMaxPanels = 2048;
+/// The eigenvector derivatives' panels (docs/models.md N-6) stop at this instead: they need the
+/// integral up to each sample inside a panel, which is only as accurate as the panel's
+/// interpolant, about the Gauss rule's error, not the Kronrod sum's. At 1e-8 the forward blade
+/// (flap-pitch-lag, μ = 0.3) kept errors of 7e-7 in du/dp; at 1e-10, 4e-9.
+constexpr double kAdjointEigenvectorTolerance = 1e-10;
 
 /// dλ_k/dp = (1/T) ∫₀ᵀ v_kᵀ (∂A/∂p) u_k dψ (Eq. 24) by the periodic trapezoid rule on nested
 /// subsets of the analysis azimuths (16, 32, … up to N nodes, stopping when two levels agree
@@ -47,7 +52,7 @@ enum class EigenvectorDiagonal {
 /// dU/dp at the analysis azimuths (Eq. 31). Eq. 27a is solved on the DFT of the forcing at the N
 /// samples (Eq. 27b) for an azimuthally smooth system, else by variation of constants over the
 /// sample intervals with the forcing integrated on adaptive Gauss–Kronrod panels to
-/// kAdjointAdaptiveTolerance (docs/models.md N-6). Pairs with λ_k − λ_j ∈ i(2π/T)ℤ (frequency
+/// kAdjointEigenvectorTolerance (docs/models.md N-6). Pairs with λ_k − λ_j ∈ i(2π/T)ℤ (frequency
 /// lock or repeated roots) make Eq. 27a singular: those modes are marked unavailable with the
 /// reason. The mean of v_kᵀA′u_k is λ′_k (Eq. 24), so dη_kk needs no separate eigenvalue derivative.
 EigenvectorSensitivity adjointEigenvectorSensitivity(

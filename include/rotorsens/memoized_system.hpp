@@ -2,10 +2,10 @@
 /// \file memoized_system.hpp
 /// A read-only view of a PeriodicSystem that remembers A(ψ) and ∂A/∂p at every azimuth it has
 /// evaluated them at, for one parameter selection. Eq. 24 and the eigenvector derivatives
-/// evaluate ∂A/∂p at the same nodes (the same trapezoid samples, or the same adaptive panels:
-/// on the forward-flight blade every panel node of the eigenvector derivatives is one of Eq. 24's,
-/// docs/models.md N-6), and on the trimmed blade each evaluation is a nested AD pass; the second
-/// method then costs its products only. The memory is bounded: past `capacity_bytes` new nodes
+/// evaluate ∂A/∂p at the same nodes (the same trapezoid samples, or adaptive panels that refine
+/// at the same features: on the forward-flight blade most nodes of the eigenvector derivatives are
+/// Eq. 24's, docs/models.md N-6), and on the trimmed blade each evaluation is a nested AD pass;
+/// the second method then pays only for the nodes the first did not have. The memory is bounded: past `capacity_bytes` new nodes
 /// are evaluated but not kept.
 
 #include <map>
