@@ -123,6 +123,9 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
       ComplexVector d_half(n);
       std::vector<ComplexMatrix> dU_half(N, ComplexMatrix(n, n));
       centralDifference(name, value, 0.5 * h, &d_half, dU ? &dU_half : nullptr);
+      const double size = std::max(d_half.cwiseAbs().maxCoeff(), 1e-300);
+      const double truncation = (d_half - d).cwiseAbs().maxCoeff() / 3.0 / size;
+      out.truncation_error = i == 0 ? truncation : std::max(out.truncation_error, truncation);
       d = (4.0 * d_half - d) / 3.0;
       if (dU)
         for (int j = 0; j < N; ++j) (*dU)[j] = (4.0 * dU_half[j] - (*dU)[j]) / 3.0;

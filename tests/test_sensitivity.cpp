@@ -240,6 +240,35 @@ TEST(EigenvectorDerivatives, PanelsEqualTheSpectralSolutionOnSmoothSystems) {
     }
 }
 
+TEST(FiniteDifferences, RichardsonEstimatesTheTruncationErrorOfItsCentralDifference) {
+  // With a step large enough for truncation to dominate, |D(h/2) − D(h)|/3 is the error of the
+  // central difference at h/2 to leading order (against the adjoint, exact to 1e-12 here), and the
+  // extrapolated value is far better. One-step schemes report no estimate. The blade in hover:
+  // its roots (−0.375 ± 1.034i) are far from coalescing, so large steps stay on one branch.
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.0);
+  const FloquetAnalysis analysis = analyzeFloquet(blade, tightOptions());
+  const auto all = selectParameters(blade, {"lock_number", "k_beta"});
+  const auto exact = adjointExponentSensitivity(blade, analysis, all);
+  FiniteDifferenceOptions extrapolated = richardson(), half;
+  extrapolated.relative_step = 2e-2;
+  half.relative_step = 1e-2;
+  const auto fd = finiteDifferenceExponentSensitivity(blade, analysis, all, tightOptions(), extrapolated);
+  const auto central = finiteDifferenceExponentSensitivity(blade, analysis, all, tightOptions(), half);
+  auto error = [&](const ExponentSensitivity& d) {
+    double worst = 0;
+    for (int i = 0; i < all.size(); ++i)
+      worst = std::max(worst, (d.d_exponent.col(i) - exact.d_exponent.col(i)).cwiseAbs().maxCoeff() /
+                                  exact.d_exponent.col(i).cwiseAbs().maxCoeff());
+    return worst;
+  };
+  EXPECT_GT(error(central), 1e-6);  // truncation, not round-off
+  EXPECT_GT(fd.truncation_error, 0.5 * error(central));
+  EXPECT_LT(fd.truncation_error, 2.0 * error(central));
+  EXPECT_LT(error(fd), 0.1 * fd.truncation_error);
+  EXPECT_TRUE(std::isnan(central.truncation_error));
+}
+
 TEST(MemoizedSystem, RecallsTheNodesEq24EvaluatedWithTheSameNumbers) {
   // The hover rotor-body's Eq. 24 converges on 32 of the 128 samples; the eigenvector
   // derivatives then need all 128: 32 recalled, 96 evaluated, every number bitwise the same.

@@ -3,6 +3,7 @@
 /// What every sensitivity method returns, so the three methods (adjoint, chain_rule,
 /// finite_difference) sit behind one interface and can be compared entry by entry.
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,11 @@ struct ExponentSensitivity {
   /// |Q_M − Q_{M/2}| of the trapezoid levels, or (1/T)Σ|Kronrod − Gauss| over the adaptive
   /// panels (the Gauss rule's error: the Kronrod sums kept are far more accurate).
   double quadrature_error = 0;
+  /// finite differences, Richardson scheme: the truncation error of the central difference at
+  /// h/2, |D(h/2) − D(h)|/3, relative to each parameter's largest derivative, the largest over the
+  /// parameters (the extrapolated value's own error is of higher order). NaN where not estimated
+  /// (the one-step central and forward schemes, and the analytic methods).
+  double truncation_error = NAN;
   int quadrature_nodes = 0;         ///< adjoint: nodes of Eq. 24's quadrature (trapezoid, plus panels')
   int quadrature_panels = 0;        ///< adjoint: adaptive Gauss–Kronrod panels (0: the trapezoid rule sufficed)
   std::vector<std::string> notes;   ///< caveats (repeated roots, …)

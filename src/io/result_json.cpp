@@ -105,6 +105,8 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
                                {"rhs_evaluations", outcome.eigenvectors.rhs_evaluations},
                                {"wall_seconds", outcome.eigenvectors.wall_seconds}};
       }
+      if (outcome.method == SensitivityMethod::FiniteDifference && std::isfinite(outcome.exponents.truncation_error))
+        m["truncation_error"] = outcome.exponents.truncation_error;
       m["notes"] = outcome.exponents.notes;
     }
     methods[methodName(outcome.method)] = m;
