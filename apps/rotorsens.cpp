@@ -281,11 +281,12 @@ int runAnalyze(const Arguments& args) {
       std::cerr << "rotorsens: note: the adjoint derivatives' quadrature error estimate is "
                 << outcome.exponents.quadrature_error << " (relative, Eq. 24 with " << outcome.exponents.quadrature_nodes
                 << " nodes on " << outcome.exponents.quadrature_panels << " panels): use chain_rule where that matters\n";
+    // The eigenvector derivatives' estimate is the forcing's: du/dp can be ~100× worse (N-6).
     if (outcome.ok && outcome.has_eigenvectors && outcome.method == rotorsens::SensitivityMethod::Adjoint &&
-        outcome.eigenvectors.quadrature_error > kQuadratureNote)
+        outcome.eigenvectors.quadrature_error > 1e-2 * kQuadratureNote)
       std::cerr << "rotorsens: note: the eigenvector derivatives' quadrature error estimate is "
-                << outcome.eigenvectors.quadrature_error << " (relative, Eq. 27a on " << outcome.eigenvectors.quadrature_panels
-                << " panels, docs/models.md N-6)\n";
+                << outcome.eigenvectors.quadrature_error << " (relative, for the forcing of Eq. 27a, on "
+                << outcome.eigenvectors.quadrature_panels << " panels; du/dp may be up to ~100x worse, docs/models.md N-6)\n";
     if (!outcome.ok) {
       all_ok = false;
       std::cerr << "rotorsens: " << rotorsens::methodName(outcome.method) << " failed: " << outcome.error << "\n";

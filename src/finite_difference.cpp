@@ -123,7 +123,12 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
       ComplexVector d_half(n);
       std::vector<ComplexMatrix> dU_half(N, ComplexMatrix(n, n));
       centralDifference(name, value, 0.5 * h, &d_half, dU ? &dU_half : nullptr);
-      const double size = std::max(d_half.cwiseAbs().maxCoeff(), 1e-300);
+      // Relative to the parameter's largest derivative, or, for a parameter whose derivatives
+      // vanish (by symmetry), to one that would move the exponents by 0.1% over its magnitude.
+      double exponent_size = 0;
+      for (int k = 0; k < n; ++k) exponent_size = std::max(exponent_size, std::abs(base.modes[k].exponent));
+      const double size = std::max({d_half.cwiseAbs().maxCoeff(),
+                                    1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
       const double truncation = (d_half - d).cwiseAbs().maxCoeff() / 3.0 / size;
       out.truncation_error = i == 0 ? truncation : std::max(out.truncation_error, truncation);
       d = (4.0 * d_half - d) / 3.0;

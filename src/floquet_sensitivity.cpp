@@ -539,12 +539,18 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
   // dη/dp at the samples (Eq. 27a for r ≠ k, Eq. 22a for the ψ-varying part of dη_kk); the
   // constant part of dη_kk is set by the normalization below.
   std::vector<std::vector<ComplexMatrix>> eta(P, std::vector<ComplexMatrix>(N, ComplexMatrix::Zero(n, n)));
-  if (system.azimuthallySmooth()) {
-    // A smooth periodic forcing: harmonic by harmonic on its DFT over the N samples (Eq. 27b).
+  // A smooth periodic forcing: harmonic by harmonic on its DFT over the N samples (Eq. 27b), if
+  // they resolve it: its harmonics in the upper half of the band (|q| ≥ N/4) must be below
+  // kAdjointEigenvectorTolerance of its largest (per parameter), else aliasing is not negligible
+  // and the panels below take over (a small N, or a system that says it is smooth and is not).
+  bool on_panels = !system.azimuthallySmooth();
+  if (!on_panels && P > 0) {
     const auto G = modalForcing(system, analysis, parameters);
+    out.rhs_evaluations = N;
     Eigen::FFT<double> fft;
     std::vector<Complex> series(N), spectrum(N);
     auto harmonic = [N](int q) { return q < (N + 1) / 2 ? q : q - N; };
+    Vector top = Vector::Zero(P), largest = Vector::Constant(P, 1e-300);
     for (int i = 0; i < P; ++i)
       for (int k = 0; k < n; ++k) {
         if (!out.available[k]) continue;
@@ -552,6 +558,10 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
         for (int r = 0; r < n; ++r) {
           for (int j = 0; j < N; ++j) series[j] = G[i][j](r, k);
           fft.fwd(spectrum, series);
+          for (int q = 0; q < N; ++q) {
+            largest(i) = std::max(largest(i), std::abs(spectrum[q]));
+            if (4 * std::abs(harmonic(q)) >= N) top(i) = std::max(top(i), std::abs(spectrum[q]));
+          }
           if (r == k) {
             // dη_kk' = g_kk − λ′_k (Eq. 22a), and the mean of g_kk is λ′_k (Eq. 24): integrate the
             // zero-mean part harmonic by harmonic.
@@ -569,11 +579,15 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
           for (int j = 0; j < N; ++j) eta[i][j](r, k) = series[j];
         }
       }
-    out.rhs_evaluations = N;
-  } else {
+    out.quadrature_error = largestRelative(top, largest);
+    on_panels = out.quadrature_error > kAdjointEigenvectorTolerance;
+  }
+  if (on_panels && P > 0) {
     // Features the samples cannot resolve (docs/models.md N-6): the periodic solution of Eq. 27a
     // by variation of constants over the sample intervals, from the forcing's integrals over them
     // on adaptive panels.
+    for (auto& per_parameter : eta)
+      for (auto& at_sample : per_parameter) at_sample.setZero();  // the unresolved DFT's, if any
     SampleIntervalForcing forcing(system, analysis, parameters);
     const double T = analysis.period;
     std::vector<SampleIntervalForcing::Panel> panels;
@@ -588,7 +602,7 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
     out.quadrature_error = largestRelative(error / T, size);
     out.quadrature_nodes = forcing.nodes();
     out.quadrature_panels = static_cast<int>(panels.size());
-    out.rhs_evaluations = forcing.nodes() + forcing.integrationEvaluations();
+    out.rhs_evaluations += forcing.nodes() + forcing.integrationEvaluations();
     const auto J = sampleIntervalIntegrals(std::move(panels), analysis.azimuths, P, n);
     std::vector<double> psi(analysis.azimuths);
     psi.push_back(T);

@@ -1,6 +1,6 @@
 #pragma once
 // For tests only: a periodic system seen from another azimuth, and with its smoothness hint
-// overridden. A_s(ψ) = A(ψ + shift), so the Floquet eigenvectors of the observed system at ψ = 0
+// overridden; and the eigenvector-derivative reference built on it. A_s(ψ) = A(ψ + shift), so the Floquet eigenvectors of the observed system at ψ = 0
 // are the original's at `shift` (up to scale); the hint selects how the adjoint integrates
 // (docs/models.md N-5, N-6), never what it should get.
 
@@ -8,7 +8,10 @@
 #include <memory>
 #include <stdexcept>
 
+#include "rotorsens/floquet.hpp"
 #include "rotorsens/periodic_system.hpp"
+#include "rotorsens/sensitivity.hpp"
+#include "rotorsens/transition_matrix.hpp"
 
 namespace rotorsens::testing {
 
@@ -40,5 +43,42 @@ class ObservedFrom final : public PeriodicSystem {
   double shift_;
   bool smooth_;
 };
+
+// Largest error, relative to the reference's size, of du_k/dp at ψ_j with its component along u_k
+// removed (the part that does not depend on the normalization), against the eigenvector
+// perturbation of the monodromy matrix of the rotor observed from ψ_j: with S, W its right and
+// left eigenvectors (WᵀS = I) and multipliers μ, that part is Σ_{r≠k} s_r w_rᵀ(dΦ_s(T)/dp)s_k/(μ_k − μ_r),
+// dΦ_s(T)/dp from CVODES forward sensitivities (independent of Eqs. 26-31 and of any quadrature).
+inline double largestShiftedMonodromyError(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                                    const EigenvectorSensitivity& derivatives, const ParameterSelection& selection,
+                                    int j) {
+  const ObservedFrom observed(system, analysis.azimuths[j], true);
+  FloquetOptions options;
+  options.azimuth_steps = 4;
+  const FloquetAnalysis shifted = analyzeFloquet(observed, options);
+  const auto monodromy = integrateTransitionMatrix(observed, options.integrator, 1, &selection);
+  const int n = analysis.dimension;
+  double worst = 0;
+  for (int i = 0; i < selection.size(); ++i) {
+    const ComplexMatrix G = shifted.V[0].transpose() * monodromy.dphi_dp_end[i].cast<Complex>() * shifted.U[0];
+    for (int k = 0; k < n; ++k) {
+      int same = 0;  // the shifted analysis's mode with k's multiplier
+      for (int q = 1; q < n; ++q)
+        if (std::abs(shifted.modes[q].multiplier - analysis.modes[k].multiplier) <
+            std::abs(shifted.modes[same].multiplier - analysis.modes[k].multiplier))
+          same = q;
+      ComplexVector reference = ComplexVector::Zero(n);
+      for (int r = 0; r < n; ++r)
+        if (r != same)
+          reference += shifted.U[0].col(r) * (G(r, same) / (shifted.modes[same].multiplier - shifted.modes[r].multiplier));
+      // The shifted s_k is α u_k(ψ_j), α = v_k(ψ_j)ᵀ s_k; its derivative's transverse part is α times ours.
+      reference /= analysis.V[j].col(k).cwiseProduct(shifted.U[0].col(same)).sum();
+      const ComplexVector du = derivatives.dU[i][j].col(k);
+      const ComplexVector transverse = du - analysis.U[j].col(k) * analysis.V[j].col(k).cwiseProduct(du).sum();
+      worst = std::max(worst, (transverse - reference).cwiseAbs().maxCoeff() / reference.cwiseAbs().maxCoeff());
+    }
+  }
+  return worst;
+}
 
 }  // namespace rotorsens::testing

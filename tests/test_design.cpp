@@ -74,7 +74,54 @@ TEST_P(ClosedForm, TheOptimumIsFirstOrderOptimalWithTheClosedFormMultiplier) {
   ASSERT_TRUE(at_start.available);
   EXPECT_TRUE(at_start.active.empty());
   EXPECT_FALSE(at_start.first_order_optimal);
-  EXPECT_NEAR(at_start.stationarity, 1.0, 1e-12);  // the whole gradient is left
+  EXPECT_NEAR(at_start.stationarity, (1.0 / 16.0) / (4.0 / 16.0), 1e-9);  // all of ∇f left, relative to f = γ/16
+}
+
+// checkOptimality on hand-made evaluations: an interior optimum that is the first design (∇f = 1e-9
+// beside f = 0.25), a fixed variable (lower = upper) pushed either way, and a gradient against an
+// inactive constraint's side.
+TEST(Optimality, InteriorStartsFixedVariablesAndInactiveConstraints) {
+  DesignProblem problem;
+  problem.variables = {{"a", 0.0, 2.0, 1.0, 0.5}, {"b", 3.0, 3.0, 3.0, 1.0}};
+  auto vec2 = [](double a, double b) {
+    Vector v(2);
+    v << a, b;
+    return v;
+  };
+  auto entry = [](Vector x, double f, Vector gradient, Vector constraints, Matrix jacobian) {
+    HistoryEntry h;
+    h.ok = h.has_gradients = true;
+    h.x = std::move(x);
+    h.objective = f;
+    h.measures = {f};
+    h.measure_gradients = {std::move(gradient)};
+    h.constraints = std::move(constraints);
+    h.constraint_names.assign(h.constraints.size(), "g");
+    h.constraint_gradients = std::move(jacobian);
+    return h;
+  };
+  for (double push : {0.3, -0.3}) {
+    OptimizationResult result;
+    result.history = {entry(vec2(1.0, 3.0), 0.25, vec2(1e-9, push), Vector(), Matrix(0, 2))};
+    result.x = result.history[0].x;
+    const OptimalityCheck check = checkOptimality(problem, result, 1e-8);
+    ASSERT_TRUE(check.available);
+    EXPECT_TRUE(check.first_order_optimal) << push << ": " << check.stationarity;
+    EXPECT_NEAR(check.stationarity, 0.5e-9 / 0.3, 1e-15);  // a's scaled gradient over the largest term
+    ASSERT_EQ(check.active.size(), 2u);  // b's two bounds
+    EXPECT_NEAR(check.active[push > 0 ? 1 : 0].multiplier, std::abs(push), 1e-12);
+    EXPECT_NEAR(check.active[push > 0 ? 0 : 1].multiplier, 0.0, 1e-12);
+  }
+  // ∇f = (0.2, 0) pushes a up against a constraint that is not active (value 0.1, gradient −1 in
+  // a): the whole scaled gradient, 0.1, is left, relative to f = 0.25.
+  OptimizationResult moving;
+  Matrix J(1, 2);
+  J << -1.0, 0.0;
+  moving.history = {entry(vec2(1.0, 3.0), 0.25, vec2(0.2, 0.0), Vector::Constant(1, 0.1), J)};
+  moving.x = moving.history[0].x;
+  const OptimalityCheck check = checkOptimality(problem, moving, 1e-8);
+  EXPECT_FALSE(check.first_order_optimal);
+  EXPECT_NEAR(check.stationarity, 0.1 / 0.25, 1e-12);
 }
 
 INSTANTIATE_TEST_SUITE_P(Optimizers, ClosedForm,

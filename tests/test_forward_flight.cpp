@@ -326,43 +326,6 @@ TEST(Stability, BelowTheRootCutoutsAdvanceRatioTheTrapezoidLevelsSuffice) {
   EXPECT_EQ(fast.quadrature_nodes, (2 * fast.quadrature_panels - kAdjointInitialPanels) * (2 * kAdjointPanelGaussNodes + 1));
 }
 
-// Largest error, relative to the reference's size, of du_k/dp at ψ_j with its component along u_k
-// removed (the part that does not depend on the normalization), against the eigenvector
-// perturbation of the monodromy matrix of the rotor observed from ψ_j: with S, W its right and
-// left eigenvectors (WᵀS = I) and multipliers μ, that part is Σ_{r≠k} s_r w_rᵀ(dΦ_s(T)/dp)s_k/(μ_k − μ_r),
-// dΦ_s(T)/dp from CVODES forward sensitivities (independent of Eqs. 26-31 and of any quadrature).
-double largestShiftedMonodromyError(const PeriodicSystem& system, const FloquetAnalysis& analysis,
-                                    const EigenvectorSensitivity& derivatives, const ParameterSelection& selection,
-                                    int j) {
-  const testing::ObservedFrom observed(system, analysis.azimuths[j], true);
-  FloquetOptions options;
-  options.azimuth_steps = 4;
-  const FloquetAnalysis shifted = analyzeFloquet(observed, options);
-  const auto monodromy = integrateTransitionMatrix(observed, options.integrator, 1, &selection);
-  const int n = analysis.dimension;
-  double worst = 0;
-  for (int i = 0; i < selection.size(); ++i) {
-    const ComplexMatrix G = shifted.V[0].transpose() * monodromy.dphi_dp_end[i].cast<Complex>() * shifted.U[0];
-    for (int k = 0; k < n; ++k) {
-      int same = 0;  // the shifted analysis's mode with k's multiplier
-      for (int q = 1; q < n; ++q)
-        if (std::abs(shifted.modes[q].multiplier - analysis.modes[k].multiplier) <
-            std::abs(shifted.modes[same].multiplier - analysis.modes[k].multiplier))
-          same = q;
-      ComplexVector reference = ComplexVector::Zero(n);
-      for (int r = 0; r < n; ++r)
-        if (r != same)
-          reference += shifted.U[0].col(r) * (G(r, same) / (shifted.modes[same].multiplier - shifted.modes[r].multiplier));
-      // The shifted s_k is α u_k(ψ_j), α = v_k(ψ_j)ᵀ s_k; its derivative's transverse part is α times ours.
-      reference /= analysis.V[j].col(k).cwiseProduct(shifted.U[0].col(same)).sum();
-      const ComplexVector du = derivatives.dU[i][j].col(k);
-      const ComplexVector transverse = du - analysis.U[j].col(k) * analysis.V[j].col(k).cwiseProduct(du).sum();
-      worst = std::max(worst, (transverse - reference).cwiseAbs().maxCoeff() / reference.cwiseAbs().maxCoeff());
-    }
-  }
-  return worst;
-}
-
 TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample) {
   // docs/models.md N-6: the eigenvector derivatives of the rotor in reverse flow, against the
   // shifted monodromy perturbation at azimuths before, inside (at the features, ψ ≈ 3.4 and 4.1
@@ -372,9 +335,11 @@ TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample
     models::HingeSequence sequence;
     double advance_ratio;
     int samples;
+    double bound;  // measured 1.1e-10, 3.6e-9 and 4.4e-9 (docs/models.md N-6)
   };
-  for (const Case& c : {Case{models::HingeSequence::kFlapLagPitch, 0.3, 128},
-                        Case{models::HingeSequence::kFlapPitchLag, 0.2, 31}}) {
+  for (const Case& c : {Case{models::HingeSequence::kFlapLagPitch, 0.3, 128, 1e-9},
+                        Case{models::HingeSequence::kFlapPitchLag, 0.2, 31, 1e-8},
+                        Case{models::HingeSequence::kFlapPitchLag, 0.3, 128, 1e-8}}) {
     RotorParameters p = rotorAt(c.advance_ratio);
     p.hinge_sequence = c.sequence;
     TrimmedBladeSystem system(p, TrimOptions{});
@@ -388,7 +353,7 @@ TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample
     EXPECT_EQ(derivatives.rhs_evaluations, derivatives.quadrature_nodes);  // the analysis kept Φ
     const int N = c.samples;
     for (int j : {0, N / 7, N / 2, (2 * N) / 3, N - 1})
-      EXPECT_LE(largestShiftedMonodromyError(system, analysis, derivatives, selection, j), 1e-8)
+      EXPECT_LE(testing::largestShiftedMonodromyError(system, analysis, derivatives, selection, j), c.bound)
           << "N " << N << " sample " << j << " (psi " << analysis.azimuths[j] << ")";
 
     // As `rotorsens analyze` runs them, after Eq. 24 on one MemoizedSystem: the eigenvector
@@ -405,7 +370,7 @@ TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample
     const testing::ObservedFrom claimed_smooth(system, 0.0, true);
     const auto on_samples = adjointEigenvectorSensitivity(claimed_smooth, analysis, selection);
     EXPECT_EQ(on_samples.quadrature_panels, 0);
-    EXPECT_GT(largestShiftedMonodromyError(system, analysis, on_samples, selection, N / 2), 1e-6);
+    EXPECT_GT(testing::largestShiftedMonodromyError(system, analysis, on_samples, selection, N / 2), 1e-6);
   }
 }
 

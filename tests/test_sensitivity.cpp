@@ -267,6 +267,35 @@ TEST(FiniteDifferences, RichardsonEstimatesTheTruncationErrorOfItsCentralDiffere
   EXPECT_LT(fd.truncation_error, 2.0 * error(central));
   EXPECT_LT(error(fd), 0.1 * fd.truncation_error);
   EXPECT_TRUE(std::isnan(central.truncation_error));
+  // dλ/dμ vanishes in hover by symmetry: its noise is not a truncation error (0.3 when measured
+  // against its own vanishing size).
+  const auto with_mu = finiteDifferenceExponentSensitivity(blade, analysis, selectParameters(blade, blade.parameterNames()),
+                                                           tightOptions(), richardson());
+  EXPECT_LT(with_mu.truncation_error, 1e-5);
+}
+
+TEST(EigenvectorDerivatives, ASmoothSystemsUnresolvedSamplesGoToThePanels) {
+  // The flapping blade at μ = 0.4 on N = 8, 9 and 16 samples: its forcing has harmonics the DFT
+  // aliases (1.5e-2, 4e-3 and 6e-7 off), so the panels take over; against the eigenvector
+  // perturbation of the shifted monodromy matrix. At N = 64 the DFT resolves it and stays.
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.4);
+  const auto all = selectParameters(blade, blade.parameterNames());
+  for (int N : {8, 9, 16, 64}) {
+    FloquetOptions options = tightOptions();
+    options.azimuth_steps = N;
+    const FloquetAnalysis analysis = analyzeFloquet(blade, options);
+    const auto derivatives = adjointEigenvectorSensitivity(blade, analysis, all);
+    if (N < 64) {
+      EXPECT_GT(derivatives.quadrature_panels, 0) << N;
+      EXPECT_LE(derivatives.quadrature_error, kAdjointEigenvectorTolerance) << N;
+    } else {
+      EXPECT_EQ(derivatives.quadrature_panels, 0);
+      EXPECT_LE(derivatives.quadrature_error, kAdjointEigenvectorTolerance);
+    }
+    for (int j : {0, N / 3, N - 1})
+      EXPECT_LE(testing::largestShiftedMonodromyError(blade, analysis, derivatives, all, j), 1e-9) << "N " << N << " sample " << j;
+  }
 }
 
 TEST(MemoizedSystem, RecallsTheNodesEq24EvaluatedWithTheSameNumbers) {

@@ -50,9 +50,10 @@ enum class EigenvectorDiagonal {
 };
 
 /// dU/dp at the analysis azimuths (Eq. 31). Eq. 27a is solved on the DFT of the forcing at the N
-/// samples (Eq. 27b) for an azimuthally smooth system, else by variation of constants over the
-/// sample intervals with the forcing integrated on adaptive Gauss–Kronrod panels to
-/// kAdjointEigenvectorTolerance (docs/models.md N-6). Pairs with λ_k − λ_j ∈ i(2π/T)ℤ (frequency
+/// samples (Eq. 27b) for an azimuthally smooth system whose forcing the samples resolve (its
+/// harmonics with |q| ≥ N/4 below kAdjointEigenvectorTolerance of its largest), else by variation
+/// of constants over the sample intervals with the forcing integrated on adaptive Gauss–Kronrod
+/// panels to kAdjointEigenvectorTolerance (docs/models.md N-6). Pairs with λ_k − λ_j ∈ i(2π/T)ℤ (frequency
 /// lock or repeated roots) make Eq. 27a singular: those modes are marked unavailable with the
 /// reason. The mean of v_kᵀA′u_k is λ′_k (Eq. 24), so dη_kk needs no separate eigenvalue derivative.
 EigenvectorSensitivity adjointEigenvectorSensitivity(

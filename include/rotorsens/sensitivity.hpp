@@ -34,8 +34,9 @@ struct ExponentSensitivity {
   /// panels (the Gauss rule's error: the Kronrod sums kept are far more accurate).
   double quadrature_error = 0;
   /// finite differences, Richardson scheme: the truncation error of the central difference at
-  /// h/2, |D(h/2) − D(h)|/3, relative to each parameter's largest derivative, the largest over the
-  /// parameters (the extrapolated value's own error is of higher order). NaN where not estimated
+  /// h/2, |D(h/2) − D(h)|/3, relative to each parameter's largest derivative (at least one that
+  /// moves the largest |λ| by 0.1% over max(|p|, its scale)), the largest over the parameters (the
+  /// extrapolated value's own error is of higher order). NaN where not estimated
   /// (the one-step central and forward schemes, and the analytic methods).
   double truncation_error = NAN;
   int quadrature_nodes = 0;         ///< adjoint: nodes of Eq. 24's quadrature (trapezoid, plus panels')
@@ -52,13 +53,16 @@ struct EigenvectorSensitivity {
   std::vector<bool> available;          ///< per mode
   std::vector<std::string> unavailable_reason;  ///< per mode ("" when available)
   double wall_seconds = 0;
-  /// adjoint: N evaluations of A and ∂A/∂p at the samples (the DFT of Eq. 27b), or, for a system
-  /// that is not azimuthally smooth, the panel nodes plus the repeated integration's right-hand sides.
+  /// adjoint: N evaluations of A and ∂A/∂p at the samples (the DFT of Eq. 27b), and, where the
+  /// panels are used, their nodes plus the repeated integration's right-hand sides.
   long rhs_evaluations = 0;
-  /// adjoint on panels (a system that is not azimuthally smooth, docs/models.md N-6): the
-  /// estimated error of the forcing's sample-interval integrals, (1/T)Σ|Kronrod − Gauss| relative
-  /// to each parameter's mean forcing magnitude, the largest over the parameters; its nodes and
-  /// panels. 0 (and 0 panels) on the DFT of the samples.
+  /// adjoint, an estimate for the forcing, not a bound on du/dp (which divides it by the modes'
+  /// spacing, 1/|1 − e^{−(λ_k−λ_r)T}|: up to about 100× on the forward-flight blade). On the DFT:
+  /// its largest harmonic with |q| ≥ N/4 relative to its largest, the largest over the parameters
+  /// (above kAdjointEigenvectorTolerance the samples do not resolve it and the panels take over).
+  /// On panels (a system that is not azimuthally smooth, or an unresolved DFT; docs/models.md
+  /// N-6): the estimated error of the sample-interval integrals, (1/T)Σ|Kronrod − Gauss| relative
+  /// to each parameter's mean forcing magnitude. Nodes and panels: 0 on the DFT.
   double quadrature_error = 0;
   int quadrature_nodes = 0;
   int quadrature_panels = 0;

@@ -108,12 +108,14 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
              at->constraints(k), 1.0);
   }
   for (int i = 0; i < P; ++i) {
+    // A fixed variable (lower == upper) has both bounds active: its multiplier may have either sign.
     const double near = 1e-6 * (upper(i) - lower(i));
     Vector column = Vector::Zero(n);
     if (at->x(i) - lower(i) <= near) {
       column(i) = 1.0;
       activate(column, problem.variables[i].name + " lower bound", at->x(i) - lower(i), 1.0 / s(i));
-    } else if (upper(i) - at->x(i) <= near) {
+    }
+    if (upper(i) - at->x(i) <= near) {
       column(i) = -1.0;
       activate(column, problem.variables[i].name + " upper bound", upper(i) - at->x(i), 1.0 / s(i));
     }
@@ -123,8 +125,9 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
   const Vector mu = nonNegativeLeastSquares(B, g);
   const Vector residual = columns.empty() ? g : Vector(g + B * mu);
   // The size the residual is relative to: the largest term of the sum in the design variables,
-  // and the objective's gradient at the first design (an interior optimum has ∇f → 0).
-  double size = g.head(P).lpNorm<Eigen::Infinity>();
+  // the objective's gradient at the first design, and the objective itself per scaled variable
+  // (an interior optimum has ∇f → 0, and the first design may be it).
+  double size = std::max(g.head(P).lpNorm<Eigen::Infinity>(), std::abs(at->objective));
   for (size_t j = 0; j < columns.size(); ++j) size = std::max(size, mu(j) * B.col(j).head(P).lpNorm<Eigen::Infinity>());
   if (first && hasGradients(*first))
     for (const auto& gradient : first->measure_gradients)

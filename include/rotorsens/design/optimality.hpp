@@ -29,8 +29,9 @@ struct ActiveConstraint {
 struct OptimalityCheck {
   bool available = false;
   std::string reason;      ///< why not (no gradients, failed design)
-  /// max-norm of the stationarity residual over max-norm of the objective's gradient (scaled
-  /// variables; with several conditions, of the largest active measure's gradient, plus |1 − Σ μ_c|).
+  /// max-norm of the stationarity residual in the scaled design variables, relative to the
+  /// largest of: the terms of the sum, the objective's gradient at the first design, and |f|
+  /// (see checkOptimality); with several conditions, the larger of that and |1 − Σ μ_c|.
   double stationarity = 0;
   /// stationarity ≤ kFirstOrderOptimalStationarity.
   bool first_order_optimal = false;
@@ -45,8 +46,9 @@ constexpr double kFirstOrderOptimalStationarity = 1e-4;
 /// The check at the result's design (its evaluation in the history must carry gradients). A
 /// constraint counts as active when its value is below max(10 · constraint_tolerance, 1e-6 × its
 /// gradient's max-norm in the scaled variables), a bound when the design is within 1e-6 of the
-/// variable's range of it. The residual is relative to the largest term of the sum, or to the
-/// objective's gradient at the first design if larger (an interior optimum has ∇f → 0).
+/// variable's range of it (a fixed variable has both). The residual is relative to the largest
+/// term of the sum, the objective's gradient at the first design, or the objective's value per
+/// scaled variable, whichever is largest (an interior optimum has ∇f → 0, and may be the start).
 OptimalityCheck checkOptimality(const DesignProblem& problem, const OptimizationResult& result,
                                 double constraint_tolerance);
 
