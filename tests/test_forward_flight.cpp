@@ -329,8 +329,7 @@ TEST(Stability, BelowTheRootCutoutsAdvanceRatioTheTrapezoidLevelsSuffice) {
 TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample) {
   // docs/models.md N-6: the eigenvector derivatives of the rotor in reverse flow, against the
   // shifted monodromy perturbation at azimuths before, inside (at the features, ψ ≈ 3.4 and 4.1
-  // rad) and after the reverse-flow region: both hinge sequences, even and odd N. The DFT of the
-  // samples, which a smooth system uses, is shown to miss the features (the check can fail).
+  // rad) and after the reverse-flow region: both hinge sequences, even and odd N.
   struct Case {
     models::HingeSequence sequence;
     double advance_ratio;
@@ -367,10 +366,13 @@ TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample
     for (int i = 0; i < selection.size(); ++i)
       for (size_t j = 0; j < analysis.azimuths.size(); ++j) ASSERT_EQ(recalled.dU[i][j], derivatives.dU[i][j]);
 
+    // A system that claims to be smooth gets the DFT tried first: its harmonics show that the
+    // samples do not resolve the forcing (the DFT was 1e-4 to 5e-4 off here), and the panels take over.
     const testing::ObservedFrom claimed_smooth(system, 0.0, true);
-    const auto on_samples = adjointEigenvectorSensitivity(claimed_smooth, analysis, selection);
-    EXPECT_EQ(on_samples.quadrature_panels, 0);
-    EXPECT_GT(testing::largestShiftedMonodromyError(system, analysis, on_samples, selection, N / 2), 1e-6);
+    const auto tried = adjointEigenvectorSensitivity(claimed_smooth, analysis, selection);
+    EXPECT_GT(tried.quadrature_panels, kAdjointInitialPanels);
+    EXPECT_GT(tried.rhs_evaluations, tried.quadrature_nodes);  // the N samples first
+    EXPECT_LE(testing::largestShiftedMonodromyError(system, analysis, tried, selection, N / 2), c.bound);
   }
 }
 
