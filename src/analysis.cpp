@@ -1,5 +1,7 @@
 #include "rotorsens/analysis.hpp"
 
+#include <string>
+
 #include "rotorsens/chain_rule.hpp"
 #include "rotorsens/memoized_system.hpp"
 
@@ -45,6 +47,13 @@ AnalysisReport runAnalysis(const PeriodicSystem& system, const AnalysisRequest& 
           break;
       }
       outcome.ok = true;
+      // A method's numbers are whole or the method failed: a NaN is never passed on as a result.
+      for (Eigen::Index k = 0; k < outcome.exponents.d_exponent.rows() && outcome.ok; ++k)
+        if (!outcome.exponents.d_exponent.row(k).allFinite()) {
+          outcome.ok = false;
+          outcome.error = "non-finite derivative of the exponent of mode " + std::to_string(k) +
+                          " (" + report.floquet.modes[k].label + ")";
+        }
     } catch (const std::exception& failure) {
       outcome.ok = false;
       outcome.error = failure.what();

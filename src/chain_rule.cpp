@@ -10,8 +10,10 @@ ExponentSensitivity chainRuleExponentSensitivity(const PeriodicSystem& system,
                                                  const IntegratorOptions& integrator) {
   const auto start = std::chrono::steady_clock::now();
   const int n = analysis.dimension;
-  // One output interval: the chain rule needs only Φ(T) and dΦ(T)/dp.
-  const TransitionMatrixHistory history = integrateTransitionMatrix(system, integrator, 1, &parameters);
+  const int segments = analysis.diagnostics.segments;
+  // One output interval: the chain rule needs only Φ(T) and dΦ(T)/dp (segmented as the analysis
+  // was: every segment's G_s and dG_s/dp, N-7).
+  const TransitionMatrixHistory history = integrateTransitionMatrix(system, integrator, 1, &parameters, nullptr, segments);
 
   ExponentSensitivity out;
   out.method = SensitivityMethod::ChainRule;
@@ -20,10 +22,30 @@ ExponentSensitivity chainRuleExponentSensitivity(const PeriodicSystem& system,
   const ComplexMatrix& S = analysis.eigenvectors;
   const ComplexMatrix W = S.inverse();  // rows: left eigenvectors with w_kᵀ s_k = 1
   const auto clusters = repeatedMultiplierClusters(analysis);
+  // Segmented: the roots z_k of the cyclic matrix C (blocks G_s) with eigenvectors X_k and dual
+  // rows Y_k; dz = Y dC X, and dλ = (m/T) dz/z.
+  const ComplexMatrix& X = analysis.cyclic_right;
+  const ComplexMatrix& Y = analysis.cyclic_left;
+  auto cyclicProduct = [&](const std::vector<Matrix>& blocks) {  // (block-cyclic matrix) · X
+    ComplexMatrix out(n * segments, n);
+    for (int s = 0; s < segments; ++s)
+      out.middleRows(((s + 1) % segments) * n, n) = blocks[s].cast<Complex>() * X.middleRows(s * n, n);
+    return out;
+  };
+  ComplexVector roots;
+  if (segments > 1) roots = (Y * cyclicProduct(history.segment_transitions)).diagonal();
   for (int i = 0; i < parameters.size(); ++i) {
-    // dλ = W dΦ(T) S / (TΛ), row k scaled by its own multiplier.
-    ComplexMatrix projected = W * history.dphi_dp_end[i].cast<Complex>() * S;
-    for (int k = 0; k < n; ++k) projected.row(k) /= analysis.period * analysis.modes[k].multiplier;
+    ComplexMatrix projected;
+    if (segments == 1) {
+      // dλ = W dΦ(T) S / (TΛ), row k scaled by its own multiplier.
+      projected = W * history.dphi_dp_end[i].cast<Complex>() * S;
+      for (int k = 0; k < n; ++k) projected.row(k) /= analysis.period * analysis.modes[k].multiplier;
+    } else {
+      std::vector<Matrix> dG(segments);
+      for (int s = 0; s < segments; ++s) dG[s] = history.segment_dphi_dp[s][i];
+      projected = Y * cyclicProduct(dG);
+      for (int k = 0; k < n; ++k) projected.row(k) *= double(segments) / (analysis.period * roots(k));
+    }
     out.d_exponent.col(i) = projected.diagonal();
     for (const auto& cluster : clusters) {
       const int m = static_cast<int>(cluster.size());

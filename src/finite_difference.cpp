@@ -34,10 +34,8 @@ Complex exponentOnBaseBranch(const Perturbed& p, const FloquetAnalysis& base, in
 // Normalized u_k of the perturbed analysis on the base branch, sign aligned with the base.
 std::vector<ComplexVector> eigenvectorOnBaseBranch(const Perturbed& p, const FloquetAnalysis& base,
                                                    int k) {
-  auto u = normalizedPeriodicEigenvector(p.analysis.phi, base.azimuths,
-                                         p.analysis.eigenvectors.col(p.match[k]),
-                                         exponentOnBaseBranch(p, base, k), base.period,
-                                         static_cast<int>(base.azimuths.size()),
+  const int N = static_cast<int>(base.azimuths.size());
+  auto u = normalizedPeriodicEigenvector(p.analysis, p.match[k], exponentOnBaseBranch(p, base, k), N, N,
                                          base.modes[k].normalization);
   double plus = 0, minus = 0;
   for (size_t j = 0; j < u.size(); ++j) {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -42,19 +43,6 @@ int dominantHarmonic(const Samples& u, int N, double* fraction) {
   }
   if (fraction) *fraction = total > 0 ? std::sqrt(power[best]) / total : 1.0;
   return best < (N + 1) / 2 ? best : best - N;
-}
-
-Samples periodicEigenvector(const std::vector<Matrix>& phi, const std::vector<double>& azimuths,
-                            const ComplexVector& s, Complex exponent) {
-  const int N = static_cast<int>(azimuths.size());
-  const Matrix s_re = s.real(), s_im = s.imag();
-  Samples u(s.size(), N);
-  for (int j = 0; j < N; ++j) {
-    u.col(j).real() = phi[j] * s_re;
-    u.col(j).imag() = phi[j] * s_im;
-    u.col(j) *= std::exp(-exponent * azimuths[j]);
-  }
-  return u;
 }
 
 // (1/M) Σ u_jᵀ u_j over the `stride`-spaced nodes among the first `count`: the periodic
@@ -101,8 +89,10 @@ EigenvectorNormalization chooseNormalization(const Samples& u, int N, Normalizat
 
 constexpr double kRepeatedMultiplier = 1e-9;  // relative distance of equal multipliers (round-off of Φ(T))
 
+// Relative to the multipliers themselves: those of heavily damped modes are tiny but resolved
+// (segmented analysis, N-7), and two of them are not equal merely for being small.
 bool repeatedMultiplier(Complex a, Complex b) {
-  return std::abs(a - b) <= kRepeatedMultiplier * std::max(1.0, std::abs(a));
+  return std::abs(a - b) <= kRepeatedMultiplier * std::max(std::abs(a), std::abs(b));
 }
 
 ComplexMatrix unitColumns(const ComplexMatrix& S, const std::vector<int>& columns) {
@@ -127,7 +117,10 @@ bool independent(const ComplexMatrix& unit_columns) {
 // distinct states: pivoted QR of the cluster's rows picks m well-separated states, and S_c R⁻¹
 // (R: those rows) is unit at one picked state and zero at the others. Defective or merely
 // near-repeated clusters keep the solver's vectors (only a true eigenspace may be re-based).
-void alignRepeatedEigenvectors(const ComplexVector& multipliers, ComplexMatrix& S) {
+// `cyclic_right` (rows: the segments' blocks) and `cyclic_left` (columns likewise) of a segmented
+// analysis are re-based with S: right columns by the same combination, left rows by its inverse.
+void alignRepeatedEigenvectors(const ComplexVector& multipliers, ComplexMatrix& S,
+                               ComplexMatrix* cyclic_right = nullptr, ComplexMatrix* cyclic_left = nullptr) {
   const int n = static_cast<int>(multipliers.size());
   std::vector<bool> used(n, false);
   for (int a = 0; a < n; ++a) {
@@ -144,8 +137,107 @@ void alignRepeatedEigenvectors(const ComplexVector& multipliers, ComplexMatrix& 
     ComplexMatrix rows(m, m);
     for (int c = 0; c < m; ++c) rows.row(c) = block.row(qr.colsPermutation().indices()(c));
     const ComplexMatrix aligned = block * rows.inverse();
+    // S_c ← S_c M with M = D⁻¹ R⁻¹ E⁻¹ (D, E: the column norms before and after).
+    ComplexMatrix combination = rows.inverse();
+    for (int c = 0; c < m; ++c) {
+      combination.row(c) /= S.col(cluster[c]).norm();
+      combination.col(c) /= aligned.col(c).norm();
+    }
     for (int c = 0; c < m; ++c) S.col(cluster[c]) = aligned.col(c).normalized();
+    if (cyclic_right && cyclic_left) {
+      ComplexMatrix right(cyclic_right->rows(), m), left(m, cyclic_left->cols());
+      for (int c = 0; c < m; ++c) right.col(c) = cyclic_right->col(cluster[c]), left.row(c) = cyclic_left->row(cluster[c]);
+      right = right * combination;
+      left = combination.inverse() * left;
+      for (int c = 0; c < m; ++c) cyclic_right->col(cluster[c]) = right.col(c), cyclic_left->row(cluster[c]) = left.row(c);
+    }
   }
+}
+
+// The spectrum of the period's transition (N-7). One segment: the eigen-decomposition of Φ(T).
+// m segments G_s = Φ(σ_s+1, σ_s): the block-cyclic matrix C (block (s+1 mod m, s) = G_s), whose
+// eigenvalues are the m-th roots z of the multipliers Λ = z^m, each with the eigenvector of
+// blocks x_s = Φ(σ_s) s z^(−s), the periodic eigenvector at σ_s on the branch λ = (m/T) ln z.
+// C's eigen-decomposition is backward stable in C, whose blocks are all well resolved: a root is
+// accurate relative to the largest root, i.e. a multiplier relative to |Λ|max^(1/m)|Λ|^(1−1/m).
+// Of every multiplier's m roots the one with arg z in (−π/m, π/m] (shifted by a tie-breaker off
+// the negative real axis of Λ) is kept, one per multiplier.
+struct Spectrum {
+  ComplexVector multipliers;          // Λ_k (solver order)
+  ComplexVector principal_exponents;  // ln Λ_k / T, Im in (−π/T, π/T]
+  ComplexMatrix S;                    // unit eigenvectors of Φ(T)
+  std::vector<ComplexMatrix> segment_floquet_forms;  // Φ(σ_s) S, s = 0..m−1
+  ComplexMatrix cyclic_right;         // m > 1: nm × n, the kept eigenvectors of C (block 0 = S)
+  ComplexMatrix cyclic_left;          // m > 1: n × nm, the matching rows of C's eigenvector inverse
+};
+
+Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T) {
+  const int m = static_cast<int>(history.segment_transitions.size());
+  const int n = static_cast<int>(history.segment_transitions.front().rows());
+  Spectrum out;
+  if (m == 1) {
+    Eigen::EigenSolver<Matrix> eigen(history.segment_transitions.front());
+    if (eigen.info() != Eigen::Success) throw IntegrationError("eigen-decomposition of Φ(T) failed");
+    out.multipliers = eigen.eigenvalues();
+    out.S = eigen.eigenvectors();
+    alignRepeatedEigenvectors(out.multipliers, out.S);
+    out.principal_exponents = out.multipliers.array().log() / T;
+    out.segment_floquet_forms = {out.S};
+    return out;
+  }
+  Matrix C = Matrix::Zero(n * m, n * m);
+  for (int s = 0; s < m; ++s) C.block(((s + 1) % m) * n, s * n, n, n) = history.segment_transitions[s];
+  Eigen::EigenSolver<Matrix> eigen(C);
+  if (eigen.info() != Eigen::Success) throw IntegrationError("eigen-decomposition of the segments' cyclic matrix failed");
+  const ComplexVector roots = eigen.eigenvalues();
+  const ComplexMatrix X = eigen.eigenvectors();
+  const double tie_breaker = 1e-6 / m;  // 1e-6 rad in arg Λ
+  std::vector<int> kept;
+  for (int i = 0; i < n * m; ++i) {
+    const double angle = std::arg(roots(i)) - tie_breaker;
+    if (angle > -kPi / m && angle <= kPi / m) kept.push_back(i);
+  }
+  if (static_cast<int>(kept.size()) != n) {
+    std::ostringstream message;
+    message << "the cyclic eigenproblem of " << m << " segment transitions gave " << kept.size()
+            << " principal roots for " << n << " multipliers";
+    throw IntegrationError(message.str());
+  }
+  const ComplexMatrix Y = X.partialPivLu().inverse();
+  out.multipliers.resize(n);
+  out.principal_exponents.resize(n);
+  out.S.resize(n, n);
+  out.cyclic_right.resize(n * m, n);
+  out.cyclic_left.resize(n, n * m);
+  ComplexVector root_exponents(n);
+  for (int k = 0; k < n; ++k) {
+    const int i = kept[k];
+    const double scale = X.col(i).head(n).norm();
+    out.cyclic_right.col(k) = X.col(i) / scale;
+    out.cyclic_left.row(k) = Y.row(i) * scale;
+    out.multipliers(k) = std::pow(roots(i), m);
+    out.principal_exponents(k) = std::log(out.multipliers(k)) / T;
+    out.S.col(k) = out.cyclic_right.col(k).head(n);
+    root_exponents(k) = std::log(roots(i)) * (double(m) / T);  // the blocks' branch
+  }
+  alignRepeatedEigenvectors(out.multipliers, out.S, &out.cyclic_right, &out.cyclic_left);
+  out.segment_floquet_forms.assign(m, ComplexMatrix(n, n));
+  for (int s = 0; s < m; ++s)
+    for (int k = 0; k < n; ++k)
+      out.segment_floquet_forms[s].col(k) =
+          out.cyclic_right.col(k).segment(s * n, n) * std::exp(root_exponents(k) * (s * T / m));
+  return out;
+}
+
+// The ratio of the smallest multiplier to the largest the analysis resolves per segment (N-7).
+constexpr double kSegmentTrigger = 1e-2;  // one segment: segment below this ratio
+constexpr double kSegmentAim = 1e-1;      // the ratio aimed at per segment
+constexpr double kSegmentAccept = 1e-2;   // a segmented pass below this is repeated with more
+constexpr int kMaxSegments = 64;
+
+double multiplierRatio(const ComplexVector& multipliers) {
+  const double largest = multipliers.cwiseAbs().maxCoeff();
+  return largest > 0 ? multipliers.cwiseAbs().minCoeff() / largest : 1.0;
 }
 
 // Conjugate multipliers pair up; the remaining real multipliers pair by sign and magnitude (the two
@@ -190,13 +282,18 @@ double distanceModuloHarmonics(Complex a, Complex b, double period, int* harmoni
   return std::abs(d - kI * (m * omega));
 }
 
-std::vector<ComplexVector> normalizedPeriodicEigenvector(const std::vector<Matrix>& phi,
-                                                         const std::vector<double>& azimuths,
-                                                         const ComplexVector& s, Complex exponent,
-                                                         double period, int period_nodes,
+std::vector<ComplexVector> normalizedPeriodicEigenvector(const FloquetAnalysis& analysis, int mode, Complex exponent,
+                                                         int count, int period_nodes,
                                                          const EigenvectorNormalization& normalization) {
-  Samples u = periodicEigenvector(phi, azimuths, s, exponent);
-  normalizeEigenvector(u, period, period_nodes, normalization);
+  const int n = analysis.dimension;
+  Samples u(n, count);
+  for (int j = 0; j < count; ++j) {
+    const ComplexVector floquet_form = analysis.segment_floquet_forms[analysis.sample_segment[j]].col(mode);
+    u.col(j).real() = analysis.phi[j] * floquet_form.real();
+    u.col(j).imag() = analysis.phi[j] * floquet_form.imag();
+    u.col(j) *= std::exp(-exponent * (analysis.period * j / (analysis.phi.size() - 1)));
+  }
+  normalizeEigenvector(u, analysis.period, period_nodes, normalization);
   std::vector<ComplexVector> columns(u.cols());
   for (Eigen::Index j = 0; j < u.cols(); ++j) columns[j] = u.col(j);
   return columns;
@@ -249,31 +346,47 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   std::shared_ptr<TransitionInterpolant> transition;
   if (options.modal_matrices && !system.azimuthallySmooth()) transition = std::make_shared<TransitionInterpolant>();
   TransitionMatrixHistory history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get());
+  long rhs_evaluations = history.rhs_evaluations, steps = history.steps;
+  Spectrum spectrum = periodSpectrum(history, T);
+  // A multiplier far below the largest is lost in Φ(T)'s integration error (N-7): the period is
+  // cut into segments, each integrated from Φ = I, until every multiplier is resolved.
+  for (int m = 1;;) {
+    const double ratio = multiplierRatio(spectrum.multipliers);
+    if (std::pow(ratio, 1.0 / m) >= (m == 1 ? kSegmentTrigger : kSegmentAccept) || m == kMaxSegments) break;
+    const int wanted = ratio > 0 ? static_cast<int>(std::ceil(std::log(ratio) / std::log(kSegmentAim))) : kMaxSegments;
+    m = std::min(kMaxSegments, std::max(wanted, 2 * m));
+    history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get(), m);
+    rhs_evaluations += history.rhs_evaluations;
+    steps += history.steps;
+    spectrum = periodSpectrum(history, T);
+  }
+  const int segments = static_cast<int>(history.segment_transitions.size());
 
   FloquetAnalysis result;
   result.dimension = n;
   result.period = T;
-  result.monodromy = history.phi.back();
+  result.monodromy = history.segment_transitions.back();
+  for (int s = segments - 2; s >= 0; --s) result.monodromy = result.monodromy * history.segment_transitions[s];
   result.azimuths.assign(history.azimuths.begin(), history.azimuths.end() - 1);
   result.integrator = options.integrator;
   result.transition = std::move(transition);
-  result.diagnostics.rhs_evaluations = history.rhs_evaluations;
-  result.diagnostics.steps = history.steps;
+  result.diagnostics.rhs_evaluations = rhs_evaluations;
+  result.diagnostics.steps = steps;
+  result.diagnostics.segments = segments;
 
-  Eigen::EigenSolver<Matrix> eigen(result.monodromy);
-  if (eigen.info() != Eigen::Success) throw IntegrationError("eigen-decomposition of Φ(T) failed");
-  const ComplexVector multipliers = eigen.eigenvalues();
-  ComplexMatrix S = eigen.eigenvectors();
-  alignRepeatedEigenvectors(multipliers, S);
+  const ComplexVector& multipliers = spectrum.multipliers;
+  const ComplexMatrix& S = spectrum.S;
 
-  // Φ(ψ_j)S once per node, as two real products: every periodic eigenvector is a column of it
-  // times e^(−λψ_j) (Eq. 13), on any branch.
+  // Φ(ψ_j)S once per node, as two real products (of Φ(ψ_j, σ_s) and Φ(σ_s)S): every periodic
+  // eigenvector is a column of it times e^(−λψ_j) (Eq. 13), on any branch.
   std::vector<ComplexMatrix> phiS(history.phi.size(), ComplexMatrix(n, n));
   {
-    const Matrix S_re = S.real(), S_im = S.imag();
+    std::vector<Matrix> F_re, F_im;
+    for (const auto& F : spectrum.segment_floquet_forms) F_re.push_back(F.real()), F_im.push_back(F.imag());
     for (size_t j = 0; j < history.phi.size(); ++j) {
-      phiS[j].real().noalias() = history.phi[j] * S_re;
-      phiS[j].imag().noalias() = history.phi[j] * S_im;
+      const int s = history.sample_segment[j];
+      phiS[j].real().noalias() = history.phi[j] * F_re[s];
+      phiS[j].imag().noalias() = history.phi[j] * F_im[s];
     }
   }
   auto eigenvectorSamples = [&](int column, Complex exponent, int count) {
@@ -288,7 +401,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   for (int k = 0; k < n; ++k) {
     FloquetMode& mode = modes[k];
     mode.multiplier = multipliers(k);
-    mode.principal_exponent = std::log(mode.multiplier) / T;
+    mode.principal_exponent = spectrum.principal_exponents(k);
     mode.real_multiplier = std::abs(mode.multiplier.imag()) <= 1e-14 * std::abs(mode.multiplier);
     const Samples principal = eigenvectorSamples(k, mode.principal_exponent, N);
     if (options.branch == BranchRule::Dominant)
@@ -311,7 +424,19 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     return la.real() > lb.real();
   });
   result.eigenvectors.resize(n, n);
+  result.segment_starts = history.segment_starts;
+  result.sample_segment = history.sample_segment;
+  result.segment_floquet_forms.assign(segments, ComplexMatrix(n, n));
+  if (segments > 1) {
+    result.cyclic_right.resize(n * segments, n);
+    result.cyclic_left.resize(n, n * segments);
+  }
   for (int k = 0; k < n; ++k) {
+    for (int s = 0; s < segments; ++s) result.segment_floquet_forms[s].col(k) = spectrum.segment_floquet_forms[s].col(order[k]);
+    if (segments > 1) {
+      result.cyclic_right.col(k) = spectrum.cyclic_right.col(order[k]);
+      result.cyclic_left.row(k) = spectrum.cyclic_left.row(order[k]);
+    }
     result.modes.push_back(modes[order[k]]);
     result.eigenvectors.col(k) = S.col(order[k]);
     result.diagnostics.normalization_quadrature =
@@ -360,16 +485,21 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
       mode.participation = participation / participation.sum();
     }
     result.diagnostics.periodicity_residual = largest > 0 ? residual / largest : 0.0;
-    // V(ψ_j) = U(ψ_j)^(−T) with U(ψ_j) = Φ(ψ_j) S D_j, D_j = diag(c_k e^(−λ_k ψ_j)):
-    // V(ψ_j) = Φ(ψ_j)^(−T) S^(−T) D_j^(−1), from a real LU of Φ(ψ_j) and W = S⁻¹ computed once.
-    Matrix Wt(n, 2 * n), X(n, 2 * n);  // [Re Wᵀ, Im Wᵀ]: one solve for both parts
-    Wt << W.transpose().real(), W.transpose().imag();
+    // V(ψ_j) = U(ψ_j)^(−T) with U(ψ_j) = Φ(ψ_j, σ_s) F_s D_j, F_s = Φ(σ_s)S, D_j = diag(c_k e^(−λ_k ψ_j)):
+    // V(ψ_j) = Φ(ψ_j, σ_s)^(−T) F_s^(−T) D_j^(−1), from a real LU of Φ(ψ_j, σ_s) and F_s⁻¹ computed
+    // once per segment (F_0 = S: W).
+    std::vector<Matrix> Wt(segments, Matrix(n, 2 * n));  // [Re F_s⁻ᵀ, Im F_s⁻ᵀ]: one solve for both parts
+    for (int s = 0; s < segments; ++s) {
+      const ComplexMatrix inverse = s == 0 ? W : ComplexMatrix(result.segment_floquet_forms[s].inverse());
+      Wt[s] << inverse.transpose().real(), inverse.transpose().imag();
+    }
+    Matrix X(n, 2 * n);
     Eigen::PartialPivLU<Matrix> lu(n);
     Matrix phi_t(n, n);
     for (int j = 0; j < N; ++j) {
       phi_t = history.phi[j].transpose();
       lu.compute(phi_t);
-      X.noalias() = lu.solve(Wt);
+      X.noalias() = lu.solve(Wt[history.sample_segment[j]]);
       ComplexMatrix& V = result.V[j];
       V.resize(n, n);
       for (int k = 0; k < n; ++k) {

@@ -170,30 +170,43 @@ double largestRelative(const Vector& error, const Vector& size) {
 class ModalMatricesBetweenSamples {
  public:
   ModalMatricesBetweenSamples(const PeriodicSystem& system, const FloquetAnalysis& analysis)
-      : U_0_(analysis.U.front()), V_0_(analysis.V.front()), transition_(analysis.transition) {
+      : transition_(analysis.transition) {
     if (!transition_) {
       auto repeated = std::make_shared<TransitionInterpolant>();
       integration_rhs_ = integrateTransitionMatrix(system, analysis.integrator, static_cast<int>(analysis.azimuths.size()),
-                                                   nullptr, repeated.get())
+                                                   nullptr, repeated.get(), analysis.diagnostics.segments)
                              .rhs_evaluations;
       transition_ = std::move(repeated);
+    }
+    // Per segment (N-7), Φ(σ_s)U(0) = Φ(σ_s) S D_0 and its inverse transpose: Φ(ψ)U(0) is then
+    // Φ(ψ, σ_s) times the first, Φ(ψ)^(−T)V(0) Φ(ψ, σ_s)^(−T) times the second.
+    const ComplexMatrix& U_0 = analysis.U.front();
+    const ComplexMatrix& S = analysis.eigenvectors;
+    U_start_.push_back(U_0);
+    V_start_.push_back(analysis.V.front());
+    for (size_t s = 1; s < analysis.segment_floquet_forms.size(); ++s) {
+      ComplexMatrix U = analysis.segment_floquet_forms[s];
+      for (int k = 0; k < analysis.dimension; ++k) U.col(k) *= S.col(k).dot(U_0.col(k)) / S.col(k).squaredNorm();
+      V_start_.push_back(U.inverse().transpose());
+      U_start_.push_back(std::move(U));
     }
   }
 
   void floquetForms(double psi, ComplexMatrix& U, ComplexMatrix& V) const {
-    const Matrix phi = (*transition_)(psi);
-    U.real().noalias() = phi * U_0_.real();
-    U.imag().noalias() = phi * U_0_.imag();
+    int s = 0;
+    const Matrix phi = (*transition_)(psi, &s);
+    U.real().noalias() = phi * U_start_[s].real();
+    U.imag().noalias() = phi * U_start_[s].imag();
     const Eigen::PartialPivLU<Matrix> lu(phi.transpose());
-    V.real() = lu.solve(Matrix(V_0_.real()));
-    V.imag() = lu.solve(Matrix(V_0_.imag()));
+    V.real() = lu.solve(Matrix(V_start_[s].real()));
+    V.imag() = lu.solve(Matrix(V_start_[s].imag()));
   }
 
   long integrationEvaluations() const { return integration_rhs_; }
 
  private:
-  const ComplexMatrix& U_0_;
-  const ComplexMatrix& V_0_;
+  std::vector<ComplexMatrix> U_start_;  // Φ(σ_s)U(0), s = 0..m−1
+  std::vector<ComplexMatrix> V_start_;  // Φ(σ_s)^(−T)V(0)
   std::shared_ptr<const TransitionInterpolant> transition_;
   long integration_rhs_ = 0;  // of the repeated integration, if the analysis did not keep Φ
 };

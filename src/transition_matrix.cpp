@@ -69,16 +69,22 @@ int sensitivityRhs(int count, realtype t, N_Vector y, N_Vector, N_Vector* yS, N_
   return 0;
 }
 
-}  // namespace
 
-TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
-                                                  const IntegratorOptions& options, int intervals,
-                                                  const ParameterSelection* sensitivities,
-                                                  TransitionInterpolant* interpolant) {
-  if (intervals < 1) throw std::invalid_argument("integrateTransitionMatrix: intervals < 1");
+// One CVODES integration of Φ(ψ, t0), Φ(t0, t0) = I, to t1, sampled at `samples` (increasing, in
+// [t0, t1]; a sample at t0 is I); with `sensitivities`, also dΦ(t1, t0)/dp.
+struct SegmentIntegration {
+  std::vector<Matrix> phi;          // at the samples
+  Matrix end;                       // Φ(t1, t0)
+  std::vector<Matrix> dphi_dp_end;  // dΦ(t1, t0)/dp_i
+  long rhs_evaluations = 0, sensitivity_rhs_evaluations = 0, steps = 0;
+};
+
+SegmentIntegration integrateSegment(const PeriodicSystem& system, const IntegratorOptions& options, double t0,
+                                    double t1, const std::vector<double>& samples,
+                                    const ParameterSelection* sensitivities, TransitionInterpolant* interpolant,
+                                    int segment) {
   const int n = system.dimension();
   const sunindextype size = static_cast<sunindextype>(n) * n;
-  const double period = system.period();
   const bool bdf = options.method == IntegratorOptions::Method::Bdf;
   const int sensitivity_count = sensitivities ? sensitivities->size() : 0;
 
@@ -92,7 +98,7 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
   SolverOwner solver;
   LinearOwner linear;
   // Adams with fixed-point iteration, or BDF with Newton on the block-diagonal Jacobian.
-  check(CVodeInit(cvode.mem, transitionRhs, 0.0, y.v), "CVodeInit");
+  check(CVodeInit(cvode.mem, transitionRhs, t0, y.v), "CVodeInit");
   check(CVodeSetUserData(cvode.mem, &data), "CVodeSetUserData");
   check(CVodeSStolerances(cvode.mem, options.relative_tolerance, options.absolute_tolerance),
         "CVodeSStolerances");
@@ -106,7 +112,7 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
     solver.nls = SUNNonlinSol_FixedPoint(y.v, 0, context.ctx);
     check(CVodeSetNonlinearSolver(cvode.mem, solver.nls), "CVodeSetNonlinearSolver");
   }
-  check(CVodeSetStopTime(cvode.mem, period), "CVodeSetStopTime");
+  check(CVodeSetStopTime(cvode.mem, t1), "CVodeSetStopTime");
 
   std::unique_ptr<VectorArrayOwner> yS;
   SolverOwner sensitivity_solver;
@@ -126,30 +132,34 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
     }
   }
 
-  TransitionMatrixHistory history;
-  history.azimuths.reserve(intervals + 1);
-  history.phi.reserve(intervals + 1);
-  history.azimuths.push_back(0.0);
-  history.phi.push_back(Matrix::Identity(n, n));
+  SegmentIntegration out;
+  // The output azimuths after t0, ending with t1 (Φ(t1, t0) is always wanted).
+  std::vector<double> targets;
+  for (double psi : samples) {
+    if (psi > t0) targets.push_back(psi);
+    else out.phi.push_back(Matrix::Identity(n, n));
+  }
+  const bool end_is_sample = !targets.empty() && targets.back() == t1;
+  if (!end_is_sample) targets.push_back(t1);
+  std::vector<Matrix> values;
   auto fail = [](int flag, double reached, double target) {
     std::ostringstream out;
     out << "CVODES failed integrating the transition matrix at psi = " << reached << " (target " << target
         << "): " << flagName(flag);
     throw IntegrationError(out.str());
   };
-  auto sampleAzimuth = [&](int j) { return j == intervals ? period : period * j / intervals; };
   // Step by step (what CV_NORMAL does inside): the azimuths a step passed are sampled from its
   // polynomial (CVodeGetDky, as CV_NORMAL does), and with `interpolant` the polynomial is kept.
-  if (interpolant) *interpolant = TransitionInterpolant(n);
   VectorOwner derivative(size, context.ctx);
   std::vector<Matrix> derivatives;
   long steps_since_sample = 0;  // CV_NORMAL's max_steps counts per output interval
-  for (int j = 1; j <= intervals;) {
+  const size_t last = targets.size() - 1;
+  for (size_t j = 0; j <= last;) {
     realtype reached = 0.0;
     // tout only bounds the first step, as in CV_NORMAL: the same steps, the same samples.
-    const int flag = CVode(cvode.mem, sampleAzimuth(j), y.v, &reached, CV_ONE_STEP);
-    if (flag < 0) fail(flag, reached, sampleAzimuth(j));
-    if (++steps_since_sample > options.max_steps) fail(CV_TOO_MUCH_WORK, reached, sampleAzimuth(j));
+    const int flag = CVode(cvode.mem, targets[j], y.v, &reached, CV_ONE_STEP);
+    if (flag < 0) fail(flag, reached, targets[j]);
+    if (++steps_since_sample > options.max_steps) fail(CV_TOO_MUCH_WORK, reached, targets[j]);
     // A step below the resolution of ψ (CVODES warns "t + h = t" and goes on) spans nothing.
     if (interpolant && (interpolant->steps() == 0 || reached > interpolant->end())) {
       realtype step = 0.0;
@@ -161,33 +171,77 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
         check(CVodeGetDky(cvode.mem, reached, k, derivative.v), "CVodeGetDky");
         derivatives[k] = Eigen::Map<Matrix>(N_VGetArrayPointer(derivative.v), n, n);
       }
-      interpolant->appendStep(reached, step, derivatives);
+      interpolant->appendStep(reached, step, derivatives, segment);
     }
-    // At the stop time CVODES returns ψ = T exactly (its t_n may be below by round-off).
+    // At the stop time CVODES returns ψ = t1 exactly (its t_n may be below by round-off).
     const bool at_end = flag == CV_TSTOP_RETURN;
-    for (; j <= intervals && (at_end || sampleAzimuth(j) <= reached); ++j) {
-      check(CVodeGetDky(cvode.mem, j == intervals ? reached : sampleAzimuth(j), 0, derivative.v), "CVodeGetDky");
-      history.azimuths.push_back(sampleAzimuth(j));
-      history.phi.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(derivative.v), n, n));
+    for (; j <= last && (at_end || targets[j] <= reached); ++j) {
+      check(CVodeGetDky(cvode.mem, j == last ? reached : targets[j], 0, derivative.v), "CVodeGetDky");
+      values.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(derivative.v), n, n));
       steps_since_sample = 0;
     }
   }
+  out.end = values.back();
+  if (!end_is_sample) values.pop_back();
+  for (auto& value : values) out.phi.push_back(std::move(value));
   if (sensitivity_count > 0) {
     realtype reached = 0.0;
     check(CVodeGetSens(cvode.mem, &reached, yS->v), "CVodeGetSens");
     for (int i = 0; i < sensitivity_count; ++i)
-      history.dphi_dp_end.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(yS->v[i]), n, n));
+      out.dphi_dp_end.emplace_back(Eigen::Map<Matrix>(N_VGetArrayPointer(yS->v[i]), n, n));
     long fS = 0, fe_sens = 0;
     CVodeGetSensNumRhsEvals(cvode.mem, &fS);
     CVodeGetNumRhsEvalsSens(cvode.mem, &fe_sens);
-    history.sensitivity_rhs_evaluations = fS;
-    history.rhs_evaluations += fe_sens;
+    out.sensitivity_rhs_evaluations = fS;
+    out.rhs_evaluations += fe_sens;
   }
   long nfe = 0, nst = 0;
   CVodeGetNumRhsEvals(cvode.mem, &nfe);
   CVodeGetNumSteps(cvode.mem, &nst);
-  history.rhs_evaluations += nfe;
-  history.steps = nst;
+  out.rhs_evaluations += nfe;
+  out.steps = nst;
+  return out;
+}
+
+}  // namespace
+
+TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
+                                                  const IntegratorOptions& options, int intervals,
+                                                  const ParameterSelection* sensitivities,
+                                                  TransitionInterpolant* interpolant, int segments) {
+  if (intervals < 1) throw std::invalid_argument("integrateTransitionMatrix: intervals < 1");
+  if (segments < 1) throw std::invalid_argument("integrateTransitionMatrix: segments < 1");
+  const double period = system.period();
+  const int N = intervals, m = segments;
+  auto sampleAzimuth = [&](int j) { return j == N ? period : period * j / N; };
+  auto segmentStart = [&](int s) { return s == m ? period : period * s / m; };
+  // Sample j lies in segment s: σ_s ≤ ψ_j < σ_s+1 (the last sample, ψ = T, in the last).
+  auto segmentOf = [&](int j) { return j == N ? m - 1 : static_cast<int>((static_cast<long>(j) * m) / N); };
+
+  TransitionMatrixHistory history;
+  history.azimuths.reserve(N + 1);
+  history.phi.reserve(N + 1);
+  if (interpolant) *interpolant = TransitionInterpolant(system.dimension());
+  int j = 0;
+  for (int s = 0; s < m; ++s) {
+    std::vector<double> samples;
+    for (; j <= N && segmentOf(j) == s; ++j) {
+      samples.push_back(sampleAzimuth(j));
+      history.azimuths.push_back(sampleAzimuth(j));
+      history.sample_segment.push_back(s);
+    }
+    SegmentIntegration segment = integrateSegment(system, options, segmentStart(s), segmentStart(s + 1), samples,
+                                                  sensitivities, interpolant, s);
+    for (auto& phi : segment.phi) history.phi.push_back(std::move(phi));
+    history.segment_starts.push_back(segmentStart(s));
+    history.segment_transitions.push_back(std::move(segment.end));
+    history.segment_dphi_dp.push_back(std::move(segment.dphi_dp_end));
+    history.rhs_evaluations += segment.rhs_evaluations;
+    history.sensitivity_rhs_evaluations += segment.sensitivity_rhs_evaluations;
+    history.steps += segment.steps;
+  }
+  history.segment_starts.push_back(period);
+  if (m == 1) history.dphi_dp_end = history.segment_dphi_dp.front();
   return history;
 }
 

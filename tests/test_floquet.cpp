@@ -86,6 +86,53 @@ TEST(Table1, PeriodicExponentsEqualConstantEigenvaluesModuloI) {
   EXPECT_TRUE(zero_pair_flagged);
 }
 
+// A mode damped far below the others (docs/models.md N-7): at γ = 50 the rotor-body's collective
+// and cyclic flap roots near −6.05 have multipliers 3e-17 beside the body's 1, lost in one
+// integration of Φ(T) (γ = 50 gave −5.3 + 0.5i, and the constant multiblade system a 27/rev
+// branch). Segmented, both forms give the constant matrix's eigenvalues.
+TEST(HeavilyDampedModes, SegmentedPeriodicAndMultibladeFormsGiveTheConstantEigenvalues) {
+  for (double lock : {30.0, 50.0}) {
+    AutoDiffSystem<RotorBodyHover> periodic;
+    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+    for (PeriodicSystem* system : {static_cast<PeriodicSystem*>(&periodic), static_cast<PeriodicSystem*>(&constant)}) {
+      system->setParameter("lock_number", lock);
+      system->setParameter("nu_beta", 1.1);
+      system->setParameter("roll_inertia", 3.0);
+      system->setParameter("pitch_inertia", 4.0);
+    }
+    Matrix A(10, 10);
+    constant.systemMatrix(0.0, A);
+    const ComplexVector reference = Eigen::EigenSolver<Matrix>(A).eigenvalues();
+    ASSERT_LT(reference.real().minCoeff(), -3.0) << "the case must have a heavily damped root";
+    for (const PeriodicSystem* system : {static_cast<const PeriodicSystem*>(&periodic), static_cast<const PeriodicSystem*>(&constant)}) {
+      const FloquetAnalysis analysis = analyzeFloquet(*system);
+      EXPECT_GT(analysis.diagnostics.segments, 1) << "γ " << lock;
+      for (const auto& mode : analysis.modes)
+        EXPECT_LE(nearest(mode.exponent, reference), 1e-9 * (1 + std::abs(mode.exponent))) << "γ " << lock;
+      for (Eigen::Index k = 0; k < reference.size(); ++k)
+        EXPECT_LE(nearest(reference(k), analysis.exponents()), 1e-9 * (1 + std::abs(reference(k)))) << "γ " << lock;
+      EXPECT_LE(analysis.diagnostics.periodicity_residual, 1e-9) << "γ " << lock;
+    }
+  }
+}
+
+// Liouville: det Φ(T) = exp ∫ tr A, and the flapping blade's tr A = −(γ/8)(1 + (4/3)μ sin ψ) has
+// the mean −γ/8, so Σ Re λ = −γ/8 whatever μ, k_β. At γ = 40, μ = 0.7 one root is near −4.6,
+// multiplier 3e-13 of the other's (it came out at −4.5928 for −4.5653 without segments).
+TEST(HeavilyDampedModes, FlappingBladeExponentsSatisfyLiouvilleAtHighLockNumbers) {
+  for (double lock : {25.0, 40.0, 50.0})
+    for (double mu : {0.3, 0.7}) {
+      AutoDiffSystem<FlappingBlade> blade;
+      blade.setParameter("lock_number", lock);
+      blade.setParameter("k_beta", 0.5);
+      blade.setParameter("advance_ratio", mu);
+      const FloquetAnalysis analysis = analyzeFloquet(blade);
+      double sum = 0;
+      for (const auto& mode : analysis.modes) sum += mode.exponent.real();
+      EXPECT_NEAR(sum, -lock / 8, 1e-9) << "γ " << lock << ", μ " << mu;
+    }
+}
+
 TEST(Table1, ConstantSystemThroughFloquetRecoversTheFixedFrameFrequencies) {
   // For a constant system the dominant harmonic of u = s e^{(λ−λ_p)ψ} is exactly λ − λ_p.
   AutoDiffSystem<RotorBodyHoverMultiblade> constant;

@@ -79,6 +79,60 @@ TEST(RotorBodyHover, LockNumberDerivativeFourWaysAgree) {
   }
 }
 
+// The flapping blade in hover has the roots of λ² + (γ/8)λ + 1 + k_β = 0: at γ = 50, k_β = 0.21
+// −0.2 and −6.05, multipliers 0.28 and 3e-17 (docs/models.md N-7), with dλ/dk_β = −1/(2λ + γ/8)
+// and dλ/dγ = −(λ/8)/(2λ + γ/8). Before segments the adjoint was NaN and the chain rule had the
+// wrong sign for the damped root.
+TEST(HeavilyDampedModes, AdjointAndChainRuleGiveTheClosedFormDerivativesOfBothRoots) {
+  const double lock = 50, stiffness = 0.21;
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", lock);
+  blade.setParameter("k_beta", stiffness);
+  blade.setParameter("advance_ratio", 0.0);
+  const FloquetOptions options;
+  const FloquetAnalysis analysis = analyzeFloquet(blade, options);
+  EXPECT_GT(analysis.diagnostics.segments, 1);
+  const ParameterSelection selection = selectParameters(blade, {"lock_number", "k_beta"});
+  const auto adjoint = adjointExponentSensitivity(blade, analysis, selection);
+  const auto chain = chainRuleExponentSensitivity(blade, analysis, selection, options.integrator);
+  const double root_offset = std::sqrt(lock * lock / 256 - (1 + stiffness));
+  for (double exact : {-lock / 16 + root_offset, -lock / 16 - root_offset}) {
+    int k = -1;
+    for (size_t m = 0; m < analysis.modes.size(); ++m)
+      if (distanceModuloHarmonics(analysis.modes[m].exponent, exact, kTwoPi) < 1e-9) k = static_cast<int>(m);
+    ASSERT_GE(k, 0) << "root " << exact << " not found";
+    const double denominator = 2 * exact + lock / 8;
+    const Complex d_lock(-(exact / 8) / denominator, 0), d_stiffness(-1 / denominator, 0);
+    for (const auto* method : {&adjoint, &chain}) {
+      EXPECT_LE(std::abs(method->d_exponent(k, 0) - d_lock), 1e-9) << "root " << exact;
+      EXPECT_LE(std::abs(method->d_exponent(k, 1) - d_stiffness), 1e-9) << "root " << exact;
+    }
+  }
+}
+
+// In forward flight (μ = 0.7, γ = 40) there is no closed form, but the two independent methods
+// must agree on the least damped root too: the damped one's error reached it through V = U^(−T)
+// (2.6% before segments), and Richardson differences of the whole analysis confirm both.
+TEST(HeavilyDampedModes, AdjointChainRuleAndFiniteDifferencesAgreeInForwardFlight) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", 40.0);
+  blade.setParameter("k_beta", 0.5);
+  blade.setParameter("advance_ratio", 0.7);
+  const FloquetOptions options = tightOptions();
+  const FloquetAnalysis analysis = analyzeFloquet(blade, options);
+  EXPECT_GT(analysis.diagnostics.segments, 1);
+  const ParameterSelection selection = selectParameters(blade, {"lock_number", "k_beta", "advance_ratio"});
+  const auto adjoint = adjointExponentSensitivity(blade, analysis, selection);
+  const auto chain = chainRuleExponentSensitivity(blade, analysis, selection, options.integrator);
+  const auto fd = finiteDifferenceExponentSensitivity(blade, analysis, selection, options, richardson());
+  for (size_t k = 0; k < analysis.modes.size(); ++k)
+    for (int i = 0; i < selection.size(); ++i) {
+      const Complex a = adjoint.d_exponent(k, i);
+      EXPECT_LE(std::abs(a - chain.d_exponent(k, i)), 1e-9 * (1 + std::abs(a))) << "mode " << k << ", " << selection.names[i];
+      EXPECT_LE(std::abs(a - fd.d_exponent(k, i)), 1e-6 * (1 + std::abs(a))) << "mode " << k << ", " << selection.names[i];
+    }
+}
+
 TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {
   // Undamped oscillators at 0.7 and 1.7/rev: λ₂ − λ₁ = i, one repeated multiplier whose exponents
   // lie on different branches. Its cluster block carries e^{(λ_b−λ_a)ψ} (the block is

@@ -74,8 +74,9 @@ struct FloquetDiagnostics {
   double normalization_quadrature = 0; ///< max_k |Q_N − Q_{N/2}| / |Q_N| of ∫ u_kᵀu_k (Eq. 28)
   double max_condition_number = 1;
   double modal_matrix_condition = 1;   ///< cond(S)
-  long rhs_evaluations = 0;
+  long rhs_evaluations = 0;            ///< of every pass (a segmented analysis repeats the integration)
   long steps = 0;
+  int segments = 1;                    ///< m: the period integrated in m segments (N-7)
   double wall_seconds = 0;
 };
 
@@ -84,10 +85,19 @@ struct FloquetAnalysis {
   int dimension = 0;
   double period = kTwoPi;
   std::vector<FloquetMode> modes;
-  Matrix monodromy;                    ///< Φ(T)
+  Matrix monodromy;                    ///< Φ(T) (segmented: the product of the segments', for output only)
   ComplexMatrix eigenvectors;          ///< S (columns s_k, mode order)
   std::vector<double> azimuths;        ///< ψ_j = jT/N, j = 0..N−1
-  std::vector<Matrix> phi;             ///< Φ(ψ_j), j = 0..N (last is Φ(T))
+  /// Φ(ψ_j, σ_s), j = 0..N, from the start σ_s of the sample's segment s = sample_segment[j]: with
+  /// one segment Φ(ψ_j) (last Φ(T)). A mode damped far more than the others is resolved only by
+  /// segments (N-7): the Floquet form of the modal matrix is Φ(ψ_j, σ_s) segment_floquet_forms[s].
+  std::vector<Matrix> phi;
+  std::vector<int> sample_segment;     ///< s of sample j (dim N+1)
+  std::vector<double> segment_starts;  ///< σ_s = sT/m, s = 0..m (σ_m = T)
+  std::vector<ComplexMatrix> segment_floquet_forms;  ///< Φ(σ_s)S, s = 0..m−1 (mode order; s = 0: S)
+  /// m > 1: the kept eigenvectors of the segments' cyclic matrix (nm × n, block s = u_k(σ_s) on
+  /// the root's branch) and the matching rows of its inverse (n × nm): the chain rule's dz/dp.
+  ComplexMatrix cyclic_right, cyclic_left;
   std::vector<ComplexMatrix> U;        ///< U(ψ_j), j = 0..N−1, Eq. 28-normalized columns
   std::vector<ComplexMatrix> V;        ///< V(ψ_j) = U(ψ_j)^(−T)
   std::vector<LockedPair> locked_pairs;
@@ -105,13 +115,11 @@ struct FloquetAnalysis {
 /// Runs the Floquet analysis. Throws IntegrationError if CVODES fails.
 FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOptions& options = {});
 
-/// The periodic eigenvector u(ψ_j) = Φ(ψ_j) s e^(−λψ_j) at `azimuths` (a prefix of the samples
-/// of `phi`), scaled by `normalization` with the quadrature over the first `period_nodes` entries
-/// (equally spaced over one period). Used by the analysis and by finite differences of U.
-std::vector<ComplexVector> normalizedPeriodicEigenvector(const std::vector<Matrix>& phi,
-                                                         const std::vector<double>& azimuths,
-                                                         const ComplexVector& s, Complex exponent,
-                                                         double period, int period_nodes,
+/// The periodic eigenvector of `mode` of `analysis`, u(ψ_j) = Φ(ψ_j) s e^(−λψ_j) with λ =
+/// `exponent`, at the first `count` samples, scaled by `normalization` with the quadrature over
+/// the first `period_nodes` of them (equally spaced over one period). Used by finite differences of U.
+std::vector<ComplexVector> normalizedPeriodicEigenvector(const FloquetAnalysis& analysis, int mode, Complex exponent,
+                                                         int count, int period_nodes,
                                                          const EigenvectorNormalization& normalization);
 
 /// For each mode of `reference`, the index of the mode of `other` whose exponent is nearest

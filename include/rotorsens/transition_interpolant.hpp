@@ -20,10 +20,13 @@ class TransitionInterpolant {
   /// Appends the step ending at `step_end` of size `step_size` > 0, whose polynomial has the
   /// Taylor coefficients `derivatives[k]` = d^kΦ/dψ^k at the step's end (k = 0..order, n×n each).
   /// Steps are appended in increasing ψ, each starting where the previous one ended.
-  void appendStep(double step_end, double step_size, const std::vector<Matrix>& derivatives);
+  /// `segment`: of an integration restarted from Φ = I at segment starts (transition_matrix.hpp),
+  /// the segment the step belongs to; its polynomial is then Φ(ψ, σ_segment).
+  void appendStep(double step_end, double step_size, const std::vector<Matrix>& derivatives, int segment = 0);
 
-  /// Φ(ψ) for ψ in [start(), end()] (std::out_of_range outside, up to round-off).
-  Matrix operator()(double psi) const;
+  /// Φ(ψ) for ψ in [start(), end()] (std::out_of_range outside, up to round-off); of a segmented
+  /// integration Φ(ψ, σ_s), with s written to `segment`.
+  Matrix operator()(double psi, int* segment = nullptr) const;
 
   double start() const { return steps_.empty() ? 0.0 : steps_.front().end - steps_.front().size; }
   double end() const { return steps_.empty() ? 0.0 : steps_.back().end; }
@@ -33,6 +36,7 @@ class TransitionInterpolant {
  private:
   struct Step {
     double end, size;
+    int segment;
     Matrix coefficients;  // n² × (order + 1): column k is h^k/k! d^kΦ/dψ^k (column-major Φ)
   };
   int n_;

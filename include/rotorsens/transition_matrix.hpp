@@ -22,10 +22,18 @@ struct IntegratorOptions {
 };
 
 /// Φ at ψ_j = jT/N, j = 0..N (N+1 samples, Φ_0 = I, Φ_N = Φ(T) the Floquet transition matrix).
+///
+/// A segmented integration (m > 1 segments [σ_s, σ_s+1], σ_s = sT/m) restarts from Φ = I at every
+/// σ_s: Φ(T) = G_m−1 ⋯ G_0 is then never formed, so a mode damped far more than the others is not
+/// lost below the integrator's tolerance relative to them (docs/models.md N-7).
 struct TransitionMatrixHistory {
   std::vector<double> azimuths;      ///< ψ_j (dim N+1)
-  std::vector<Matrix> phi;           ///< Φ(ψ_j) (N+1 matrices n×n)
-  std::vector<Matrix> dphi_dp_end;   ///< dΦ(T)/dp_i, i over the selection (empty without one)
+  std::vector<Matrix> phi;           ///< Φ(ψ_j, σ_s) of the sample's segment s (N+1 matrices n×n; m = 1: Φ(ψ_j))
+  std::vector<int> sample_segment;   ///< s of each sample: σ_s ≤ ψ_j < σ_s+1 (ψ_N = T in the last)
+  std::vector<double> segment_starts;        ///< σ_0..σ_m (σ_m = T)
+  std::vector<Matrix> segment_transitions;   ///< G_s = Φ(σ_s+1, σ_s) (m = 1: Φ(T))
+  std::vector<std::vector<Matrix>> segment_dphi_dp;  ///< [s][i]: dG_s/dp_i (with a selection)
+  std::vector<Matrix> dphi_dp_end;   ///< m = 1: dΦ(T)/dp_i, i over the selection (else empty)
   long rhs_evaluations = 0;          ///< CVODES right-hand-side calls for Φ
   long sensitivity_rhs_evaluations = 0;  ///< CVODES sensitivity right-hand-side calls
   long steps = 0;
@@ -35,11 +43,13 @@ struct TransitionMatrixHistory {
 /// With a non-empty `sensitivities` selection, also integrates dΦ/dp with CVODES forward
 /// sensitivity analysis (simultaneous corrector, error control on the sensitivities).
 /// With `interpolant`, also records CVODES's polynomial of every step into it (Φ anywhere in
-/// the period; the samples are that polynomial's values). Throws IntegrationError (with CVODES'
+/// the period; the samples are that polynomial's values). With `segments` m > 1, every segment
+/// is integrated from Φ = I (see TransitionMatrixHistory). Throws IntegrationError (with CVODES'
 /// flag name) when the integrator fails.
 TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
                                                   const IntegratorOptions& options, int intervals,
                                                   const ParameterSelection* sensitivities = nullptr,
-                                                  TransitionInterpolant* interpolant = nullptr);
+                                                  TransitionInterpolant* interpolant = nullptr,
+                                                  int segments = 1);
 
 }  // namespace rotorsens

@@ -270,6 +270,13 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
   for (size_t i = 0; i < constraint_rows.size(); ++i) out.constraint_gradients.row(i) = constraint_rows[i].transpose();
   out.ok = std::isfinite(out.objective) && out.constraints.allFinite();
   if (!out.ok && out.failure.empty()) out.failure = "non-finite objective or constraint";
+  // A gradient with a NaN would steer the optimizer anywhere: the design point failed.
+  bool finite_gradients = out.constraint_gradients.allFinite();
+  for (const auto& condition : out.conditions) finite_gradients = finite_gradients && condition.measure_gradient.allFinite();
+  if (out.ok && gradients && !finite_gradients) {
+    out.ok = false;
+    out.failure = "non-finite gradient of the objective or a constraint";
+  }
   if (out.ok) previous_mode_vectors_ = std::move(tracked_vectors);
   out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return out;

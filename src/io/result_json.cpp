@@ -84,6 +84,7 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
         {"modal_matrix_condition", finiteOrNull(d.modal_matrix_condition)},
         {"rhs_evaluations", d.rhs_evaluations},
         {"steps", d.steps},
+        {"segments", d.segments},
         {"wall_seconds", d.wall_seconds}}}};
 
   Json methods = Json::object();
