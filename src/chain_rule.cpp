@@ -56,6 +56,7 @@ ExponentSensitivity chainRuleExponentSensitivity(const PeriodicSystem& system,
     }
   }
   for (const auto& cluster : clusters) out.notes.push_back(degenerateClusterNote(cluster));
+  markDefectiveRoots(analysis, out);
   out.rhs_evaluations = history.rhs_evaluations + history.sensitivity_rhs_evaluations;
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;

@@ -517,6 +517,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
     for (int i = 0; i < P; ++i) applyDegenerateBlock(clusters[c], estimate.blocks[c][i], out.d_exponent, i);
     out.notes.push_back(degenerateClusterNote(clusters[c]));
   }
+  markDefectiveRoots(analysis, out);
   out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return out;
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <sstream>
 
+#include <Eigen/SVD>
+
 namespace rotorsens {
 
 const char* methodName(SensitivityMethod method) {
@@ -65,6 +67,36 @@ std::string degenerateClusterNote(const std::vector<int>& cluster) {
   note << " have a repeated multiplier: their derivatives are the eigenvalues of the perturbation "
           "restricted to that eigenspace (directional derivatives of the split roots)";
   return note.str();
+}
+
+std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis) {
+  constexpr double kIndependent = 1e-6;  // smallest singular value of the cluster's unit eigenvectors
+  std::vector<std::vector<int>> defective;
+  for (const auto& cluster : repeatedMultiplierClusters(analysis)) {
+    ComplexMatrix unit(analysis.dimension, cluster.size());
+    for (size_t c = 0; c < cluster.size(); ++c) unit.col(c) = analysis.eigenvectors.col(cluster[c]).normalized();
+    const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(unit).singularValues();
+    if (sigma(sigma.size() - 1) < kIndependent) defective.push_back(cluster);
+  }
+  return defective;
+}
+
+std::vector<int> markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {
+  std::vector<int> marked;
+  for (const auto& cluster : defectiveClusters(analysis)) {
+    std::ostringstream note;
+    note << "modes";
+    for (int k : cluster) {
+      note << ' ' << k;
+      sensitivity.d_exponent.row(k).setConstant(Complex(NAN, NAN));
+      marked.push_back(k);
+    }
+    note << " are a defective repeated root (their eigenvectors coincide: critically damped, or at the "
+            "edge of a frequency lock): the roots move like the square root of a parameter change, "
+            "dλ/dp does not exist there and is written null";
+    sensitivity.notes.push_back(note.str());
+  }
+  return marked;
 }
 
 }  // namespace rotorsens

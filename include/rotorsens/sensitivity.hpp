@@ -82,4 +82,13 @@ void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& 
 /// The note both analytic methods attach for each cluster.
 std::string degenerateClusterNote(const std::vector<int>& cluster);
 
+/// The clusters whose eigenvectors collapse onto one (a defective repeated root: a critically
+/// damped pair, or one at the edge of a frequency lock): there λ(p) has a square-root branch
+/// point, dλ/dp does not exist, and no method's number means anything.
+std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis);
+
+/// Every method: the derivatives of the modes of a defective cluster become NaN (written null),
+/// with a note saying why. Returns the modes so marked.
+std::vector<int> markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity);
+
 }  // namespace rotorsens
