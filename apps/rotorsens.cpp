@@ -182,6 +182,11 @@ void printTrimSummary(const rotorsens::trim::TrimResult& trim, std::ostream& out
   for (const auto& it : trim.history)
     out << "  iteration " << std::setw(2) << it.iteration << "  |R| = " << std::scientific << std::setprecision(3)
         << it.residual_norm << "  step fraction " << std::fixed << std::setprecision(3) << it.step_fraction << "\n";
+  if (!trim.unknowns.allFinite() || !trim.rotor_loads.allFinite()) {
+    // A trim whose first blade integration failed has no controls or loads to show.
+    out << "controls and loads: not computed\n";
+    return;
+  }
   out << std::fixed << std::setprecision(4) << "controls (deg): collective " << trim.unknowns(0) * kDeg
       << ", cosine cyclic " << trim.unknowns(1) * kDeg << ", sine cyclic " << trim.unknowns(2) * kDeg << "\n"
       << std::setprecision(6) << "inflow ratio " << trim.inflow_ratio << ", C_T " << trim.rotor_loads(0)

@@ -9,6 +9,7 @@
 #include "rotorsens/analysis.hpp"
 #include "rotorsens/chain_rule.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
+#include "rotorsens/io/result_json.hpp"
 #include "rotorsens/memoized_system.hpp"
 #include "rotorsens/transition_matrix.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
@@ -81,6 +82,29 @@ TEST(Trim, NonConvergenceIsReportedNotPassedOn) {
   EXPECT_NE(trim.reason.find("no convergence"), std::string::npos);
   EXPECT_FALSE(trim.history.empty());
   EXPECT_THROW(TrimmedBladeSystem(p, options), TrimFailure);
+}
+
+// The first blade integration fails (10 CVODES steps per output interval): nothing was computed,
+// and the result says so with NaN (null in the JSON), never with uninitialised memory.
+TEST(Trim, AnIntegratorFailureBeforeAnyIterationLeavesNothingButTheReason) {
+  const RotorParameters p = rotorAt(0.3);
+  TrimOptions options;
+  options.integrator.max_steps = 10;
+  const TrimResult trim = trimRotor(p, options);
+  EXPECT_FALSE(trim.converged);
+  EXPECT_EQ(trim.reason.rfind("integrator failure", 0), 0u) << trim.reason;
+  EXPECT_TRUE(trim.history.empty());
+  for (int i = 0; i < kUnknowns; ++i) {
+    EXPECT_TRUE(std::isnan(trim.unknowns(i))) << i << ": " << trim.unknowns(i);
+    EXPECT_TRUE(std::isnan(trim.residual(i))) << i << ": " << trim.residual(i);
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(std::isnan(trim.rotor_loads(i))) << i << ": " << trim.rotor_loads(i);
+  const io::Json json = io::trimResultJson(trim, options);
+  EXPECT_TRUE(json["controls"]["collective"].is_null());
+  EXPECT_TRUE(json["rotor_loads"]["thrust_coefficient"].is_null());
+  EXPECT_TRUE(json["residual_norm"].is_null());
+  EXPECT_EQ(json["iterations"], 0);
+  EXPECT_EQ(json["reason"], trim.reason);
 }
 
 TEST(Trim, WarmStartConvergesInFewerIterations) {

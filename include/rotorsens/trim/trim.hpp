@@ -10,6 +10,7 @@
 /// exactly from CVODES forward sensitivities (seeded by automatic differentiation), so Newton
 /// converges quadratically. Inflow: uniform, momentum theory at the target C_T.
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -51,16 +52,24 @@ struct TrimIteration {
   double step_fraction = 1;   ///< line-search fraction of the full Newton step
 };
 
+/// A fixed-size matrix of NaN: "not computed", written as null.
+template <int Rows, int Cols>
+Eigen::Matrix<double, Rows, Cols> notComputed() {
+  return Eigen::Matrix<double, Rows, Cols>::Constant(std::numeric_limits<double>::quiet_NaN());
+}
+
 /// A trim outcome: never passed on as converged when it is not.
 struct TrimResult {
   bool converged = false;
   std::string reason;                    ///< why it stopped ("converged", "max iterations", …)
   std::vector<TrimIteration> history;
-  Eigen::Matrix<double, kUnknowns, 1> unknowns;   ///< z = (θ₀, θ₁c, θ₁s, x₀)
-  Eigen::Matrix<double, kUnknowns, 1> residual;   ///< R(z) at the returned z
-  Eigen::Matrix<double, kUnknowns, kUnknowns> jacobian;  ///< ∂R/∂z at the returned z
+  // NaN until a shooting has computed them: a trim whose first integration fails has no z, R or
+  // loads, and Eigen leaves fixed-size matrices uninitialised (they were written out as garbage).
+  Eigen::Matrix<double, kUnknowns, 1> unknowns = notComputed<kUnknowns, 1>();  ///< z = (θ₀, θ₁c, θ₁s, x₀)
+  Eigen::Matrix<double, kUnknowns, 1> residual = notComputed<kUnknowns, 1>();  ///< R(z) at the returned z
+  Eigen::Matrix<double, kUnknowns, kUnknowns> jacobian = notComputed<kUnknowns, kUnknowns>();  ///< ∂R/∂z there
   double inflow_ratio = 0;               ///< λ, positive down through the disk
-  Eigen::Vector3d rotor_loads;           ///< (C_T, C_Mx roll, C_My pitch) of the returned z
+  Eigen::Vector3d rotor_loads = notComputed<3, 1>();  ///< (C_T, C_Mx roll, C_My pitch) of the returned z
   std::vector<double> azimuths;          ///< ψ_j = 2πj/samples
   std::vector<Vector> response;          ///< x(ψ_j) (dim 6 each)
   /// S_z(ψ_j) = ∂x(ψ_j)/∂z (6 × 9 each) at the returned z, from the same shooting as `jacobian`;
