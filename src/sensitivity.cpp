@@ -1,6 +1,7 @@
 #include "rotorsens/sensitivity.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 namespace rotorsens {
@@ -46,7 +47,14 @@ std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& 
 void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& block,
                           ComplexMatrix& d_exponent, int parameter) {
   const int m = static_cast<int>(cluster.size());
-  const ComplexVector split = Eigen::ComplexEigenSolver<ComplexMatrix>(block, false).eigenvalues();
+  const Eigen::ComplexEigenSolver<ComplexMatrix> solver(block, false);
+  if (solver.info() != Eigen::Success) {
+    // Eigen leaves the eigenvalues uninitialised when its Schur iteration fails (a block with
+    // non-finite or overflowing entries): no derivative, rather than whatever the memory held.
+    for (int a = 0; a < m; ++a) d_exponent(cluster[a], parameter) = Complex(NAN, NAN);
+    return;
+  }
+  const ComplexVector split = solver.eigenvalues();
   std::vector<bool> used(m, false);
   for (int a = 0; a < m; ++a) {
     const Complex guess = block(a, a);

@@ -338,6 +338,25 @@ TEST(EigenvectorDerivatives, PaperConstantDiagonalDiffersFromFiniteDifferences) 
   EXPECT_GT(relativeError(paper.dU[0], fd.dU[0], 0), 1e-2);
 }
 
+// Eigen leaves a ComplexEigenSolver's eigenvalues uninitialised when its Schur iteration fails (a
+// block with non-finite entries, e.g. the hover rotor-body at inertias of 1e300): the cluster's
+// derivatives are NaN (null), not the denormal garbage the memory held; a good block is split.
+TEST(FrequencyLock, ADegenerateBlockWhoseEigenvaluesFailGivesNaNNotGarbage) {
+  ComplexMatrix d_exponent = ComplexMatrix::Constant(3, 1, Complex(7.0, 7.0));
+  ComplexMatrix bad(2, 2);
+  bad << Complex(NAN, 0.0), Complex(1.0, 0.0), Complex(INFINITY, 0.0), Complex(2.0, 0.0);
+  applyDegenerateBlock({0, 2}, bad, d_exponent, 0);
+  for (int k : {0, 2}) {
+    EXPECT_TRUE(std::isnan(d_exponent(k, 0).real()) && std::isnan(d_exponent(k, 0).imag())) << k << ": " << d_exponent(k, 0);
+  }
+  EXPECT_EQ(d_exponent(1, 0), Complex(7.0, 7.0));  // not in the cluster
+  ComplexMatrix good(2, 2);
+  good << Complex(1.0, 0.0), Complex(0.0, 0.0), Complex(0.0, 0.0), Complex(-2.0, 0.0);
+  applyDegenerateBlock({0, 2}, good, d_exponent, 0);
+  EXPECT_NEAR(std::abs(d_exponent(0, 0) - Complex(1.0, 0.0)), 0.0, 1e-14);
+  EXPECT_NEAR(std::abs(d_exponent(2, 0) - Complex(-2.0, 0.0)), 0.0, 1e-14);
+}
+
 TEST(FrequencyLock, EigenvectorDerivativesUnavailableEigenvalueDerivativesGiven) {
   AutoDiffSystem<ConstantOscillators> system;
   system.setParameter("damping_1", 0.05);

@@ -75,7 +75,8 @@ std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& 
 /// Degenerate perturbation theory for a repeated multiplier: the roots of a cluster split along
 /// the eigenvalues of the perturbation restricted to it, `block` (cluster × cluster, in the
 /// basis of the analysis). Writes them into column `parameter` of `d_exponent`, each to the mode
-/// whose current (basis-dependent) diagonal entry is nearest.
+/// whose current (basis-dependent) diagonal entry is nearest; NaN (written null) for the whole
+/// cluster when the block's eigenvalues cannot be computed.
 void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& block,
                           ComplexMatrix& d_exponent, int parameter);
 
