@@ -1,7 +1,9 @@
 // rotorsens: the command-line program. Thin: parse arguments, read the spec, call the library,
 // write results. Exit codes: 0 success, 2 bad input, 1 a solver or run failure.
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -17,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include "rotorsens/allocator_tuning.hpp"
@@ -230,6 +233,22 @@ int runTrim(const Arguments& args) {
   return kSuccess;
 }
 
+// Whether files can be created in `directory`: a probe file is created and removed at once (the
+// result is written as a temporary beside the target and renamed, so this is what it needs). The
+// permission bits alone do not tell (root, read-only mounts, /proc), and the directory is not
+// created here: a spec found bad afterwards leaves nothing behind.
+void probeWritable(const std::filesystem::path& directory, const std::string& option, const std::string& expected) {
+  const std::filesystem::path probe = directory / (".rotorsens-probe." + std::to_string(::getpid()));
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    const std::string why = std::strerror(errno);
+    throw rotorsens::io::SpecError(
+        {{option, "'" + directory.string() + "', where no file can be created (" + why + ")", expected}});
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
 // -o is checked before any work: a result that cannot be written is bad input (exit 2), found
 // in a millisecond rather than after the whole computation.
 void checkOutputPath(const Arguments& args) {
@@ -249,6 +268,9 @@ void checkOutputPath(const Arguments& args) {
     if (!ancestor.empty() && fs::exists(ancestor, ec) && !fs::is_directory(ancestor, ec))
       throw rotorsens::io::SpecError({{option, "'" + ancestor.string() + "', which is a file",
                                        "a directory for the results (it is created if missing)"}});
+    // Where the directory exists its files go in it; else it is created under the ancestor.
+    probeWritable(fs::is_directory(path, ec) ? path : (ancestor.empty() ? fs::path(".") : ancestor), option,
+                  "a directory for the results in a writable place");
     return;
   }
   if (fs::is_directory(path, ec))
@@ -258,6 +280,7 @@ void checkOutputPath(const Arguments& args) {
     throw rotorsens::io::SpecError({{option, fs::exists(parent, ec) ? "'" + parent.string() + "', which is not a directory"
                                                                    : "a missing directory '" + parent.string() + "'",
                                      "a file name in an existing directory"}});
+  probeWritable(parent, option, "a file name in a writable directory");
 }
 
 int runAnalyze(const Arguments& args) {
