@@ -290,7 +290,24 @@ int runAnalyze(const Arguments& args) {
     if (!trimSpecRotor(args, *spec.rotor, &trim)) return kRunFailure;
     spec.system = std::make_unique<rotorsens::trim::TrimmedBladeSystem>(spec.rotor->parameters, spec.rotor->trim, trim);
   }
-  const rotorsens::AnalysisReport report = rotorsens::runAnalysis(*spec.system, spec.request);
+  rotorsens::AnalysisReport report;
+  try {
+    report = rotorsens::runAnalysis(*spec.system, spec.request);
+  } catch (const std::exception& failure) {
+    // The Floquet analysis itself failed (e.g. CVODES): what was computed before it, the trim, is
+    // still written, with the failure as data.
+    Json result;
+    result["rotorsens"] = {{"version", "0.1.0"}, {"command", "analyze"}};
+    Json parameters = Json::object();
+    for (const auto& name : spec.system->parameterNames()) parameters[name] = spec.system->parameter(name);
+    result["model"] = {{"type", spec.model_type}, {"parameters", parameters}, {"states", spec.system->stateNames()}};
+    result["floquet"] = {{"ok", false}, {"error", failure.what()}};
+    if (spec.rotor) result["trim"] = rotorsens::io::trimResultJson(trim, spec.rotor->trim);
+    writeResult(args, result);
+    if (spec.rotor && !args.json_to_stdout) printTrimSummary(trim, std::cout);
+    std::cerr << "rotorsens: run failed: " << failure.what() << "\n";
+    return kRunFailure;
+  }
   Json result = rotorsens::io::analysisResultJson(spec.model_type, *spec.system, report, spec.request,
                                                   spec.include_eigenvectors);
   if (spec.rotor) result["trim"] = rotorsens::io::trimResultJson(trim, spec.rotor->trim);
