@@ -559,6 +559,7 @@ int runCheckGradients(const Arguments& args) {
     function_names.push_back("objective" + (analytic.conditions.size() > 1 ? "@" + spec.problem.conditions[c].name : ""));
   for (const auto& n : analytic.constraint_names) function_names.push_back(n);
   const auto g_analytic = gradients(analytic), g_chain = gradients(chain);
+  const auto f_analytic = values(analytic);
   const int F = static_cast<int>(g_analytic.size()), P = evaluator.dimension();
   // sweep[s][i] = the function values at x ± h e_i.
   std::vector<std::vector<std::vector<double>>> central(spec.check_steps.size(), std::vector<std::vector<double>>(P));
@@ -580,7 +581,8 @@ int runCheckGradients(const Arguments& args) {
   std::cout << std::left << std::setw(34) << "function" << std::setw(16) << "variable" << std::right << std::setw(15)
             << rotorsens::methodName(spec.problem.gradient) << std::setw(15) << "chain_rule" << std::setw(15) << "best FD"
             << std::setw(11) << "rel.err FD" << std::setw(11) << "rel.err CR" << "  pass\n"
-            << "(relative errors: |difference| × variable scale / largest |derivative × scale| of the function)\n";
+            << "(relative errors: |difference| × variable scale / largest |derivative × scale| of the function, at least\n"
+            << " the finite differences' rounding noise over the tolerance: a zero derivative is checked to that noise)\n";
   for (int f = 0; f < F; ++f) {
     // Errors are measured in the design variables' own units (derivative × scale, the change of
     // the function over a variable's scale) relative to the largest such entry of the function's
@@ -589,6 +591,17 @@ int runCheckGradients(const Arguments& args) {
     double gradient_size = 1e-12;
     for (int i = 0; i < P; ++i)
       gradient_size = std::max(gradient_size, std::abs(g_analytic[f](i)) * spec.problem.variables[i].scale);
+    // A gradient that is zero (or round-off) has no size to be relative to: the floor is the
+    // finite differences' own rounding noise at the largest step, accuracy · |f| / step, so that an
+    // analytic zero passes when the differences agree with it to that noise. The function is
+    // accurate to the integrator's relative tolerance (or the trim's, if larger) of its magnitude,
+    // at least 1: the exponents are per rev, of order one, and their noise is relative to |λ|,
+    // not to a small decay rate or a constraint near its bound.
+    double accuracy = spec.problem.floquet.integrator.relative_tolerance;
+    if (spec.base.rotor) accuracy = std::max(accuracy, spec.base.rotor->trim.tolerance);
+    const double largest_step = *std::max_element(spec.check_steps.begin(), spec.check_steps.end());
+    const double noise = accuracy * std::max(std::abs(f_analytic[f]), 1.0) / largest_step;
+    gradient_size = std::max(gradient_size, noise / spec.check_tolerance);
     for (int i = 0; i < P; ++i) {
       const double a = g_analytic[f](i), c = g_chain[f](i);
       const double unit = spec.problem.variables[i].scale;
