@@ -445,7 +445,7 @@ int runOptimize(const Arguments& args) {
   auto history = std::make_unique<std::ofstream>(history_path, std::ios::app);
   std::cout << "optimizing with " << rotorsens::design::algorithmName(spec.optimizer.algorithm) << ", gradients by "
             << rotorsens::methodName(spec.problem.gradient) << "\n";
-  const auto result = rotorsens::design::optimize(evaluator, spec.optimizer, [&](const rotorsens::design::HistoryEntry& h) {
+  auto result = rotorsens::design::optimize(evaluator, spec.optimizer, [&](const rotorsens::design::HistoryEntry& h) {
     if (!h.replayed) {
       if (h.evaluation <= static_cast<int>(kept_lines.size())) {  // the optimizer left the record early
         kept_lines.resize(h.evaluation - 1);
@@ -466,6 +466,8 @@ int runOptimize(const Arguments& args) {
       if (h.ok) convergence << h.evaluation << ' ' << std::setprecision(12) << h.objective << ' ' << (h.feasible ? 1 : 0) << "\n";
   }
   plotConvergence(dir);
+  const auto optimality = rotorsens::design::checkOptimality(spec.problem, result, spec.optimizer.constraint_tolerance);
+  rotorsens::design::rejectUnconfirmedConvergence(optimality, result);  // not converged where the check says so
   Json out;
   out["rotorsens"] = {{"version", "0.1.0"}, {"command", "optimize"}};
   out["optimizer"] = {{"algorithm", rotorsens::design::algorithmName(spec.optimizer.algorithm)},
@@ -482,7 +484,6 @@ int runOptimize(const Arguments& args) {
     out["initial"] = {{"design", designJson(spec.problem, result.history.front().x)},
                       {"objective", result.history.front().ok ? Json(result.history.front().objective) : Json(nullptr)}};
   }
-  const auto optimality = rotorsens::design::checkOptimality(spec.problem, result, spec.optimizer.constraint_tolerance);
   if (result.x.size() > 0) {
     out["optimum"] = {{"design", designJson(spec.problem, result.x)}, {"objective", result.objective},
                       {"feasible", result.feasible}};

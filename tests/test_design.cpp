@@ -124,6 +124,40 @@ TEST(Optimality, InteriorStartsFixedVariablesAndInactiveConstraints) {
   EXPECT_NEAR(check.stationarity, 0.1 / 0.25, 1e-12);
 }
 
+// NLopt's relative-change tests also pass when its steps stall: a run "converged" at a design the
+// first-order check rejects is not a success (here every step from the start was infeasible, so
+// the start itself is the reported design); a confirmed one, or a gradient-free one, is left alone.
+TEST(Optimality, AConvergenceTheCheckContradictsIsNotASuccess) {
+  const auto spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade",
+      "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},
+      "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4},
+                               {"name": "k_beta", "lower": 0, "upper": 1, "initial": 0.21},
+                               {"name": "advance_ratio", "lower": 0, "upper": 0.5, "initial": 0.1}],
+                 "objective": {"maximize": "decay_rate", "mode": "flap"},
+                 "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}},
+      "optimizer": {"algorithm": "nlopt_slsqp", "max_evaluations": 40, "relative_tolerance": 1e-10}})", "t"));
+  DesignEvaluator evaluator(spec.problem);
+  OptimizationResult result = optimize(evaluator, spec.optimizer);
+  ASSERT_TRUE(result.success) << "the library no longer stalls here: " << result.message;
+  const OptimalityCheck check = checkOptimality(spec.problem, result, spec.optimizer.constraint_tolerance);
+  ASSERT_TRUE(check.available) << check.reason;
+  ASSERT_FALSE(check.first_order_optimal);
+  EXPECT_TRUE(rejectUnconfirmedConvergence(check, result));
+  EXPECT_FALSE(result.success);
+  EXPECT_NE(result.message.find("not a first-order optimum"), std::string::npos) << result.message;
+  EXPECT_NE(result.message.find("initial design"), std::string::npos) << result.message;
+
+  OptimizationResult confirmed;
+  confirmed.success = true;
+  confirmed.message = "converged";
+  OptimalityCheck optimal;
+  optimal.available = optimal.first_order_optimal = true;
+  EXPECT_FALSE(rejectUnconfirmedConvergence(optimal, confirmed));
+  OptimalityCheck unavailable;  // gradient-free: nothing to contradict
+  EXPECT_FALSE(rejectUnconfirmedConvergence(unavailable, confirmed));
+  EXPECT_TRUE(confirmed.success);
+}
+
 INSTANTIATE_TEST_SUITE_P(Optimizers, ClosedForm,
                          ::testing::Values(Algorithm::NloptSlsqp, Algorithm::NloptMma, Algorithm::NloptCcsaq,
                                            Algorithm::Ipopt));

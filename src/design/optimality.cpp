@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 
 #include <nlopt.hpp>
 
@@ -138,6 +140,20 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
   out.available = true;
   out.first_order_optimal = out.stationarity <= kFirstOrderOptimalStationarity;
   return out;
+}
+
+bool rejectUnconfirmedConvergence(const OptimalityCheck& check, OptimizationResult& result) {
+  if (!result.success || !check.available || check.first_order_optimal) return false;
+  std::ostringstream why;
+  why << "the optimizer reported convergence (" << result.status << ") at a design that is not a first-order "
+      << "optimum: KKT stationarity " << std::scientific << std::setprecision(2) << check.stationarity << " > "
+      << kFirstOrderOptimalStationarity;
+  bool at_start = !result.history.empty() && result.history.front().x.size() == result.x.size() &&
+                  result.history.front().x == result.x;
+  if (at_start) why << "; it is the initial design (no evaluated step improved on it)";
+  result.success = false;
+  result.message = why.str();
+  return true;
 }
 
 }  // namespace rotorsens::design

@@ -52,4 +52,11 @@ constexpr double kFirstOrderOptimalStationarity = 1e-4;
 OptimalityCheck checkOptimality(const DesignProblem& problem, const OptimizationResult& result,
                                 double constraint_tolerance);
 
+/// A library's "converged" that the check contradicts is not a solution: NLopt's relative-change
+/// tests pass when its steps stall (e.g. every step after the start infeasible, the start kept as
+/// the best feasible design) as well as at an optimum. With the check available and failed, the
+/// result is marked not successful, the message saying why (the library's status is kept). A check
+/// that is unavailable (gradient-free optimizer) changes nothing. Returns whether it demoted.
+bool rejectUnconfirmedConvergence(const OptimalityCheck& check, OptimizationResult& result);
+
 }  // namespace rotorsens::design
