@@ -69,6 +69,30 @@ TEST(Spec, ParametersWithoutAnyMethodAreNamed) {
   EXPECT_TRUE(hasIssue(issues, "/sensitivity/methods", "at least one of"));
 }
 
+// The lift is integrated over [root_cutout, tip_loss]: a cutout at or beyond the tip loss is a
+// bad spec, named like a cutout inboard of the hinge (it used to reach the trim and fail there).
+TEST(Spec, ARootCutoutOutboardOfTheTipLossIsNamed) {
+  const auto issues = issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor",
+    "parameters": {"tip_loss": 0.3, "root_cutout": 0.4, "hinge_offset": 0.1}}})");
+  EXPECT_TRUE(hasIssue(issues, "/model/parameters/root_cutout", "a root cutout < tip_loss"));
+  EXPECT_EQ(issues.size(), 1u);
+  EXPECT_TRUE(hasIssue(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor",
+    "parameters": {"tip_loss": 0.3, "root_cutout": 0.3, "hinge_offset": 0.1}}})"), "/model/parameters/root_cutout", "tip_loss"));
+  EXPECT_TRUE(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor",
+    "parameters": {"tip_loss": 0.5, "root_cutout": 0.4, "hinge_offset": 0.1}}})").empty());
+}
+
+// A truncated key gets a did-you-mean like a misspelt one; the description must be text.
+TEST(Spec, TruncatedKeysGetADidYouMeanAndTheDescriptionIsText) {
+  EXPECT_TRUE(hasIssue(issuesOf(R"({"model": {"type": "flapping_blade"}, "floquet": {"integrator": {"relative_tol": 1e-8}}})"),
+                       "/floquet/integrator/relative_tol", "did you mean \"relative_tolerance\""));
+  EXPECT_TRUE(hasIssue(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor"}, "trim": {"max_iter": 3}})"),
+                       "/trim/max_iter", "did you mean \"max_iterations\""));
+  EXPECT_EQ(didYouMean("abs", {"absolute_tolerance"}), "");  // too short to be a truncation
+  EXPECT_TRUE(hasIssue(issuesOf(R"({"description": 5, "model": {"type": "flapping_blade"}})"), "/description", "a string"));
+  EXPECT_TRUE(issuesOf(R"({"description": "text", "model": {"type": "flapping_blade"}})").empty());
+}
+
 TEST(Spec, UnknownModelAndMissingModel) {
   EXPECT_TRUE(hasIssue(issuesOf(R"({"model": {"type": "flaping_blade"}})"), "/model/type",
                        "did you mean \"flapping_blade\""));

@@ -75,6 +75,12 @@ std::string didYouMean(const std::string& word, const std::vector<std::string>& 
       best = c;
     }
   }
+  // A truncated key ("relative_tol" for "relative_tolerance") is further than the edit-distance
+  // limit from its full form, yet unambiguous: the shortest key it begins.
+  if (best.empty() && word.size() >= 4)
+    for (const auto& c : candidates)
+      if (c.size() > word.size() && c.compare(0, word.size(), word) == 0 && (best.empty() || c.size() < best.size()))
+        best = c;
   return best;
 }
 

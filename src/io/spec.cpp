@@ -92,6 +92,11 @@ RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim) {
   if (rotor.parameters.root_cutout < rotor.parameters.hinge_offset)
     parameters.issue("root_cutout", "a root cutout >= hinge_offset (" + std::to_string(rotor.parameters.hinge_offset) +
                                         "): the lifting blade starts outboard of the hinge");
+  // The lift is integrated from the root cutout to the tip-loss station B: a cutout at or beyond B
+  // leaves no lifting blade, and the trim fails (exit 1) instead of the spec (exit 2).
+  else if (rotor.parameters.root_cutout >= rotor.parameters.tip_loss)
+    parameters.issue("root_cutout", "a root cutout < tip_loss (" + std::to_string(rotor.parameters.tip_loss) +
+                                        "): the lifting blade ends at the tip-loss station");
   trim.rejectUnknownKeys({"tolerance", "max_iterations", "samples", "integrator"});
   rotor.trim.tolerance = trim.number("tolerance", rotor.trim.tolerance, 1e-14, 1e-3);
   rotor.trim.max_iterations = static_cast<int>(trim.integer("max_iterations", rotor.trim.max_iterations, 1, 1000));
@@ -146,6 +151,7 @@ AnalyzeSpec readAnalyzeSpec(const Json& json, SpecIssues& issues, const std::vec
   std::vector<std::string> keys = {"model", "floquet", "sensitivity", "output", "description", "trim"};
   keys.insert(keys.end(), more_keys.begin(), more_keys.end());
   root.rejectUnknownKeys(keys);
+  root.text("description", "");  // free text, but text: a number there is a mistake
   AnalyzeSpec spec;
 
   JsonReader model = root.object("model", true);

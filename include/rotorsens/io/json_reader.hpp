@@ -50,7 +50,8 @@ std::string rangeDescription(double lower, double upper, bool open_lower);
 /// The first JSON path where `a` and `b` differ ("" if they are equal; numbers compare by value).
 std::string firstDifference(const Json& a, const Json& b, const std::string& path = "");
 
-/// Closest candidate by edit distance, or "" if none is close.
+/// Closest candidate by edit distance, else the shortest one that `word` is a prefix of (a truncated
+/// key, at least 4 characters), or "" if none is close.
 std::string didYouMean(const std::string& word, const std::vector<std::string>& candidates);
 
 /// A view of one JSON object in a spec. Reading a missing optional key returns the default;
