@@ -462,6 +462,21 @@ TEST(Spec, DesignBoundsAndFlightConditionsMustBePhysical) {
   }
 }
 
+// docs/spec_format.md: lower <= initial <= upper, all required; bad check steps one issue each.
+TEST(Spec, ADesignVariableNeedsItsInitialValueAndEachBadStepIsNamed) {
+  try {
+    io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"},
+      "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16}]},
+      "check_gradients": {"steps": [-1e-3, 0, 1e-4]}})", "t"));
+    FAIL() << "no error";
+  } catch (const io::SpecError& error) {
+    std::vector<std::string> paths;
+    for (const auto& issue : error.issues()) paths.push_back(issue.path);
+    EXPECT_EQ(paths, (std::vector<std::string>{"/design/variables/0/initial", "/check_gradients/steps/0",
+                                               "/check_gradients/steps/1"}));
+  }
+}
+
 TEST(Spec, AnObjectiveModeTheModelDoesNotHaveIsBadInputNamedByPath) {
   const auto spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"},
       "floquet": {"azimuth_steps": 32},

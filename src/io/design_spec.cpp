@@ -42,13 +42,16 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       const double fallback = (!var.name.empty() && problem.model) ? problem.model->parameter(var.name) : 0.0;
       var.lower = v.number("lower", 0, -INFINITY, INFINITY, true);
       var.upper = v.number("upper", 0, -INFINITY, INFINITY, true);
+      // Required (docs/spec_format.md): the parameter's model value may lie outside the bounds, and a
+      // silent default would start the optimizer somewhere the spec never said.
+      if (!v.has("initial")) v.issue("initial", "the starting value, a number within [lower, upper]");
       var.initial = v.number("initial", fallback);
       // Checked as given (not replaced by a fallback), so one bad bound is one issue.
       for (const auto& [key, value] : {std::pair{"lower", var.lower}, {"upper", var.upper}, {"initial", var.initial}})
         if (v.has(key)) checkParameterValue(v, key, rotor, var.name, value);
       var.scale = v.number("scale", std::max(std::abs(var.upper - var.lower), 1e-12), 0.0, INFINITY, false, true);
       if (var.lower > var.upper) v.issue("upper", "upper >= lower (" + std::to_string(var.lower) + ")");
-      else if (var.initial < var.lower || var.initial > var.upper)
+      else if (v.has("initial") && (var.initial < var.lower || var.initial > var.upper))
         v.issue("initial", "a value within [lower, upper] = [" + std::to_string(var.lower) + ", " + std::to_string(var.upper) + "]");
       for (const auto& other : problem.variables)
         if (other.name == var.name) v.issue("name", "a parameter not already a design variable");
@@ -133,9 +136,12 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
     if (!steps.is_array() || steps.empty()) check.issue("steps", "a non-empty array of positive relative steps");
     else {
       spec.check_steps.clear();
-      for (const auto& s : steps)
-        if (s.is_number() && s.get<double>() > 0) spec.check_steps.push_back(s.get<double>());
-        else check.issue("steps", "positive numbers");
+      // One issue per bad step, at its own path: [-1e-3, 0] is two problems, not one said twice.
+      for (size_t i = 0; i < steps.size(); ++i)
+        if (steps[i].is_number() && steps[i].get<double>() > 0 && std::isfinite(steps[i].get<double>()))
+          spec.check_steps.push_back(steps[i].get<double>());
+        else
+          issues.add(check.path() + "/steps/" + std::to_string(i), steps[i].dump(), "a positive relative step");
     }
   }
   spec.check_tolerance = check.number("tolerance", 1e-5, 0.0, 1.0, false, true);
