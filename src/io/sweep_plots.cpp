@@ -84,7 +84,6 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
       !summary.contains("point_values"))
     throw SpecError({{"", "a JSON document without \"tracks\"/\"axes\"", "a sweep.json written by rotorsens sweep"}});
   const fs::path dir = options.directory;
-  fs::create_directories(dir);
   const Json& axes = summary.at("axes");
   const Json& values = summary.at("point_values");
   const double period = summary.value("period", 2 * M_PI);
@@ -93,10 +92,23 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
   std::vector<std::string> names;
   for (const auto& a : axes) names.push_back(a.at("name").get<std::string>());
   // The optimum is drawn on the map of two swept parameters; elsewhere asking for it is a mistake
-  // to name, not to ignore.
+  // to name, not to ignore. Checked before any file is written: bad input leaves nothing behind.
   if (options.optimum && names.size() != 2)
     throw SpecError({{"--optimum", "a study of " + std::to_string(names.size()) + " swept parameter(s)",
                       "a sweep of exactly two parameters (the optimum is drawn on their map)"}});
+  const Json* design = nullptr;
+  if (options.optimum) {
+    if (options.optimum->is_object() && options.optimum->contains("optimum") &&
+        options.optimum->at("optimum").is_object() && options.optimum->at("optimum").contains("design"))
+      design = &options.optimum->at("optimum").at("design");
+    auto hasNumber = [&](const std::string& name) {
+      return design->is_object() && design->contains(name) && design->at(name).is_number();
+    };
+    if (!design || !hasNumber(names[0]) || !hasNumber(names[1]))
+      throw SpecError({{"/optimum/design", design ? design->dump().substr(0, 60) : "missing",
+                        "an optimize result.json whose optimum has " + names[0] + " and " + names[1]}});
+  }
+  fs::create_directories(dir);
 
   // One data file per drawn track: axis values, Re λ, Im λ (per rev), decay rate, locked.
   for (const auto& t : tracks) {
@@ -208,13 +220,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
     writeFileAtomically(map_file, data);
     writeFileAtomically(locked_file, locked.empty() ? "NaN NaN 0\n" : locked);
     std::string optimum_plot;
-    if (options.optimum) {
-      const Json* design = nullptr;
-      if (options.optimum->contains("optimum") && (*options.optimum)["optimum"].contains("design"))
-        design = &(*options.optimum)["optimum"]["design"];
-      if (!design || !design->contains(names[0]) || !design->contains(names[1]))
-        throw SpecError({{"/optimum/design", design ? design->dump().substr(0, 60) : "missing",
-                          "an optimize result.json whose optimum has " + names[0] + " and " + names[1]}});
+    if (design) {
       const std::string opt_file = (dir / "contour_optimum.dat").string();
       writeFileAtomically(opt_file, number((*design)[names[0]].get<double>()) + " " +
                                         number((*design)[names[1]].get<double>()) + " 0\n");
