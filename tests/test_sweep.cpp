@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "rotorsens/io/sweep_json.hpp"
 #include "rotorsens/io/sweep_spec.hpp"
 #include "rotorsens/io/sweep_study.hpp"
 #include "rotorsens/model_registry.hpp"
@@ -360,6 +361,39 @@ TEST(SweepSpec, EveryProblemIsNamedByItsPath) {
   EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "lock_number", "values": [5]}], "desing": "grid"})"), V{"/sweep/desing"});
   EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "nu_beta", "values": [0]}]})", "rotor_body_hover"),
             V{"/sweep/parameters/0/values/0"});
+}
+
+// A sweep always differentiates along its axes: an explicit empty method list is rejected, as
+// `analyze` rejects it for listed parameters.
+TEST(SweepSpec, AnEmptyMethodListIsNamed) {
+  try {
+    io::parseSweepSpec(Json::parse(R"({"model": {"type": "flapping_blade"}, "sensitivity": {"methods": []},
+      "sweep": {"parameters": [{"name": "advance_ratio", "from": 0, "to": 0.5, "count": 3}]}})"));
+    FAIL() << "no error";
+  } catch (const io::SpecError& e) {
+    ASSERT_EQ(e.issues().size(), 1u);
+    EXPECT_EQ(e.issues()[0].path, "/sensitivity/methods");
+  }
+  EXPECT_NO_THROW(io::parseSweepSpec(Json::parse(R"({"model": {"type": "flapping_blade"},
+      "sweep": {"parameters": [{"name": "advance_ratio", "from": 0, "to": 0.5, "count": 3}]}})")));
+}
+
+// A point whose trim fails keeps the trim's record (reason, iterations) beside its failure.
+TEST(SweepStudy, AFailedTrimIsRecordedWithItsReasonAndIterations) {
+  const auto spec = io::parseSweepSpec(Json::parse(R"({"model": {"type": "flap_lag_torsion_rotor",
+      "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005}},
+      "sweep": {"parameters": [{"name": "lag_frequency", "values": [1e6]}]}})"));
+  const study::SweepPointResult point = study::analyzeSweepPoint(spec.request, 0);
+  EXPECT_FALSE(point.ok);
+  ASSERT_TRUE(point.trim.has_value()) << point.failure;
+  EXPECT_FALSE(point.trim->converged);
+  EXPECT_FALSE(point.trim->reason.empty());
+  EXPECT_NE(point.failure.find(point.trim->reason), std::string::npos) << point.failure;
+  const Json line = io::sweepPointJson(point, spec.request);
+  ASSERT_TRUE(line.contains("trim"));
+  EXPECT_EQ(line["trim"]["converged"], false);
+  EXPECT_EQ(line["trim"]["reason"], point.trim->reason);
+  EXPECT_TRUE(line["trim"]["iterations"].is_number_integer());
 }
 
 }  // namespace

@@ -37,14 +37,17 @@ class RotorDesignModel final : public DesignModel {
     const auto* start = warm_[condition] ? &*warm_[condition] : nullptr;
     trim::TrimResult result = trim::trimRotor(p, options_, start);
     if (!result.converged && start) result = trim::trimRotor(p, options_, nullptr);  // retry cold
+    failed_trim_.reset();
     if (!result.converged) {
       if (failure) *failure = "trim did not converge: " + result.reason;
+      failed_trim_ = std::move(result);
       return nullptr;
     }
     warm_[condition] = result.unknowns;
     return std::make_unique<trim::TrimmedBladeSystem>(p, options_, std::move(result));
   }
   bool isTrimmed() const override { return true; }
+  const trim::TrimResult* failedTrim() const override { return failed_trim_ ? &*failed_trim_ : nullptr; }
   Vector warmStart(int condition) const override {
     if (condition >= static_cast<int>(warm_.size()) || !warm_[condition]) return {};
     return *warm_[condition];
@@ -62,6 +65,7 @@ class RotorDesignModel final : public DesignModel {
   trim::RotorParameters base_;
   trim::TrimOptions options_;
   std::vector<std::optional<Eigen::Matrix<double, trim::kUnknowns, 1>>> warm_;
+  std::optional<trim::TrimResult> failed_trim_;
 };
 
 }  // namespace

@@ -139,6 +139,15 @@ SweepSpec parseSweepSpec(const Json& json) {
   for (const auto& a : axes)
     if (!a.name.empty() && std::find(parameters.begin(), parameters.end(), a.name) == parameters.end())
       parameters.push_back(a.name);
+  // A sweep always differentiates along its axes, so an explicit empty method list is the same
+  // mistake `analyze` rejects for listed parameters (the default, no "methods", is the adjoint).
+  const Json* sensitivity = json.contains("sensitivity") ? &json.at("sensitivity") : nullptr;
+  if (sensitivity && sensitivity->is_object() && sensitivity->contains("methods") &&
+      sensitivity->at("methods").is_array() && sensitivity->at("methods").empty() &&
+      spec.base.request.parameters.empty())  // with parameters listed, readAnalyzeSpec has said so
+    issues.add("/sensitivity/methods", "[]",
+               "at least one of \"adjoint\", \"chain_rule\", \"finite_difference\": a sweep differentiates "
+               "along its swept parameters for the mode tracking (or no \"methods\": the adjoint)");
   if (spec.request.analysis.methods.empty()) spec.request.analysis.methods = {SensitivityMethod::Adjoint};
   issues.throwIfAny();
   return spec;

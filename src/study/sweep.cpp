@@ -20,15 +20,16 @@ SweepPointResult analyzeSweepPoint(const SweepRequest& request, int index) {
     const auto model = request.model->clone();  // fresh: a cold trim, independent of other points
     std::string failure;
     const auto system = model->build(values, 0, &failure);
+    auto record = [](const trim::TrimResult& t) {
+      return SweepTrim{t.converged, t.reason, t.history.empty() ? 0 : t.history.back().iteration,
+                       t.unknowns(0), t.unknowns(1), t.unknowns(2), t.inflow_ratio};
+    };
     if (!system) {
       out.failure = failure;
+      if (const trim::TrimResult* failed = model->failedTrim()) out.trim = record(*failed);  // how far it got
       return out;
     }
-    if (const auto* trimmed = dynamic_cast<const trim::TrimmedBladeSystem*>(system.get())) {
-      const trim::TrimResult& t = trimmed->trim();
-      out.trim = SweepTrim{t.converged, t.reason, t.history.empty() ? 0 : t.history.back().iteration,
-                           t.unknowns(0), t.unknowns(1), t.unknowns(2), t.inflow_ratio};
-    }
+    if (const auto* trimmed = dynamic_cast<const trim::TrimmedBladeSystem*>(system.get())) out.trim = record(trimmed->trim());
     const AnalysisReport report = runAnalysis(*system, request.analysis);
     const FloquetAnalysis& floquet = report.floquet;
     for (size_t k = 0; k < floquet.modes.size(); ++k) {

@@ -62,6 +62,9 @@ class DesignModel {
   virtual std::unique_ptr<PeriodicSystem> build(const std::vector<std::pair<std::string, double>>& values,
                                                 int condition, std::string* failure) = 0;
   virtual bool isTrimmed() const = 0;
+  /// The trim of the last build() when it did not converge (its reason and iterations are data:
+  /// a sweep records them); nullptr after a successful build and for untrimmed models.
+  virtual const trim::TrimResult* failedTrim() const { return nullptr; }
   /// The trim unknowns the next build of `condition` starts from (empty: a cold start), and
   /// setting them (a resumed optimization restores them). No-ops for untrimmed models.
   virtual Vector warmStart(int /*condition*/) const { return {}; }
