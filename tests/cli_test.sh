@@ -125,6 +125,7 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0
 "$bin" plot "$work/sw_map/sweep.json" -o "$work/sw_map_plots" --optimum "$work/opt/result.json" --mode flap > /dev/null 2> "$work/plot.err"; rc=$?
 [ $rc = 2 ]; check "an optimum without the study's parameters exits 2 (got $rc)" $?
 grep -q "k_beta" "$work/plot.err"; check "the message names the missing parameter" $?
+[ ! -e "$work/sw_map_plots" ]; check "a bad --optimum is found before any figure is written" $?
 "$bin" plot "$work/blade.json" 2> /dev/null; rc=$?
 [ $rc = 2 ]; check "plot of a non-sweep result exits 2 (got $rc)" $?
 
@@ -140,6 +141,94 @@ cmp -s "$work/opt_a" "$work/opt_b"; check "resumed optimum equals the uninterrup
 printf '{"model": {"type": "flapping_blade"}}' > "$work/other.json"
 "$bin" optimize "$work/other.json" --resume -o "$work/opt_cut" 2> "$work/opt_other.err"; rc=$?
 [ $rc = 2 ]; check "optimize --resume with another spec exits 2 (got $rc)" $?
+
+# a trim whose first blade integration fails: exit 1, written with nulls for what was never computed
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005}},
+ "trim": {"integrator": {"max_steps": 10}}}' > "$work/trim_fail.json"
+for command in trim analyze; do
+  "$bin" $command "$work/trim_fail.json" -o "$work/trim_fail_$command.json" > "$work/trim_fail.txt" 2>&1; rc=$?
+  [ $rc = 1 ]; check "$command: a trim failing in the integrator exits 1 (got $rc)" $?
+  python3 - "$work/trim_fail_$command.json" <<'PY'; check "$command: the failed trim has null controls, loads and residual, its reason and 0 iterations" $?
+import json, sys
+t = json.load(open(sys.argv[1]))["trim"]
+assert t["converged"] is False and t["reason"].startswith("integrator failure") and t["iterations"] == 0, t
+assert all(t["controls"][k] is None for k in ("collective", "cosine_cyclic", "sine_cyclic")), t["controls"]
+assert all(v is None for v in t["rotor_loads"].values()) and t["residual_norm"] is None, t
+PY
+  grep -q "not computed" "$work/trim_fail.txt"; check "$command: the console says the controls were not computed" $?
+done
+
+# an integrator failure after a converged trim: exit 1, the trim kept in the result, the failure as data
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005}},
+ "floquet": {"integrator": {"max_steps": 10}}}' > "$work/floquet_fail.json"
+"$bin" analyze "$work/floquet_fail.json" -o "$work/floquet_fail_result.json" > /dev/null 2> "$work/floquet_fail.err"; rc=$?
+[ $rc = 1 ]; check "a Floquet integrator failure after the trim exits 1 (got $rc)" $?
+python3 - "$work/floquet_fail_result.json" <<'PY'; check "its result keeps the converged trim and reports the failure" $?
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["trim"]["converged"] is True and d["trim"]["controls"]["collective"] > 0, d["trim"]
+assert d["floquet"]["ok"] is False and "CV_TOO_MUCH_WORK" in d["floquet"]["error"], d["floquet"]
+assert d["model"]["type"] == "flap_lag_torsion_rotor"
+PY
+
+# an -o where no file can be created is bad input, found before any work
+for pair in analyze:forward_flight_rotor trim:forward_flight_rotor check-gradients:optimize_flapping_blade_closed_form; do
+  command=${pair%%:*}
+  "$bin" $command "$problems/${pair#*:}.json" -o /proc/rotorsens_x.json 2> "$work/err8.txt"; rc=$?
+  [ $rc = 2 ]; check "$command -o in an unwritable directory exits 2 (got $rc)" $?
+  grep -q -- "-o /proc/rotorsens_x.json: found '/proc', where no file can be created" "$work/err8.txt"; check "$command: the unwritable -o is named" $?
+done
+for pair in optimize:optimize_flapping_blade_closed_form sweep:sweep_advance_ratio; do
+  command=${pair%%:*}
+  "$bin" $command "$problems/${pair#*:}.json" -o /proc/rotorsens_dir 2> "$work/err9.txt"; rc=$?
+  [ $rc = 2 ]; check "$command -o under an unwritable directory exits 2 (got $rc)" $?
+  grep -q -- "-o /proc/rotorsens_dir: found '/proc'" "$work/err9.txt"; check "$command: the unwritable -o is named" $?
+done
+"$bin" plot "$work/sw_map" -o /proc/rotorsens_dir 2> "$work/err9.txt"; rc=$?
+[ $rc = 2 ]; check "plot -o under an unwritable directory exits 2 (got $rc)" $?
+
+# spec checks: a root cutout outboard of the tip loss; check_gradients steps; a design variable
+# without initial; a non-string description; a sweep with no method
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"tip_loss": 0.3, "root_cutout": 0.4, "hinge_offset": 0.1}}}' > "$work/cutout.json"
+"$bin" trim "$work/cutout.json" 2> "$work/err10.txt"; rc=$?
+[ $rc = 2 ]; check "a root cutout outboard of the tip loss exits 2 (got $rc)" $?
+grep -q "/model/parameters/root_cutout: found 0.4, expected a root cutout < tip_loss" "$work/err10.txt"; check "the cutout is named by its path" $?
+printf '{"model": {"type": "flapping_blade"}, "description": 5,
+ "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16}]}, "check_gradients": {"steps": [-1e-3, 0]}}' > "$work/badcheck.json"
+"$bin" check-gradients "$work/badcheck.json" 2> "$work/err11.txt"; rc=$?
+[ $rc = 2 ]; check "bad check_gradients steps, a missing initial, a numeric description exit 2 (got $rc)" $?
+for path in /check_gradients/steps/0 /check_gradients/steps/1 /design/variables/0/initial /description; do
+  grep -q "  $path: found" "$work/err11.txt"; check "$path is named" $?
+done
+[ "$(sort "$work/err11.txt" | uniq -d | wc -l)" = 0 ]; check "no problem is reported twice" $?
+printf '{"model": {"type": "flapping_blade"}, "sensitivity": {"methods": []},
+ "sweep": {"parameters": [{"name": "advance_ratio", "from": 0, "to": 0.5, "count": 3}]}}' > "$work/sw_nomethod.json"
+"$bin" sweep "$work/sw_nomethod.json" -o "$work/sw_nomethod" 2> "$work/err12.txt"; rc=$?
+[ $rc = 2 ]; check "a sweep with an empty method list exits 2, as analyze does (got $rc)" $?
+grep -q "/sensitivity/methods: found \[\]" "$work/err12.txt"; check "the empty method list is named" $?
+
+# a zero derivative is checked against the finite differences' noise, not against itself
+printf '{"model": {"type": "rotor_body_hover"}, "design": {"variables": [{"name": "nu_beta", "lower": 1.0, "upper": 1.3, "initial": 1.1},
+ {"name": "lock_number", "lower": 3, "upper": 8, "initial": 5}], "objective": {"maximize": "decay_rate", "mode": "body roll"}}}' > "$work/cg_zero.json"
+"$bin" check-gradients "$work/cg_zero.json" -o "$work/cg_zero_result.json" > "$work/cg_zero.txt"; rc=$?
+check "check-gradients passes a derivative that is zero to round-off (got $rc)" $rc
+python3 -c "
+import json; d = json.load(open('$work/cg_zero_result.json'))
+assert d['pass'] and all(abs(c['analytic']) < 1e-12 for c in d['checks']), d['checks']" ; check "its JSON says pass, with round-off derivatives" $?
+
+# an optimizer 'converged' at a design its KKT check says is not optimal is not a success
+printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},
+ "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4}, {"name": "k_beta", "lower": 0, "upper": 1, "initial": 0.21},
+  {"name": "advance_ratio", "lower": 0, "upper": 0.5, "initial": 0.1}], "objective": {"maximize": "decay_rate", "mode": "flap"},
+  "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}},
+ "optimizer": {"algorithm": "nlopt_slsqp", "max_evaluations": 40, "relative_tolerance": 1e-10}}' > "$work/opt_stall.json"
+"$bin" optimize "$work/opt_stall.json" -o "$work/opt_stall" > "$work/opt_stall.txt"; rc=$?
+[ $rc = 1 ]; check "a stalled optimization that is not first-order optimal exits 1 (got $rc)" $?
+python3 -c "
+import json; d = json.load(open('$work/opt_stall/result.json'))
+o = d['optimizer']; assert o['success'] is False and 'not a first-order optimum' in o['message'], o
+assert d['optimality']['first_order_optimal'] is False" ; check "its result says success false, with the reason" $?
+grep -q "NOT converged" "$work/opt_stall.txt"; check "the console says NOT converged" $?
 
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]
