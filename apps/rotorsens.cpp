@@ -1,7 +1,9 @@
 // rotorsens: the command-line program. Thin: parse arguments, read the spec, call the library,
 // write results. Exit codes: 0 success, 2 bad input, 1 a solver or run failure.
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -17,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include "rotorsens/allocator_tuning.hpp"
@@ -182,6 +185,11 @@ void printTrimSummary(const rotorsens::trim::TrimResult& trim, std::ostream& out
   for (const auto& it : trim.history)
     out << "  iteration " << std::setw(2) << it.iteration << "  |R| = " << std::scientific << std::setprecision(3)
         << it.residual_norm << "  step fraction " << std::fixed << std::setprecision(3) << it.step_fraction << "\n";
+  if (!trim.unknowns.allFinite() || !trim.rotor_loads.allFinite()) {
+    // A trim whose first blade integration failed has no controls or loads to show.
+    out << "controls and loads: not computed\n";
+    return;
+  }
   out << std::fixed << std::setprecision(4) << "controls (deg): collective " << trim.unknowns(0) * kDeg
       << ", cosine cyclic " << trim.unknowns(1) * kDeg << ", sine cyclic " << trim.unknowns(2) * kDeg << "\n"
       << std::setprecision(6) << "inflow ratio " << trim.inflow_ratio << ", C_T " << trim.rotor_loads(0)
@@ -225,6 +233,22 @@ int runTrim(const Arguments& args) {
   return kSuccess;
 }
 
+// Whether files can be created in `directory`: a probe file is created and removed at once (the
+// result is written as a temporary beside the target and renamed, so this is what it needs). The
+// permission bits alone do not tell (root, read-only mounts, /proc), and the directory is not
+// created here: a spec found bad afterwards leaves nothing behind.
+void probeWritable(const std::filesystem::path& directory, const std::string& option, const std::string& expected) {
+  const std::filesystem::path probe = directory / (".rotorsens-probe." + std::to_string(::getpid()));
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    const std::string why = std::strerror(errno);
+    throw rotorsens::io::SpecError(
+        {{option, "'" + directory.string() + "', where no file can be created (" + why + ")", expected}});
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
 // -o is checked before any work: a result that cannot be written is bad input (exit 2), found
 // in a millisecond rather than after the whole computation.
 void checkOutputPath(const Arguments& args) {
@@ -244,6 +268,9 @@ void checkOutputPath(const Arguments& args) {
     if (!ancestor.empty() && fs::exists(ancestor, ec) && !fs::is_directory(ancestor, ec))
       throw rotorsens::io::SpecError({{option, "'" + ancestor.string() + "', which is a file",
                                        "a directory for the results (it is created if missing)"}});
+    // Where the directory exists its files go in it; else it is created under the ancestor.
+    probeWritable(fs::is_directory(path, ec) ? path : (ancestor.empty() ? fs::path(".") : ancestor), option,
+                  "a directory for the results in a writable place");
     return;
   }
   if (fs::is_directory(path, ec))
@@ -253,6 +280,7 @@ void checkOutputPath(const Arguments& args) {
     throw rotorsens::io::SpecError({{option, fs::exists(parent, ec) ? "'" + parent.string() + "', which is not a directory"
                                                                    : "a missing directory '" + parent.string() + "'",
                                      "a file name in an existing directory"}});
+  probeWritable(parent, option, "a file name in a writable directory");
 }
 
 int runAnalyze(const Arguments& args) {
@@ -262,7 +290,24 @@ int runAnalyze(const Arguments& args) {
     if (!trimSpecRotor(args, *spec.rotor, &trim)) return kRunFailure;
     spec.system = std::make_unique<rotorsens::trim::TrimmedBladeSystem>(spec.rotor->parameters, spec.rotor->trim, trim);
   }
-  const rotorsens::AnalysisReport report = rotorsens::runAnalysis(*spec.system, spec.request);
+  rotorsens::AnalysisReport report;
+  try {
+    report = rotorsens::runAnalysis(*spec.system, spec.request);
+  } catch (const std::exception& failure) {
+    // The Floquet analysis itself failed (e.g. CVODES): what was computed before it, the trim, is
+    // still written, with the failure as data.
+    Json result;
+    result["rotorsens"] = {{"version", "0.1.0"}, {"command", "analyze"}};
+    Json parameters = Json::object();
+    for (const auto& name : spec.system->parameterNames()) parameters[name] = spec.system->parameter(name);
+    result["model"] = {{"type", spec.model_type}, {"parameters", parameters}, {"states", spec.system->stateNames()}};
+    result["floquet"] = {{"ok", false}, {"error", failure.what()}};
+    if (spec.rotor) result["trim"] = rotorsens::io::trimResultJson(trim, spec.rotor->trim);
+    writeResult(args, result);
+    if (spec.rotor && !args.json_to_stdout) printTrimSummary(trim, std::cout);
+    std::cerr << "rotorsens: run failed: " << failure.what() << "\n";
+    return kRunFailure;
+  }
   Json result = rotorsens::io::analysisResultJson(spec.model_type, *spec.system, report, spec.request,
                                                   spec.include_eigenvectors);
   if (spec.rotor) result["trim"] = rotorsens::io::trimResultJson(trim, spec.rotor->trim);
@@ -400,7 +445,7 @@ int runOptimize(const Arguments& args) {
   auto history = std::make_unique<std::ofstream>(history_path, std::ios::app);
   std::cout << "optimizing with " << rotorsens::design::algorithmName(spec.optimizer.algorithm) << ", gradients by "
             << rotorsens::methodName(spec.problem.gradient) << "\n";
-  const auto result = rotorsens::design::optimize(evaluator, spec.optimizer, [&](const rotorsens::design::HistoryEntry& h) {
+  auto result = rotorsens::design::optimize(evaluator, spec.optimizer, [&](const rotorsens::design::HistoryEntry& h) {
     if (!h.replayed) {
       if (h.evaluation <= static_cast<int>(kept_lines.size())) {  // the optimizer left the record early
         kept_lines.resize(h.evaluation - 1);
@@ -421,6 +466,8 @@ int runOptimize(const Arguments& args) {
       if (h.ok) convergence << h.evaluation << ' ' << std::setprecision(12) << h.objective << ' ' << (h.feasible ? 1 : 0) << "\n";
   }
   plotConvergence(dir);
+  const auto optimality = rotorsens::design::checkOptimality(spec.problem, result, spec.optimizer.constraint_tolerance);
+  rotorsens::design::rejectUnconfirmedConvergence(optimality, result);  // not converged where the check says so
   Json out;
   out["rotorsens"] = {{"version", "0.1.0"}, {"command", "optimize"}};
   out["optimizer"] = {{"algorithm", rotorsens::design::algorithmName(spec.optimizer.algorithm)},
@@ -437,7 +484,6 @@ int runOptimize(const Arguments& args) {
     out["initial"] = {{"design", designJson(spec.problem, result.history.front().x)},
                       {"objective", result.history.front().ok ? Json(result.history.front().objective) : Json(nullptr)}};
   }
-  const auto optimality = rotorsens::design::checkOptimality(spec.problem, result, spec.optimizer.constraint_tolerance);
   if (result.x.size() > 0) {
     out["optimum"] = {{"design", designJson(spec.problem, result.x)}, {"objective", result.objective},
                       {"feasible", result.feasible}};
@@ -514,6 +560,7 @@ int runCheckGradients(const Arguments& args) {
     function_names.push_back("objective" + (analytic.conditions.size() > 1 ? "@" + spec.problem.conditions[c].name : ""));
   for (const auto& n : analytic.constraint_names) function_names.push_back(n);
   const auto g_analytic = gradients(analytic), g_chain = gradients(chain);
+  const auto f_analytic = values(analytic);
   const int F = static_cast<int>(g_analytic.size()), P = evaluator.dimension();
   // sweep[s][i] = the function values at x ± h e_i.
   std::vector<std::vector<std::vector<double>>> central(spec.check_steps.size(), std::vector<std::vector<double>>(P));
@@ -535,7 +582,8 @@ int runCheckGradients(const Arguments& args) {
   std::cout << std::left << std::setw(34) << "function" << std::setw(16) << "variable" << std::right << std::setw(15)
             << rotorsens::methodName(spec.problem.gradient) << std::setw(15) << "chain_rule" << std::setw(15) << "best FD"
             << std::setw(11) << "rel.err FD" << std::setw(11) << "rel.err CR" << "  pass\n"
-            << "(relative errors: |difference| × variable scale / largest |derivative × scale| of the function)\n";
+            << "(relative errors: |difference| × variable scale / largest |derivative × scale| of the function, at least\n"
+            << " the finite differences' rounding noise over the tolerance: a zero derivative is checked to that noise)\n";
   for (int f = 0; f < F; ++f) {
     // Errors are measured in the design variables' own units (derivative × scale, the change of
     // the function over a variable's scale) relative to the largest such entry of the function's
@@ -544,6 +592,17 @@ int runCheckGradients(const Arguments& args) {
     double gradient_size = 1e-12;
     for (int i = 0; i < P; ++i)
       gradient_size = std::max(gradient_size, std::abs(g_analytic[f](i)) * spec.problem.variables[i].scale);
+    // A gradient that is zero (or round-off) has no size to be relative to: the floor is the
+    // finite differences' own rounding noise at the largest step, accuracy · |f| / step, so that an
+    // analytic zero passes when the differences agree with it to that noise. The function is
+    // accurate to the integrator's relative tolerance (or the trim's, if larger) of its magnitude,
+    // at least 1: the exponents are per rev, of order one, and their noise is relative to |λ|,
+    // not to a small decay rate or a constraint near its bound.
+    double accuracy = spec.problem.floquet.integrator.relative_tolerance;
+    if (spec.base.rotor) accuracy = std::max(accuracy, spec.base.rotor->trim.tolerance);
+    const double largest_step = *std::max_element(spec.check_steps.begin(), spec.check_steps.end());
+    const double noise = accuracy * std::max(std::abs(f_analytic[f]), 1.0) / largest_step;
+    gradient_size = std::max(gradient_size, noise / spec.check_tolerance);
     for (int i = 0; i < P; ++i) {
       const double a = g_analytic[f](i), c = g_chain[f](i);
       const double unit = spec.problem.variables[i].scale;
