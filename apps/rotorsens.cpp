@@ -139,6 +139,10 @@ bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) 
 
 std::string formatComplex(rotorsens::Complex z) {
   std::ostringstream out;
+  if (!std::isfinite(z.real()) || !std::isfinite(z.imag())) {
+    out << std::setw(21) << "undefined";  // a defective root (see the method's notes)
+    return out.str();
+  }
   out << std::fixed << std::setprecision(6) << std::setw(10) << z.real() << (z.imag() < 0 ? " - " : " + ")
       << std::setw(8) << std::abs(z.imag()) << "i";
   return out.str();
@@ -169,6 +173,7 @@ void printSummary(const rotorsens::AnalysisReport& report, const rotorsens::Anal
         out << "  " << request.parameters[i] << ": " << formatComplex(outcome.exponents.d_exponent(k, i));
       out << "\n";
     }
+    for (const auto& note : outcome.exponents.notes) out << "  note: " << note << "\n";
   }
 }
 

@@ -216,6 +216,10 @@ Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T) {
     out.cyclic_right.col(k) = X.col(i) / scale;
     out.cyclic_left.row(k) = Y.row(i) * scale;
     out.multipliers(k) = std::pow(roots(i), m);
+    // A real multiplier (a negative one's kept root is complex) is real, as Φ(T)'s eigensolver
+    // gives it: its exponent then has Im exactly 0 or +1/2 per rev, not −1/2 by round-off.
+    if (std::abs(out.multipliers(k).imag()) <= 1e-14 * std::abs(out.multipliers(k)))
+      out.multipliers(k) = Complex(out.multipliers(k).real(), 0.0);
     out.principal_exponents(k) = std::log(out.multipliers(k)) / T;
     out.S.col(k) = out.cyclic_right.col(k).head(n);
     root_exponents(k) = std::log(roots(i)) * (double(m) / T);  // the blocks' branch

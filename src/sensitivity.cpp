@@ -102,7 +102,10 @@ std::vector<int> markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSen
     note << " are a defective repeated root (their eigenvectors coincide: critically damped, or at the "
             "edge of a frequency lock): the roots move like the square root of a parameter change, "
             "dλ/dp does not exist there and is written null";
-    sensitivity.notes.push_back(note.str());
+    // Degenerate perturbation theory does not apply to them: its note goes.
+    auto& notes = sensitivity.notes;
+    notes.erase(std::remove(notes.begin(), notes.end(), degenerateClusterNote(cluster)), notes.end());
+    notes.push_back(note.str());
   }
   return marked;
 }

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "rotorsens/analysis.hpp"
 #include "rotorsens/chain_rule.hpp"
 #include "rotorsens/finite_difference.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
@@ -131,6 +132,45 @@ TEST(HeavilyDampedModes, AdjointChainRuleAndFiniteDifferencesAgreeInForwardFligh
       EXPECT_LE(std::abs(a - chain.d_exponent(k, i)), 1e-9 * (1 + std::abs(a))) << "mode " << k << ", " << selection.names[i];
       EXPECT_LE(std::abs(a - fd.d_exponent(k, i)), 1e-6 * (1 + std::abs(a))) << "mode " << k << ", " << selection.names[i];
     }
+}
+
+// The hover blade at γ = 16, k_β = 0 is critically damped: λ² + 2λ + 1 = 0 has the double,
+// defective root −1 (one eigenvector), where λ(k_β) = −1 ± i√k_β has no derivative. The three
+// methods gave unrelated finite numbers there; now each writes NaN (null) with a note, and the
+// analysis is still a success. Just off it (k_β = 0.01, λ = −1 ± 0.1i) the derivative exists,
+// dλ/dk_β = −1/(2λ + 2) = ±5i, and the methods give it.
+TEST(DefectiveRoot, CriticallyDampedBladeHasNoDerivativeAndItsNeighbourTheClosedForm) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", 16.0);
+  blade.setParameter("advance_ratio", 0.0);
+  AnalysisRequest request;
+  request.parameters = {"lock_number", "k_beta"};
+  request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::ChainRule, SensitivityMethod::FiniteDifference};
+
+  blade.setParameter("k_beta", 0.0);
+  const AnalysisReport critical = runAnalysis(blade, request);
+  ASSERT_EQ(defectiveClusters(critical.floquet).size(), 1u);
+  for (const auto& outcome : critical.methods) {
+    EXPECT_TRUE(outcome.ok) << methodName(outcome.method);
+    EXPECT_FALSE(outcome.exponents.d_exponent.allFinite()) << methodName(outcome.method);
+    bool noted = false;
+    for (const auto& note : outcome.exponents.notes) noted |= note.find("defective") != std::string::npos;
+    EXPECT_TRUE(noted) << methodName(outcome.method);
+  }
+
+  blade.setParameter("k_beta", 0.01);
+  const AnalysisReport near = runAnalysis(blade, request);
+  EXPECT_TRUE(defectiveClusters(near.floquet).empty());
+  for (const auto& outcome : near.methods) {
+    ASSERT_TRUE(outcome.ok) << methodName(outcome.method);
+    for (size_t k = 0; k < near.floquet.modes.size(); ++k) {
+      const Complex lambda = near.floquet.modes[k].principal_exponent;
+      const Complex exact = -1.0 / (2.0 * lambda + 2.0);
+      const double tolerance = outcome.method == SensitivityMethod::FiniteDifference ? 1e-4 : 1e-8;
+      EXPECT_LE(std::abs(outcome.exponents.d_exponent(k, 1) - exact), tolerance * std::abs(exact))
+          << methodName(outcome.method) << ", mode " << k;
+    }
+  }
 }
 
 TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {

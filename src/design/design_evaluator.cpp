@@ -36,12 +36,15 @@ Vector measureGradient(Complex lambda, const ComplexVector& d, DampingMeasure me
 // cyclic pair, or strongly coupled modes, can trade it between nearby designs), the mode that
 // overlaps most with `previous`, whatever its label.
 int trackMode(const FloquetAnalysis& a, const std::string& label, const ComplexVector* previous) {
-  for (bool any_label : {false, true}) {
+  // The label's Im ≥ 0 members; else any of its members (a frequency-locked pair on a branch with
+  // both Im < 0); else, tracking, any mode.
+  for (int pass = 0; pass < 3; ++pass) {
+    const bool any_label = pass == 2, any_sign = pass >= 1;
     if (any_label && !previous) break;
     int best = -1;
     double best_overlap = -1;
     for (size_t k = 0; k < a.modes.size(); ++k) {
-      if ((!any_label && a.modes[k].label != label) || a.modes[k].exponent.imag() < 0) continue;
+      if ((!any_label && a.modes[k].label != label) || (!any_sign && a.modes[k].exponent.imag() < 0)) continue;
       const ComplexVector s = a.eigenvectors.col(k).normalized();
       const double overlap = previous ? std::abs(previous->dot(s)) : -static_cast<double>(k);
       if (best < 0 || overlap > best_overlap) best = static_cast<int>(k), best_overlap = overlap;
