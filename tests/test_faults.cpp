@@ -17,13 +17,14 @@
 namespace rotorsens {
 namespace {
 
-// A 2-state system whose A(ψ) turns NaN after ψ = 1, or a defective (Jordan) constant block.
+// A 2-state system whose A(ψ) turns NaN after ψ = 1, or a defective (Jordan) constant block, or a
+// constant system with distinct roots whose ∂A/∂p is NaN.
 class FaultySystem final : public PeriodicSystem {
  public:
-  enum class Fault { NotANumber, Defective };
+  enum class Fault { NotANumber, Defective, DerivativeNotANumber };
   explicit FaultySystem(Fault fault) : fault_(fault) {}
   int dimension() const override { return 2; }
-  bool isTimeInvariant() const override { return fault_ == Fault::Defective; }
+  bool isTimeInvariant() const override { return fault_ != Fault::NotANumber; }
   std::vector<std::string> stateNames() const override { return {"x", "x_dot"}; }
   std::vector<std::string> parameterNames() const override { return {"p"}; }
   double parameter(const std::string&) const override { return p_; }
@@ -32,11 +33,13 @@ class FaultySystem final : public PeriodicSystem {
   void systemMatrix(double psi, Eigen::Ref<Matrix> A) const override {
     A << -0.1 * p_, 1.0, 0.0, -0.1 * p_;  // a Jordan block: repeated, defective root −0.1p
     if (fault_ == Fault::NotANumber && psi > 1.0) A(1, 0) = std::nan("");
+    if (fault_ == Fault::DerivativeNotANumber) A(1, 1) = -0.2 * p_;
   }
   void systemMatrixDerivatives(double psi, const std::vector<int>&, Matrix& A, std::vector<Matrix>& dA) const override {
     A.resize(2, 2);
     systemMatrix(psi, A);
     dA.assign(1, (Matrix(2, 2) << -0.1, 0, 0, -0.1).finished());
+    if (fault_ == Fault::DerivativeNotANumber) dA[0](1, 1) = std::nan("");
   }
 
  private:
@@ -91,6 +94,19 @@ TEST(Faults, AMethodThatFailsIsReportedWhileTheOthersAreKept) {
   EXPECT_TRUE(report.methods[0].ok);
   EXPECT_FALSE(report.methods[1].ok);
   EXPECT_NE(report.methods[1].error.find("CV_TOO_MUCH_WORK"), std::string::npos) << report.methods[1].error;
+}
+
+// A NaN derivative of a root that has one (not a defective root) fails its method: it is never
+// written as a successful result with nulls.
+TEST(Faults, ANonFiniteDerivativeFailsItsMethod) {
+  const FaultySystem system(FaultySystem::Fault::DerivativeNotANumber);
+  AnalysisRequest request;
+  request.parameters = {"p"};
+  request.methods = {SensitivityMethod::Adjoint};
+  const AnalysisReport report = runAnalysis(system, request);
+  ASSERT_EQ(report.methods.size(), 1u);
+  EXPECT_FALSE(report.methods[0].ok);
+  EXPECT_NE(report.methods[0].error.find("non-finite derivative"), std::string::npos) << report.methods[0].error;
 }
 
 TEST(Faults, NearlyRepeatedMultiplierIsFlaggedAndItsDerivativesStayExact) {
