@@ -216,9 +216,13 @@ Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T) {
     out.cyclic_right.col(k) = X.col(i) / scale;
     out.cyclic_left.row(k) = Y.row(i) * scale;
     out.multipliers(k) = std::pow(roots(i), m);
-    // A real multiplier (a negative one's kept root is complex) is real, as Φ(T)'s eigensolver
-    // gives it: its exponent then has Im exactly 0 or +1/2 per rev, not −1/2 by round-off.
-    if (std::abs(out.multipliers(k).imag()) <= 1e-14 * std::abs(out.multipliers(k)))
+    // A real multiplier is real, as Φ(T)'s eigensolver gives it (from a 1×1 block of the real
+    // Schur form): its exponent then has Im exactly 0 or +1/2 per rev, not −1/2 by round-off. A
+    // negative one's kept root is complex, and z^m carries m times its error, about 1e-11 rad on
+    // a damped mode: within kRealMultiplierAngle of the real axis is real (a frequency within
+    // 2e-10 per rev of 0 or 1/2 is that of the lock, to the segments' accuracy).
+    constexpr double kRealMultiplierAngle = 1e-9;
+    if (std::abs(out.multipliers(k).imag()) <= kRealMultiplierAngle * std::abs(out.multipliers(k)))
       out.multipliers(k) = Complex(out.multipliers(k).real(), 0.0);
     out.principal_exponents(k) = std::log(out.multipliers(k)) / T;
     out.S.col(k) = out.cyclic_right.col(k).head(n);

@@ -78,13 +78,34 @@ std::string degenerateClusterNote(const std::vector<int>& cluster) {
 }
 
 std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis) {
-  constexpr double kIndependent = 1e-6;  // smallest singular value of the cluster's unit eigenvectors
+  // Two modes whose unit eigenvectors span less than this are one defective root to the
+  // integration's accuracy: a Jordan block perturbed by ε (Φ(T)'s error, ~rtol) splits into roots
+  // and eigenvectors √ε apart, so below ~10√rtol the split is the integration's, not the model's
+  // (the critically damped blade at γ = 17.6: roots 1.1e-6 apart, more than lock_tolerance, with
+  // "derivatives" of 1.2e5 in place of ∞). Above it a near-coalescing pair keeps its large but
+  // genuine derivatives.
+  const double rtol = std::max(analysis.integrator.relative_tolerance, 1e-16);
+  const double independent = std::max(1e-6, 10 * std::sqrt(rtol));
+  const int n = analysis.dimension;
+  std::vector<int> group(n);
+  for (int k = 0; k < n; ++k) group[k] = k;
+  auto root = [&](int k) {
+    while (group[k] != k) k = group[k] = group[group[k]];
+    return k;
+  };
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b) {
+      ComplexMatrix unit(n, 2);
+      unit << analysis.eigenvectors.col(a).normalized(), analysis.eigenvectors.col(b).normalized();
+      const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(unit).singularValues();
+      if (sigma(1) < independent) group[root(a)] = root(b);
+    }
   std::vector<std::vector<int>> defective;
-  for (const auto& cluster : repeatedMultiplierClusters(analysis)) {
-    ComplexMatrix unit(analysis.dimension, cluster.size());
-    for (size_t c = 0; c < cluster.size(); ++c) unit.col(c) = analysis.eigenvectors.col(cluster[c]).normalized();
-    const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(unit).singularValues();
-    if (sigma(sigma.size() - 1) < kIndependent) defective.push_back(cluster);
+  for (int r = 0; r < n; ++r) {
+    std::vector<int> members;
+    for (int k = 0; k < n; ++k)
+      if (root(k) == r) members.push_back(k);
+    if (members.size() > 1) defective.push_back(members);
   }
   return defective;
 }

@@ -226,7 +226,10 @@ TransitionMatrixHistory integrateTransitionMatrix(const PeriodicSystem& system,
   for (int s = 0; s < m; ++s) {
     std::vector<double> samples;
     for (; j <= N && segmentOf(j) == s; ++j) {
-      samples.push_back(sampleAzimuth(j));
+      // A sample at the segment's start is σ_s itself (T j/N and T s/m can differ in the last bit,
+      // and CVODES cannot step to a target that close): Φ(ψ_j, σ_s) = I.
+      const bool at_start = j < N && (static_cast<long>(j) * m) % N == 0;
+      samples.push_back(at_start ? segmentStart(s) : sampleAzimuth(j));
       history.azimuths.push_back(sampleAzimuth(j));
       history.sample_segment.push_back(s);
     }

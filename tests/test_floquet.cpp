@@ -119,6 +119,52 @@ TEST(HeavilyDampedModes, SegmentedPeriodicAndMultibladeFormsGiveTheConstantEigen
 // Liouville: det Φ(T) = exp ∫ tr A, and the flapping blade's tr A = −(γ/8)(1 + (4/3)μ sin ψ) has
 // the mean −γ/8, so Σ Re λ = −γ/8 whatever μ, k_β. At γ = 40, μ = 0.7 one root is near −4.6,
 // multiplier 3e-13 of the other's (it came out at −4.5928 for −4.5653 without segments).
+// Segments restart Φ = I at σ_s = sT/m: Φ(ψ_j) = Φ(ψ_j, σ_s) G_s−1 ⋯ G_0 must equal the one-segment
+// samples, for segment counts whose starts coincide with samples (jm/N integral: T j/N and
+// T s/m may differ in the last bit, which CVODES refused as a target, CV_TOO_CLOSE).
+TEST(HeavilyDampedModes, SegmentProductsEqualTheOneSegmentTransitionMatrix) {
+  AutoDiffSystem<FlappingBlade> blade;  // moderately damped: one integration resolves Φ(ψ)
+  for (const auto& [N, m] : {std::pair{128, 22}, std::pair{128, 24}, std::pair{128, 32}, std::pair{360, 15},
+                             std::pair{33, 11}, std::pair{8, 14}}) {
+    const TransitionMatrixHistory whole = integrateTransitionMatrix(blade, IntegratorOptions{}, N);
+    const TransitionMatrixHistory segmented = integrateTransitionMatrix(blade, IntegratorOptions{}, N, nullptr, nullptr, m);
+    ASSERT_EQ(segmented.phi.size(), whole.phi.size());
+    ASSERT_EQ(segmented.segment_transitions.size(), static_cast<size_t>(m));
+    std::vector<Matrix> start(m + 1, Matrix::Identity(2, 2));  // Φ(σ_s)
+    for (int s = 0; s < m; ++s) start[s + 1] = segmented.segment_transitions[s] * start[s];
+    for (size_t j = 0; j < whole.phi.size(); ++j) {
+      const Matrix product = segmented.phi[j] * start[segmented.sample_segment[j]];
+      EXPECT_LE((product - whole.phi[j]).norm(), 1e-10 * whole.phi[j].norm()) << "N " << N << ", m " << m << ", j " << j;
+    }
+    EXPECT_LE((start[m] - whole.phi.back()).norm(), 1e-10 * whole.phi.back().norm()) << "N " << N << ", m " << m;
+  }
+}
+
+// A negative real multiplier of a segmented analysis is real, as the one-segment eigensolver gives
+// it: Im λ exactly +1/2 per rev on the principal branch, not ±1/2 by the cyclic root's round-off,
+// so the exponents do not depend on N or the integrator (γ = 40, μ = 0.7: both multipliers real
+// and negative; the BDF run gave +1/2 and −1/2).
+TEST(HeavilyDampedModes, NegativeRealMultipliersStayRealWhateverTheSettings) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", 40.0);
+  blade.setParameter("k_beta", 0.5);
+  blade.setParameter("advance_ratio", 0.7);
+  std::vector<FloquetOptions> settings(4);
+  settings[1].azimuth_steps = 8;
+  settings[2].integrator.method = IntegratorOptions::Method::Bdf;
+  settings[3].branch = BranchRule::Principal;
+  for (size_t c = 0; c < settings.size(); ++c) {
+    const FloquetAnalysis analysis = analyzeFloquet(blade, settings[c]);
+    EXPECT_GT(analysis.diagnostics.segments, 1) << "setting " << c;
+    for (const auto& mode : analysis.modes) {
+      EXPECT_LT(mode.multiplier.real(), 0) << "setting " << c;
+      EXPECT_TRUE(mode.real_multiplier) << "setting " << c;
+      EXPECT_EQ(mode.multiplier.imag(), 0.0) << "setting " << c;
+      EXPECT_EQ(mode.principal_exponent.imag(), 0.5) << "setting " << c;
+    }
+  }
+}
+
 TEST(HeavilyDampedModes, FlappingBladeExponentsSatisfyLiouvilleAtHighLockNumbers) {
   for (double lock : {25.0, 40.0, 50.0})
     for (double mu : {0.3, 0.7}) {

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <random>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -147,16 +148,24 @@ TEST(DefectiveRoot, CriticallyDampedBladeHasNoDerivativeAndItsNeighbourTheClosed
   request.parameters = {"lock_number", "k_beta"};
   request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::ChainRule, SensitivityMethod::FiniteDifference};
 
-  blade.setParameter("k_beta", 0.0);
-  const AnalysisReport critical = runAnalysis(blade, request);
-  ASSERT_EQ(defectiveClusters(critical.floquet).size(), 1u);
-  for (const auto& outcome : critical.methods) {
-    EXPECT_TRUE(outcome.ok) << methodName(outcome.method);
-    EXPECT_FALSE(outcome.exponents.d_exponent.allFinite()) << methodName(outcome.method);
-    bool noted = false;
-    for (const auto& note : outcome.exponents.notes) noted |= note.find("defective") != std::string::npos;
-    EXPECT_TRUE(noted) << methodName(outcome.method);
+  // Critical damping, γ/16 = √(1 + k_β): at γ = 17.6, k_β = 0.21 (N = 64) the integration's error
+  // splits the double root by 1.1e-6, more than lock_tolerance, and the "derivatives" were 1.2e5.
+  for (const auto& [lock, stiffness, steps] : {std::tuple{16.0, 0.0, 128}, std::tuple{17.6, 0.21, 64}}) {
+    blade.setParameter("lock_number", lock);
+    blade.setParameter("k_beta", stiffness);
+    request.floquet.azimuth_steps = steps;
+    const AnalysisReport critical = runAnalysis(blade, request);
+    ASSERT_EQ(defectiveClusters(critical.floquet).size(), 1u) << "γ " << lock;
+    for (const auto& outcome : critical.methods) {
+      EXPECT_TRUE(outcome.ok) << methodName(outcome.method) << ", γ " << lock;
+      EXPECT_FALSE(outcome.exponents.d_exponent.allFinite()) << methodName(outcome.method) << ", γ " << lock;
+      bool noted = false;
+      for (const auto& note : outcome.exponents.notes) noted |= note.find("defective") != std::string::npos;
+      EXPECT_TRUE(noted) << methodName(outcome.method) << ", γ " << lock;
+    }
   }
+  blade.setParameter("lock_number", 16.0);
+  request.floquet.azimuth_steps = 128;
 
   blade.setParameter("k_beta", 0.01);
   const AnalysisReport near = runAnalysis(blade, request);

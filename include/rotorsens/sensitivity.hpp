@@ -83,9 +83,10 @@ void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& 
 /// The note both analytic methods attach for each cluster.
 std::string degenerateClusterNote(const std::vector<int>& cluster);
 
-/// The clusters whose eigenvectors collapse onto one (a defective repeated root: a critically
-/// damped pair, or one at the edge of a frequency lock): there λ(p) has a square-root branch
-/// point, dλ/dp does not exist, and no method's number means anything.
+/// The groups of modes whose eigenvectors coincide to the integration's accuracy (a defective
+/// repeated root: a critically damped pair, or one at the edge of a frequency lock, whether or not
+/// the integration's error split it by more than lock_tolerance): there λ(p) has a square-root
+/// branch point, dλ/dp does not exist, and no method's number means anything.
 std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis);
 
 /// Every method: the derivatives of the modes of a defective cluster become NaN (written null),
