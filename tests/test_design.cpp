@@ -145,7 +145,23 @@ TEST(Optimality, AConvergenceTheCheckContradictsIsNotASuccess) {
   EXPECT_TRUE(rejectUnconfirmedConvergence(check, result));
   EXPECT_FALSE(result.success);
   EXPECT_NE(result.message.find("not a first-order optimum"), std::string::npos) << result.message;
-  EXPECT_NE(result.message.find("initial design"), std::string::npos) << result.message;
+  // Where it stalls depends on the path; the message says whether that is the initial design.
+  const bool at_start = result.history.front().x == result.x;
+  EXPECT_EQ(result.message.find("initial design") != std::string::npos, at_start) << result.message;
+
+  OptimizationResult stalled_at_start;
+  stalled_at_start.success = true;
+  stalled_at_start.x = Vector::Constant(2, 0.5);
+  HistoryEntry start;
+  start.x = stalled_at_start.x;
+  stalled_at_start.history.push_back(start);
+  OptimalityCheck not_optimal;
+  not_optimal.available = true;
+  not_optimal.first_order_optimal = false;
+  not_optimal.stationarity = 1;
+  EXPECT_TRUE(rejectUnconfirmedConvergence(not_optimal, stalled_at_start));
+  EXPECT_FALSE(stalled_at_start.success);
+  EXPECT_NE(stalled_at_start.message.find("initial design"), std::string::npos) << stalled_at_start.message;
 
   OptimizationResult confirmed;
   confirmed.success = true;
@@ -156,6 +172,33 @@ TEST(Optimality, AConvergenceTheCheckContradictsIsNotASuccess) {
   OptimalityCheck unavailable;  // gradient-free: nothing to contradict
   EXPECT_FALSE(rejectUnconfirmedConvergence(unavailable, confirmed));
   EXPECT_TRUE(confirmed.success);
+}
+
+// An overdamped flap pair (hover blade, γ = 40: λ² + 5λ + 1.21 = 0, roots −0.2616 and −4.7384)
+// is two real roots of one label: the objective is the stability margin, the least damped root,
+// decay γ/16 − √((γ/16)² − 1.21), with d(decay)/dγ = 1/16 − (γ/256)/√((γ/16)² − 1.21). Tracking the
+// eigenvector could follow the other root, and maximizing damping then "improved" the one that
+// does not limit stability.
+TEST(ObjectiveMode, AnOverdampedPairIsMeasuredByItsLeastDampedRoot) {
+  const auto spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade",
+      "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}},
+      "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 50, "initial": 17}],
+                 "objective": {"maximize": "decay_rate", "mode": "flap"}}})", "t"));
+  DesignEvaluator evaluator(spec.problem);
+  // From the complex pair (γ = 17) across critical damping (γ = 17.6) into the overdamped region:
+  // the tracked eigenvector reaches the split roots from their coalescence.
+  for (double lock : {17.0, 18.0, 20.0, 30.0, 40.0}) {
+    const auto& point = evaluator.evaluate(Vector::Constant(1, lock));
+    ASSERT_TRUE(point.ok) << point.failure;
+    ASSERT_EQ(point.conditions.size(), 1u);
+    if (lock < 17.6) {
+      EXPECT_NEAR(point.objective, lock / 16, 1e-10);
+      continue;
+    }
+    const double root = std::sqrt(lock * lock / 256 - 1.21);
+    EXPECT_NEAR(point.objective, lock / 16 - root, 1e-10) << "γ " << lock;
+    EXPECT_NEAR(point.conditions[0].measure_gradient(0), 1.0 / 16 - (lock / 256) / root, 1e-8) << "γ " << lock;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Optimizers, ClosedForm,

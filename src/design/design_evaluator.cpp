@@ -54,6 +54,21 @@ int trackMode(const FloquetAnalysis& a, const std::string& label, const ComplexV
   return -1;
 }
 
+// A mode whose pair has split into real roots (overdamped, or frequency-locked at 0 or 1/2 per
+// rev) is two roots of one label with different decay rates: the measure is the stability margin,
+// the least damped of them. Following the eigenvector instead can move onto the other root, and
+// an optimizer maximizing damping then "improves" the root that does not limit stability.
+int leastDampedRealRoot(const FloquetAnalysis& a, int k) {
+  if (k < 0 || !a.modes[k].real_multiplier) return k;
+  int best = k;
+  for (size_t j = 0; j < a.modes.size(); ++j)
+    if (a.modes[j].real_multiplier && a.modes[j].label == a.modes[k].label &&
+        (a.modes[j].multiplier.real() < 0) == (a.modes[k].multiplier.real() < 0) &&
+        a.modes[j].exponent.real() > a.modes[best].exponent.real())
+      best = static_cast<int>(j);
+  return best;
+}
+
 }  // namespace
 
 DesignEvaluator::DesignEvaluator(DesignProblem problem) : problem_(std::move(problem)) {
@@ -172,7 +187,7 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
       result.exponents = analysis.exponents();
       for (const auto& m : analysis.modes) result.labels.push_back(m.label);
       const ComplexVector* previous = previous_mode_vectors_[c].size() ? &previous_mode_vectors_[c] : nullptr;
-      result.objective_mode = trackMode(analysis, problem_.objective.mode, previous);
+      result.objective_mode = leastDampedRealRoot(analysis, trackMode(analysis, problem_.objective.mode, previous));
       auto unknownMode = [&](const std::string& label, const std::string& spec_path) {
         out.failure = "no mode labelled '" + label + "' at condition '" + problem_.conditions[c].name + "'";
         out.unknown_mode_path = spec_path;
