@@ -94,6 +94,8 @@ TEST(Trim, AnIntegratorFailureBeforeAnyIterationLeavesNothingButTheReason) {
   EXPECT_FALSE(trim.converged);
   EXPECT_EQ(trim.reason.rfind("integrator failure", 0), 0u) << trim.reason;
   EXPECT_TRUE(trim.history.empty());
+  // The failed integration's work is counted: at least one evaluation per step it took (10).
+  EXPECT_GE(trim.rhs_evaluations, 10);
   for (int i = 0; i < kUnknowns; ++i) {
     EXPECT_TRUE(std::isnan(trim.unknowns(i))) << i << ": " << trim.unknowns(i);
     EXPECT_TRUE(std::isnan(trim.residual(i))) << i << ": " << trim.residual(i);

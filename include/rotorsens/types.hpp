@@ -92,6 +92,8 @@ class UnknownParameterError : public std::invalid_argument {
 class IntegrationError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  IntegrationError(const std::string& what, long evaluations) : std::runtime_error(what), rhs_evaluations(evaluations) {}
+  long rhs_evaluations = 0;  ///< spent before the failure, where the thrower counted them
 };
 
 }  // namespace rotorsens

@@ -191,7 +191,7 @@ Shooting shootWith(const RotorParameters& parameters, const Vector9& z, double i
       std::ostringstream message;
       message << "CVODES failed integrating the blade response at psi = " << reached << ": "
               << flagName(flag);
-      throw IntegrationError(message.str());
+      throw IntegrationError(message.str(), data.evaluations);
     }
     if (j < N) sample();
   }
@@ -341,8 +341,9 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
             accepted = true;
             record.step_fraction = fraction;
           }
-        } catch (const IntegrationError&) {
+        } catch (const IntegrationError& error) {
           // a trial point the integrator cannot handle: shorten the step
+          result.rhs_evaluations += error.rhs_evaluations;
         }
       }
       record.step_norm = (fraction * 2.0) * step.lpNorm<Eigen::Infinity>();
@@ -350,6 +351,7 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
       if (!accepted) return fail("line search failed: no step reduced the residual"), result;
     }
   } catch (const IntegrationError& error) {
+    result.rhs_evaluations += error.rhs_evaluations;  // the work of the failed integration too
     return fail(std::string("integrator failure: ") + error.what()), result;
   }
   result.azimuths.resize(options.samples);
