@@ -20,17 +20,17 @@ ExponentSensitivity chainRuleExponentSensitivity(const PeriodicSystem& system,
   out.parameters = parameters.names;
   out.d_exponent.resize(n, parameters.size());
   const ComplexMatrix& S = analysis.eigenvectors;
-  const ComplexMatrix W = S.inverse();  // rows: left eigenvectors with w_kᵀ s_k = 1
+  const ComplexMatrix W = segments == 1 ? ComplexMatrix(S.inverse()) : ComplexMatrix();  // rows: left eigenvectors, w_kᵀ s_k = 1
   const auto clusters = repeatedMultiplierClusters(analysis);
   // Segmented: the roots z_k of the cyclic matrix C (blocks G_s) with eigenvectors X_k and dual
   // rows Y_k; dz = Y dC X, and dλ = (m/T) dz/z.
   const ComplexMatrix& X = analysis.cyclic_right;
   const ComplexMatrix& Y = analysis.cyclic_left;
   auto cyclicProduct = [&](const std::vector<Matrix>& blocks) {  // (block-cyclic matrix) · X
-    ComplexMatrix out(n * segments, n);
+    ComplexMatrix product(n * segments, n);
     for (int s = 0; s < segments; ++s)
-      out.middleRows(((s + 1) % segments) * n, n) = blocks[s].cast<Complex>() * X.middleRows(s * n, n);
-    return out;
+      product.middleRows(((s + 1) % segments) * n, n) = blocks[s].cast<Complex>() * X.middleRows(s * n, n);
+    return product;
   };
   ComplexVector roots;
   if (segments > 1) roots = (Y * cyclicProduct(history.segment_transitions)).diagonal();
