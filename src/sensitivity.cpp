@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include <Eigen/SVD>
 
@@ -27,23 +28,33 @@ bool parseMethod(const std::string& name, SensitivityMethod* method) {
   return false;
 }
 
-std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& analysis) {
-  const int n = static_cast<int>(analysis.modes.size());
+namespace {
+
+// The groups (two or more modes) that the links (a, b) join, each in increasing mode order.
+std::vector<std::vector<int>> linkedGroups(int n, const std::vector<std::pair<int, int>>& links) {
   std::vector<int> group(n);
   for (int k = 0; k < n; ++k) group[k] = k;
   auto root = [&](int k) {
     while (group[k] != k) k = group[k] = group[group[k]];
     return k;
   };
-  for (const auto& pair : analysis.locked_pairs) group[root(pair.first)] = root(pair.second);
-  std::vector<std::vector<int>> clusters;
+  for (const auto& [a, b] : links) group[root(a)] = root(b);
+  std::vector<std::vector<int>> groups;
   for (int r = 0; r < n; ++r) {
     std::vector<int> members;
     for (int k = 0; k < n; ++k)
       if (root(k) == r) members.push_back(k);
-    if (members.size() > 1) clusters.push_back(members);
+    if (members.size() > 1) groups.push_back(members);
   }
-  return clusters;
+  return groups;
+}
+
+}  // namespace
+
+std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& analysis) {
+  std::vector<std::pair<int, int>> links;
+  for (const auto& pair : analysis.locked_pairs) links.emplace_back(pair.first, pair.second);
+  return linkedGroups(static_cast<int>(analysis.modes.size()), links);
 }
 
 void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& block,
@@ -87,27 +98,15 @@ std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis)
   const double rtol = std::max(analysis.integrator.relative_tolerance, 1e-16);
   const double independent = std::max(1e-6, 10 * std::sqrt(rtol));
   const int n = analysis.dimension;
-  std::vector<int> group(n);
-  for (int k = 0; k < n; ++k) group[k] = k;
-  auto root = [&](int k) {
-    while (group[k] != k) k = group[k] = group[group[k]];
-    return k;
-  };
+  std::vector<std::pair<int, int>> links;
   for (int a = 0; a < n; ++a)
     for (int b = a + 1; b < n; ++b) {
       ComplexMatrix unit(n, 2);
       unit << analysis.eigenvectors.col(a).normalized(), analysis.eigenvectors.col(b).normalized();
       const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(unit).singularValues();
-      if (sigma(1) < independent) group[root(a)] = root(b);
+      if (sigma(1) < independent) links.emplace_back(a, b);
     }
-  std::vector<std::vector<int>> defective;
-  for (int r = 0; r < n; ++r) {
-    std::vector<int> members;
-    for (int k = 0; k < n; ++k)
-      if (root(k) == r) members.push_back(k);
-    if (members.size() > 1) defective.push_back(members);
-  }
-  return defective;
+  return linkedGroups(n, links);
 }
 
 std::vector<int> markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {
