@@ -50,11 +50,10 @@ AnalysisReport runAnalysis(const PeriodicSystem& system, const AnalysisRequest& 
       outcome.ok = true;
       // A method's numbers are whole or the method failed: a NaN is never passed on as a result,
       // except for a defective root, which has no derivative (a note says so).
-      std::vector<int> defective;
-      for (const auto& cluster : defectiveClusters(report.floquet)) defective.insert(defective.end(), cluster.begin(), cluster.end());
+      const std::vector<int>& undefined = outcome.exponents.undefined_modes;
       for (Eigen::Index k = 0; k < outcome.exponents.d_exponent.rows() && outcome.ok; ++k)
         if (!outcome.exponents.d_exponent.row(k).allFinite() &&
-            std::find(defective.begin(), defective.end(), k) == defective.end()) {
+            std::find(undefined.begin(), undefined.end(), k) == undefined.end()) {
           outcome.ok = false;
           outcome.error = "non-finite derivative of the exponent of mode " + std::to_string(k) +
                           " (" + report.floquet.modes[k].label + ")";

@@ -109,15 +109,14 @@ std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis)
   return linkedGroups(n, links);
 }
 
-std::vector<int> markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {
-  std::vector<int> marked;
+void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {
   for (const auto& cluster : defectiveClusters(analysis)) {
     std::ostringstream note;
     note << "modes";
     for (int k : cluster) {
       note << ' ' << k;
       sensitivity.d_exponent.row(k).setConstant(Complex(NAN, NAN));
-      marked.push_back(k);
+      sensitivity.undefined_modes.push_back(k);
     }
     note << " are a defective repeated root (their eigenvectors coincide: critically damped, or at the "
             "edge of a frequency lock): the roots move like the square root of a parameter change, "
@@ -127,7 +126,6 @@ std::vector<int> markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSen
     notes.erase(std::remove(notes.begin(), notes.end(), degenerateClusterNote(cluster)), notes.end());
     notes.push_back(note.str());
   }
-  return marked;
 }
 
 }  // namespace rotorsens

@@ -42,6 +42,7 @@ struct ExponentSensitivity {
   int quadrature_nodes = 0;         ///< adjoint: nodes of Eq. 24's quadrature (trapezoid, plus panels')
   int quadrature_panels = 0;        ///< adjoint: adaptive Gauss–Kronrod panels (0: the trapezoid rule sufficed)
   std::vector<std::string> notes;   ///< caveats (repeated roots, …)
+  std::vector<int> undefined_modes; ///< modes of a defective root: dλ/dp does not exist, NaN by design
 };
 
 /// dU(ψ_j)/dp_i (Eq. 31) at the analysis azimuths, with per-mode availability.
@@ -90,7 +91,7 @@ std::string degenerateClusterNote(const std::vector<int>& cluster);
 std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis);
 
 /// Every method: the derivatives of the modes of a defective cluster become NaN (written null),
-/// with a note saying why. Returns the modes so marked.
-std::vector<int> markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity);
+/// with a note saying why, and the modes are listed in `undefined_modes`.
+void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity);
 
 }  // namespace rotorsens
