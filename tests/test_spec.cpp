@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/io/spec.hpp"
+#include "rotorsens/io/sweep_spec.hpp"
 
 namespace rotorsens::io {
 namespace {
@@ -80,6 +82,55 @@ TEST(Spec, ARootCutoutOutboardOfTheTipLossIsNamed) {
     "parameters": {"tip_loss": 0.3, "root_cutout": 0.3, "hinge_offset": 0.1}}})"), "/model/parameters/root_cutout", "tip_loss"));
   EXPECT_TRUE(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor",
     "parameters": {"tip_loss": 0.5, "root_cutout": 0.4, "hinge_offset": 0.1}}})").empty());
+}
+
+template <class Parse>
+std::vector<SpecIssue> issuesOfParsing(Parse parse, const std::string& text) {
+  try {
+    parse(parseJsonText(text, "test"));
+  } catch (const SpecError& error) {
+    return error.issues();
+  }
+  return {};
+}
+
+// The optimizer may evaluate any corner of the design box and a sweep every one of its points: a
+// span layout that is valid at the spec's base values but not everywhere the run will go is bad
+// input (exit 2) before any trim, not a failed design point (exit 1) partway through.
+TEST(Spec, ASpanLayoutInvalidSomewhereInTheDesignBoxOrSweepIsNamed) {
+  auto optimize = [](const Json& json) { parseOptimizeSpec(json); };
+  auto sweep = [](const Json& json) { parseSweepSpec(json); };
+  const std::string rotor = R"("model": {"type": "flap_lag_torsion_rotor", "parameters": {"root_cutout": 0.2, "tip_loss": 0.9}})";
+  auto design = [&](const std::string& variables, const std::string& conditions = "") {
+    return "{" + rotor + R"(, "design": {"variables": [)" + variables + "]" + conditions + "}}";
+  };
+  // root_cutout up to 0.4 against tip_loss down to 0.3: the corner (0.4, 0.3) has no lifting blade.
+  const auto crossed = issuesOfParsing(optimize, design(
+      R"({"name": "root_cutout", "lower": 0.1, "upper": 0.4, "initial": 0.2},
+         {"name": "tip_loss", "lower": 0.3, "upper": 0.97, "initial": 0.9})"));
+  ASSERT_EQ(crossed.size(), 1u);
+  EXPECT_TRUE(hasIssue(crossed, "/design/variables/0", "root_cutout 0.4 >= tip_loss 0.3"));
+  // The same box with the tip loss kept outboard of every cutout is valid.
+  EXPECT_TRUE(issuesOfParsing(optimize, design(
+      R"({"name": "root_cutout", "lower": 0.1, "upper": 0.4, "initial": 0.2},
+         {"name": "tip_loss", "lower": 0.41, "upper": 0.97, "initial": 0.9})")).empty());
+  // A cutout bound inboard of the hinge offset, and a flight condition that moves the tip loss.
+  EXPECT_TRUE(hasIssue(issuesOfParsing(optimize, design(
+      R"({"name": "root_cutout", "lower": 0.01, "upper": 0.3, "initial": 0.2},
+         {"name": "hinge_offset", "lower": 0.0, "upper": 0.05, "initial": 0.02})")),
+      "/design/variables/0", "root_cutout 0.01 < hinge_offset 0.05"));
+  EXPECT_TRUE(hasIssue(issuesOfParsing(optimize, design(
+      R"({"name": "root_cutout", "lower": 0.1, "upper": 0.4, "initial": 0.2})",
+      R"(, "conditions": [{"name": "cruise", "advance_ratio": 0.3}, {"name": "short tip", "tip_loss": 0.35}])")),
+      "/design/variables/0", "condition \"short tip\""));
+  // A sweep names its first invalid point and how many there are.
+  const auto swept = issuesOfParsing(sweep, "{" + rotor + R"(, "sweep": {"parameters": [
+      {"name": "tip_loss", "values": [0.97, 0.15, 0.5, 0.1]}]}})");
+  ASSERT_EQ(swept.size(), 1u);
+  EXPECT_TRUE(hasIssue(swept, "/sweep/parameters", "2 point(s)"));
+  EXPECT_TRUE(hasIssue(swept, "/sweep/parameters", "point 1 (tip_loss = 0.15)"));
+  EXPECT_TRUE(issuesOfParsing(sweep, "{" + rotor + R"(, "sweep": {"parameters": [
+      {"name": "tip_loss", "values": [0.97, 0.5]}]}})").empty());
 }
 
 // A truncated key gets a did-you-mean like a misspelt one; the description must be text.

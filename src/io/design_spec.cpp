@@ -3,6 +3,42 @@
 #include <cmath>
 
 namespace rotorsens::io {
+namespace {
+
+/// The optimizer may evaluate any point of the box, so the span layout (hinge_offset <= root_cutout
+/// < tip_loss) must hold at all of them, in every flight condition. Its relations are linear in the
+/// three parameters: they hold everywhere in the box iff they hold at its corners.
+void checkSpanLayoutOverBox(const trim::RotorParameters& base, const design::DesignProblem& problem,
+                            const std::string& path, SpecIssues& issues) {
+  std::vector<size_t> span;  // design variables that enter the layout
+  for (size_t i = 0; i < problem.variables.size(); ++i)
+    if (entersSpanLayout(problem.variables[i].name)) span.push_back(i);
+  if (span.empty()) return;
+  std::vector<design::FlightCondition> conditions = problem.conditions;
+  if (conditions.empty()) conditions.push_back({});
+  for (const auto& condition : conditions) {
+    trim::RotorParameters p = base;
+    for (const auto& [name, value] : condition.values) trim::setRotorParameter(p, name, value);
+    for (unsigned corner = 0; corner < (1u << span.size()); ++corner) {
+      std::string where;
+      for (size_t k = 0; k < span.size(); ++k) {
+        const design::DesignVariable& v = problem.variables[span[k]];
+        const bool upper = (corner >> k) & 1u;
+        trim::setRotorParameter(p, v.name, upper ? v.upper : v.lower);
+        where += (where.empty() ? "" : ", ") + v.name + " = " + formatNumber(upper ? v.upper : v.lower) +
+                 (upper ? " (upper)" : " (lower)");
+      }
+      const std::string conflict = spanLayoutConflict(p);
+      if (conflict.empty()) continue;
+      issues.add(path + "/" + std::to_string(span.front()), "bounds with " + where +
+                     (condition.name.empty() ? "" : " in condition \"" + condition.name + "\""),
+                 "bounds inside the valid span layout everywhere: " + conflict);
+      return;  // one issue: the first corner that fails says what to change
+    }
+  }
+}
+
+}  // namespace
 
 OptimizeSpec parseOptimizeSpec(const Json& json) {
   SpecIssues issues;
@@ -79,6 +115,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
         problem.conditions.push_back(condition);
       }
   }
+  if (spec.base.rotor) checkSpanLayoutOverBox(spec.base.rotor->parameters, problem, d.path() + "/variables", issues);
   JsonReader objective = d.object("objective");
   objective.rejectUnknownKeys({"maximize", "mode"});
   problem.objective.measure = objective.text("maximize", "decay_rate", {"decay_rate", "damping_ratio"}) == "damping_ratio"

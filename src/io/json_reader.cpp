@@ -38,13 +38,13 @@ std::string describe(const Json& value) {
   return text;
 }
 
+}  // namespace
+
 std::string formatNumber(double x) {
   std::ostringstream out;
   out << x;
   return out.str();
 }
-
-}  // namespace
 
 std::string rangeDescription(double lower, double upper, bool open_lower) {
   if (std::isfinite(lower) && std::isfinite(upper))

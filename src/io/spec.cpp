@@ -73,6 +73,23 @@ std::string ParameterRange::describe() const {
   return (integer ? "an integer, " : "") + rangeDescription(lower, upper, open_lower);
 }
 
+std::string spanLayoutConflict(const trim::RotorParameters& p) {
+  auto text = [](double x) { return formatNumber(x); };
+  if (p.root_cutout < p.hinge_offset)
+    return "a root cutout >= hinge_offset: root_cutout " + text(p.root_cutout) + " < hinge_offset " +
+           text(p.hinge_offset) + ", and the lifting blade starts outboard of the hinge";
+  // The lift is integrated from the root cutout to the tip-loss station B: a cutout at or beyond B
+  // leaves no lifting blade, and the trim would fail (exit 1) instead of the spec (exit 2).
+  if (p.root_cutout >= p.tip_loss)
+    return "a root cutout < tip_loss: root_cutout " + text(p.root_cutout) + " >= tip_loss " + text(p.tip_loss) +
+           ", and the lifting blade ends at the tip-loss station";
+  return {};
+}
+
+bool entersSpanLayout(const std::string& name) {
+  return name == "hinge_offset" || name == "root_cutout" || name == "tip_loss";
+}
+
 RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim) {
   RotorSpec rotor;
   const auto known = trim::rotorParameterNames();
@@ -89,14 +106,8 @@ RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim) {
     rotor.parameters.hinge_sequence = sequence == "flap_lag_pitch" ? models::HingeSequence::kFlapLagPitch
                                                                    : models::HingeSequence::kFlapPitchLag;
   }
-  if (rotor.parameters.root_cutout < rotor.parameters.hinge_offset)
-    parameters.issue("root_cutout", "a root cutout >= hinge_offset (" + std::to_string(rotor.parameters.hinge_offset) +
-                                        "): the lifting blade starts outboard of the hinge");
-  // The lift is integrated from the root cutout to the tip-loss station B: a cutout at or beyond B
-  // leaves no lifting blade, and the trim fails (exit 1) instead of the spec (exit 2).
-  else if (rotor.parameters.root_cutout >= rotor.parameters.tip_loss)
-    parameters.issue("root_cutout", "a root cutout < tip_loss (" + std::to_string(rotor.parameters.tip_loss) +
-                                        "): the lifting blade ends at the tip-loss station");
+  if (const std::string conflict = spanLayoutConflict(rotor.parameters); !conflict.empty())
+    parameters.issue("root_cutout", conflict);
   trim.rejectUnknownKeys({"tolerance", "max_iterations", "samples", "integrator"});
   rotor.trim.tolerance = trim.number("tolerance", rotor.trim.tolerance, 1e-14, 1e-3);
   rotor.trim.max_iterations = static_cast<int>(trim.integer("max_iterations", rotor.trim.max_iterations, 1, 1000));

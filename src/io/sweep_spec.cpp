@@ -133,6 +133,32 @@ SweepSpec parseSweepSpec(const Json& json) {
       spec.request.plan = study::gridPlan(axes);
   }
 
+  // Every point will be trimmed: one whose span layout is invalid is bad input, found before any
+  // point runs (not a failed point after the earlier ones have).
+  if (rotor) {
+    const auto& plan = spec.request.plan;
+    bool varies_span = false;
+    for (const auto& a : plan.axes) varies_span = varies_span || entersSpanLayout(a.name);
+    int invalid = 0;
+    std::string first;
+    for (size_t i = 0; varies_span && i < plan.points.size(); ++i) {
+      trim::RotorParameters p = spec.base.rotor->parameters;
+      std::string where;
+      for (size_t a = 0; a < plan.axes.size(); ++a) {
+        if (plan.axes[a].name.empty() || !std::isfinite(plan.points[i](a))) continue;
+        trim::setRotorParameter(p, plan.axes[a].name, plan.points[i](a));
+        if (entersSpanLayout(plan.axes[a].name))
+          where += (where.empty() ? "" : ", ") + plan.axes[a].name + " = " + formatNumber(plan.points[i](a));
+      }
+      const std::string conflict = spanLayoutConflict(p);
+      if (conflict.empty()) continue;
+      if (invalid++ == 0) first = "point " + std::to_string(i) + " (" + where + "): " + conflict;
+    }
+    if (invalid > 0)
+      issues.add(sweep.path() + "/parameters", std::to_string(invalid) + " point(s) with an invalid span layout",
+                 "values inside the valid span layout at every point; the first: " + first);
+  }
+
   // The tracking predicts each mode from its derivatives along the axes: they are always computed.
   spec.request.analysis = spec.base.request;
   auto& parameters = spec.request.analysis.parameters;

@@ -44,6 +44,9 @@ class SpecIssues {
   std::vector<SpecIssue> issues_;
 };
 
+/// A number as messages print it (shortest of the default stream format: 0.05, 1e-06).
+std::string formatNumber(double x);
+
 /// "a number in [0, 1]", "a number > 0", ... as the messages of JsonReader::number say it.
 std::string rangeDescription(double lower, double upper, bool open_lower);
 

@@ -58,6 +58,14 @@ AnalyzeSpec parseAnalyzeSpec(const Json& spec);
 /// the top level: for specs that extend the analyze spec (optimize, check-gradients).
 AnalyzeSpec readAnalyzeSpec(const Json& spec, SpecIssues& issues, const std::vector<std::string>& more_keys);
 
+/// The rotor's span layout, hinge_offset <= root_cutout < tip_loss (the lifting blade starts
+/// outboard of the hinge and ends at the tip-loss station): empty if `p` satisfies it, else the
+/// relation that fails, in words.
+std::string spanLayoutConflict(const trim::RotorParameters& p);
+/// The parameters spanLayoutConflict reads: a design box or a sweep that varies one of them must
+/// keep the layout valid at every point it will evaluate, not only at the spec's base values.
+bool entersSpanLayout(const std::string& name);
+
 /// Reads the rotor parameters and the trim options (shared by analyze and trim specs).
 RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim);
 
