@@ -280,6 +280,21 @@ std::vector<int> pairPartners(const std::vector<FloquetMode>& modes, const Compl
   return partner;
 }
 
+// A mode's participation: the mean magnitude over the period of each coordinate of its periodic
+// eigenvector samples u (N columns at `azimuths`), in the system's participation coordinates,
+// normalized to sum 1. Computed the same way whether or not the modal matrices are kept, so a
+// mode's label does not depend on whether derivatives were asked for.
+Vector meanParticipation(const PeriodicSystem& system, const Samples& u, const std::vector<double>& azimuths) {
+  Vector sum = Vector::Zero(u.rows());
+  Matrix L;
+  for (Eigen::Index j = 0; j < u.cols(); ++j) {
+    if (system.participationCoordinates(azimuths[j], L)) sum += (L * u.col(j)).cwiseAbs2().cwiseSqrt();
+    else sum += u.col(j).cwiseAbs2().cwiseSqrt();  // |·| without hypot
+  }
+  const double total = sum.sum();
+  return total > 0 ? Vector(sum / total) : sum;
+}
+
 }  // namespace
 
 double distanceModuloHarmonics(Complex a, Complex b, double period, int* harmonic) {
@@ -412,6 +427,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     mode.principal_exponent = spectrum.principal_exponents(k);
     mode.real_multiplier = std::abs(mode.multiplier.imag()) <= 1e-14 * std::abs(mode.multiplier);
     const Samples principal = eigenvectorSamples(k, mode.principal_exponent, N);
+    mode.participation = meanParticipation(system, principal, history.azimuths);
     if (options.branch == BranchRule::Dominant)
       mode.branch_shift = dominantHarmonic(principal, N, &mode.dominant_harmonic_fraction);
     mode.exponent = mode.principal_exponent + kI * (mode.branch_shift * omega);
@@ -487,10 +503,8 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
       mode.normalization = chooseNormalization(u, N, options.normalization);
       scale[k] = normalizeEigenvector(u, T, N, mode.normalization);
       for (int j = 0; j < N; ++j) result.U[j].col(k) = u.col(j);
-      const Vector participation = u.leftCols(N).cwiseAbs2().cwiseSqrt().rowwise().sum();  // |·| without hypot
       largest = std::max(largest, u.leftCols(N).colwise().norm().maxCoeff());
       residual = std::max(residual, (u.col(N) - u.col(0)).norm());
-      mode.participation = participation / participation.sum();
     }
     result.diagnostics.periodicity_residual = largest > 0 ? residual / largest : 0.0;
     // V(ψ_j) = U(ψ_j)^(−T) with U(ψ_j) = Φ(ψ_j, σ_s) F_s D_j, F_s = Φ(σ_s)S, D_j = diag(c_k e^(−λ_k ψ_j)):
@@ -514,11 +528,6 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
         const Complex inverse_d = 1.0 / (scale[k] * std::exp(-result.modes[k].exponent * history.azimuths[j]));
         for (int r = 0; r < n; ++r) V(r, k) = Complex(X(r, k), X(r, n + k)) * inverse_d;
       }
-    }
-  } else {
-    for (int k = 0; k < n; ++k) {
-      Vector participation = S.col(order[k]).cwiseAbs();
-      result.modes[k].participation = participation / participation.sum();
     }
   }
   std::vector<Vector> participations;

@@ -1,5 +1,7 @@
 #include "rotorsens/model_registry.hpp"
 
+#include <cmath>
+
 #include "rotorsens/models/constant_oscillators.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
@@ -24,6 +26,24 @@ std::string rotorBodyLabel(const Vector& participation, const char* const* blade
   return roll >= pitch ? "body roll" : "body pitch";
 }
 }  // namespace
+
+void RotorBodyHover::participationCoordinates(double psi, Matrix& L) {
+  L = Matrix::Zero(kDimension, kDimension);
+  const int rate = kDofs;  // offset of the rates in the state
+  for (int m = 0; m < kBlades; ++m) {
+    const double psi_m = psi + kTwoPi * (m + 1) / kBlades;  // as in structuralMatrices
+    const double c = 2.0 * std::cos(psi_m) / kBlades, s = 2.0 * std::sin(psi_m) / kBlades;
+    L(0, m) = 1.0 / kBlades;
+    L(1, m) = c;
+    L(2, m) = s;
+    L(rate + 0, rate + m) = 1.0 / kBlades;
+    L(rate + 1, rate + m) = c;  // d(β₁c)/dψ = (2/N) Σ (β̇_m cos ψ_m − β_m sin ψ_m)
+    L(rate + 1, m) = -s;
+    L(rate + 2, rate + m) = s;  // d(β₁s)/dψ = (2/N) Σ (β̇_m sin ψ_m + β_m cos ψ_m)
+    L(rate + 2, m) = c;
+  }
+  for (int body : {3, 4}) L(body, body) = L(rate + body, rate + body) = 1.0;
+}
 
 std::string RotorBodyHover::modeLabel(const Vector& participation) {
   return rotorBodyLabel(participation, nullptr);

@@ -17,6 +17,8 @@ UnknownParameterError::UnknownParameterError(const std::string& name,
                                              const std::vector<std::string>& known)
     : std::invalid_argument(unknownMessage(name, known)), name_(name) {}
 
+bool PeriodicSystem::participationCoordinates(double, Matrix&) const { return false; }
+
 std::string PeriodicSystem::modeLabel(const Vector& participation) const {
   Eigen::Index largest = 0;
   participation.maxCoeff(&largest);

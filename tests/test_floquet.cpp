@@ -2,6 +2,7 @@
 // ERRATA 4 says to assert), closed-form constant systems, and an independent RK4 integration.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -356,6 +357,58 @@ TEST(RepeatedRoot, FreeBodyRollAndPitchAreSeparateModesWithTheirOwnLabels) {
         EXPECT_LE((analysis.V[j].transpose() * analysis.U[j] - ComplexMatrix::Identity(10, 10)).norm(), 1e-9);
     }
   }
+}
+
+// A hover mode in blade coordinates is the multiblade mode seen from the rotating frame. Every
+// blade carries a body mode's whirl, so a participation summed over the three blades made body
+// modes "rotor flap" (the body roll pair at -0.0882/rev at γ = 2.88, ν_β = 1.22, I_p = 7.76,
+// I_q = 2.92, labelled body roll by the multiblade form). Measured in multiblade coordinates
+// (RotorBodyHover::participationCoordinates) the periodic form's participations are the constant
+// form's, root by root, and so are the labels; with or without the modal matrices.
+TEST(ModeLabels, PeriodicAndMultibladeHoverFormsLabelEveryRootAlike) {
+  std::vector<std::array<double, 4>> cases = {{5.0, 1.1, 3.0, 4.0}, {2.881, 1.2237, 7.7559, 2.9232}};
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> lock(1.0, 15.0), nu(0.8, 1.3), inertia(0.5, 10.0);
+  for (int i = 0; i < 6; ++i) cases.push_back({lock(random), nu(random), inertia(random), inertia(random)});
+  // The periodic form names the rotor's share "rotor flap"; the multiblade form says which flap.
+  auto common = [](const std::string& label) { return label.find("flap") != std::string::npos ? std::string("rotor flap") : label; };
+  int body_modes = 0;
+  for (const auto& c : cases) {
+    AutoDiffSystem<RotorBodyHover> periodic;
+    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+    for (PeriodicSystem* system : {static_cast<PeriodicSystem*>(&periodic), static_cast<PeriodicSystem*>(&constant)}) {
+      system->setParameter("lock_number", c[0]);
+      system->setParameter("nu_beta", c[1]);
+      system->setParameter("roll_inertia", c[2]);
+      system->setParameter("pitch_inertia", c[3]);
+    }
+    FloquetOptions plain;
+    plain.modal_matrices = false;
+    const FloquetAnalysis rotating = analyzeFloquet(periodic), rotating_plain = analyzeFloquet(periodic, plain);
+    const FloquetAnalysis multiblade = analyzeFloquet(constant);
+    const std::string where = "γ " + std::to_string(c[0]) + ", ν_β " + std::to_string(c[1]) + ", I_p " +
+                              std::to_string(c[2]) + ", I_q " + std::to_string(c[3]);
+    ASSERT_EQ(rotating.modes.size(), multiblade.modes.size());
+    for (size_t k = 0; k < rotating.modes.size(); ++k) {
+      const FloquetMode& mode = rotating.modes[k];
+      EXPECT_EQ(mode.label, rotating_plain.modes[k].label) << where << ", mode " << k;
+      // The constant root equal modulo i (1/rev) with the closest participation (the double zero
+      // root of the free body is two such roots).
+      int match = -1;
+      double best = INFINITY;
+      for (size_t j = 0; j < multiblade.modes.size(); ++j) {
+        const Complex d = mode.exponent - multiblade.modes[j].exponent;
+        if (std::abs(d.real()) + std::abs(d.imag() - std::round(d.imag())) > 1e-7) continue;
+        const double distance = (mode.participation - multiblade.modes[j].participation).lpNorm<Eigen::Infinity>();
+        if (distance < best) best = distance, match = static_cast<int>(j);
+      }
+      ASSERT_GE(match, 0) << where << ": no constant root for " << mode.exponent;
+      EXPECT_LE(best, 1e-6) << where << ", mode " << k;
+      EXPECT_EQ(mode.label, common(multiblade.modes[match].label)) << where << ", mode " << k << " " << mode.exponent;
+      body_modes += mode.label.rfind("body", 0) == 0 && std::abs(mode.multiplier - 1.0) > 1e-6;
+    }
+  }
+  EXPECT_GT(body_modes, 0);  // coupled body modes, not only the free body's zero roots, are found
 }
 
 TEST(AdjointQuadrature, NestedLevelsStopEarlyOnlyWhereTheFullRuleAgrees) {

@@ -10,15 +10,25 @@
 ///   static std::vector<std::string> stateNames();
 ///   template <class S> static void systemMatrix(const S& psi, const Parameters<S>& p, MatrixX<S>& A);
 ///   static std::string modeLabel(const Vector& participation);     (optional via default)
+///   static void participationCoordinates(double psi, Matrix& L);   (optional: labels measured in y = L(ψ)x)
 
 #include <algorithm>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "rotorsens/periodic_system.hpp"
 
 namespace rotorsens {
+
+namespace detail {
+template <class Model, class = void>
+struct HasParticipationCoordinates : std::false_type {};
+template <class Model>
+struct HasParticipationCoordinates<
+    Model, std::void_t<decltype(Model::participationCoordinates(0.0, std::declval<Matrix&>()))>> : std::true_type {};
+}  // namespace detail
 
 template <class Model>
 class AutoDiffSystem final : public PeriodicSystem {
@@ -60,6 +70,15 @@ class AutoDiffSystem final : public PeriodicSystem {
     const int count = static_cast<int>(selected.size());
     requireDerivativeCapacity(count, "systemMatrixDerivatives");
     withFixedAutoDiff(count, [&](auto scalar) { derivativesWith<decltype(scalar)>(psi, selected, A, dA); });
+  }
+
+  bool participationCoordinates(double psi, Matrix& L) const override {
+    if constexpr (detail::HasParticipationCoordinates<Model>::value) {
+      Model::participationCoordinates(psi, L);
+      return true;
+    } else {
+      return false;
+    }
   }
 
   std::string modeLabel(const Vector& participation) const override {

@@ -38,6 +38,9 @@ class MemoizedSystem final : public PeriodicSystem {
   /// Remembered for the first selection it is called with, keyed by the exact azimuth.
   void systemMatrixDerivatives(double psi, const std::vector<int>& selected, Matrix& A,
                                std::vector<Matrix>& dA) const override;
+  bool participationCoordinates(double psi, Matrix& L) const override {
+    return system_.participationCoordinates(psi, L);
+  }
   std::string modeLabel(const Vector& participation) const override { return system_.modeLabel(participation); }
   std::vector<std::string> modeLabels(const std::vector<Vector>& participations,
                                       const std::vector<int>& partner) const override {

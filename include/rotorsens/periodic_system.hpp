@@ -53,8 +53,14 @@ class PeriodicSystem {
   virtual void systemMatrixDerivatives(double psi, const std::vector<int>& selected, Matrix& A,
                                        std::vector<Matrix>& dA) const = 0;
 
+  /// The coordinates y = L(ψ) x in which a mode's participation (and so its label) is measured;
+  /// false: the states themselves. A model written in rotating coordinates whose modes are
+  /// constant in others (the rotor-body's multiblade coordinates) measures there, so that a mode's
+  /// share of rotor and body does not depend on which form of the model is analysed.
+  virtual bool participationCoordinates(double psi, Matrix& L) const;
+
   /// A short label ("flap", "lag", "body roll", …) for a mode whose mean periodic eigenvector
-  /// magnitude per state is `participation` (dim n, non-negative, sums to 1).
+  /// magnitude per coordinate (participationCoordinates) is `participation` (non-negative, sums to 1).
   virtual std::string modeLabel(const Vector& participation) const;
   /// Labels of all modes at once (a model may assign them jointly); defaults to modeLabel each.
   /// `partner[k]` is the other member of mode k's pair (its complex conjugate, or for real

@@ -80,6 +80,13 @@ struct RotorBodyHover {
     secondOrderToFirstOrder(M, C, K, A);
   }
 
+  /// Multiblade coordinates y = (β₀, β₁c, β₁s, α_x, α_y and their rates) of the rotating state x,
+  /// β_m = β₀ + β₁c cos ψ_m + β₁s sin ψ_m (the inverse Coleman transform, rates by d/dψ). A hover
+  /// mode is constant there up to e^(ikψ), so its participation, and label, are those of
+  /// RotorBodyHoverMultiblade: in blade coordinates every blade carries a body mode's whirl, and
+  /// summing three blades made the body modes "rotor flap" (docs/models.md).
+  static void participationCoordinates(double psi, Matrix& L);
+
   static std::string modeLabel(const Vector& participation);
 };
 
