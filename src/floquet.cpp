@@ -70,8 +70,15 @@ Complex normalizeEigenvector(Samples& u, double period, int period_nodes, const 
   return scale;
 }
 
+// Relative margin within which two states' mean magnitudes count as equal when choosing the
+// phase state: the blades of a symmetric rotor in individual coordinates have equal means (to
+// round-off), and taking whichever is larger by 1e-14 rotated the reported eigenvector by
+// e^{±2πi/3} between nearby parameter values (a discontinuous U, its derivative not dU/dp).
+constexpr double kPhaseStateTie = 1e-6;
+
 // Eq. 28 unless degenerate (∫uᵀu ≈ 0 while ∫uᴴu is not), else ∫uᴴu = 1 with the phase fixed by
-// the state whose mean is largest (the dominant harmonic makes that mean non-zero).
+// the state whose mean is largest (the dominant harmonic makes that mean non-zero); of states
+// equal to it within kPhaseStateTie, the first.
 EigenvectorNormalization chooseNormalization(const Samples& u, int N, NormalizationRule rule) {
   EigenvectorNormalization normalization;
   const auto nodes = u.leftCols(N);
@@ -80,8 +87,10 @@ EigenvectorNormalization chooseNormalization(const Samples& u, int N, Normalizat
   const bool degenerate = std::abs(meanSquare(u, N, 1)) * N < 1e-6 * power;
   if (rule == NormalizationRule::Hermitian || (rule == NormalizationRule::Automatic && degenerate)) {
     normalization.kind = EigenvectorNormalization::Kind::Hermitian;
+    const Vector magnitude = mean.cwiseAbs();
+    const double largest = magnitude.maxCoeff();
     Eigen::Index state = 0;
-    mean.cwiseAbs().maxCoeff(&state);
+    while (magnitude(state) < (1.0 - kPhaseStateTie) * largest) ++state;
     normalization.phase_state = static_cast<int>(state);
   }
   return normalization;

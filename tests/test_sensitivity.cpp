@@ -309,6 +309,62 @@ TEST(EigenvectorDerivatives, AdjointEqualsFiniteDifferencesOfNormalizedU) {
   }
 }
 
+// The reported U itself, re-analysed at p ± h (fresh analyses, each choosing its own normalization),
+// against the adjoint dU/dp. The hover rotor in blade coordinates has cyclic modes with Eq. 28
+// degenerate, normalized Hermitian with the phase of one state fixed; its three blades have equal
+// mean magnitudes, and choosing whichever was larger by round-off rotated U by e^{±2πi/3} between
+// p and p + h (the difference quotient ~1e5 instead of dU/dp).
+TEST(EigenvectorDerivatives, AdjointEqualsDifferencesOfIndependentlyNormalizedAnalyses) {
+  for (NormalizationRule rule : {NormalizationRule::Automatic, NormalizationRule::Hermitian}) {
+    AutoDiffSystem<RotorBodyHover> hover;
+    FloquetOptions options = tightOptions();
+    options.normalization = rule;
+    options.azimuth_steps = 32;
+    const FloquetAnalysis analysis = analyzeFloquet(hover, options);
+    const auto all = selectParameters(hover, hover.parameterNames());
+    const auto adjoint = adjointEigenvectorSensitivity(hover, analysis, all);
+    int checked = 0, hermitian = 0;
+    for (int i = 0; i < all.size(); ++i) {
+      const double p = hover.parameter(all.names[i]);
+      const double h = 1e-5 * std::max(std::abs(p), 1.0);
+      std::vector<FloquetAnalysis> side;
+      for (double sign : {1.0, -1.0}) {
+        auto copy = hover.clone();
+        copy->setParameter(all.names[i], p + sign * h);
+        side.push_back(analyzeFloquet(*copy, options));
+      }
+      for (size_t k = 0; k < analysis.modes.size(); ++k) {
+        if (!adjoint.available[k]) continue;
+        int match[2];
+        for (int s = 0; s < 2; ++s) {  // the same mode at p ± h: nearest exponent
+          match[s] = 0;
+          for (size_t q = 1; q < side[s].modes.size(); ++q)
+            if (std::abs(side[s].modes[q].exponent - analysis.modes[k].exponent) <
+                std::abs(side[s].modes[match[s]].exponent - analysis.modes[k].exponent))
+              match[s] = static_cast<int>(q);
+        }
+        // Eq. 28 fixes u up to its sign: align each side with the base
+        Complex sign[2] = {1.0, 1.0};
+        for (int s = 0; s < 2; ++s) {
+          Complex overlap = 0;
+          for (size_t j = 0; j < analysis.U.size(); ++j)
+            overlap += analysis.U[j].col(k).dot(side[s].U[j].col(match[s]));
+          if (overlap.real() < 0) sign[s] = -1.0;
+        }
+        std::vector<ComplexMatrix> difference(analysis.U.size(), analysis.U[0]);
+        for (size_t j = 0; j < analysis.U.size(); ++j)
+          difference[j].col(k) = (sign[0] * side[0].U[j].col(match[0]) - sign[1] * side[1].U[j].col(match[1])) / (2 * h);
+        EXPECT_LE(relativeError(adjoint.dU[i], difference, static_cast<int>(k)), 1e-6)
+            << all.names[i] << " mode " << k << " (" << analysis.modes[k].label << ")";
+        ++checked;
+        if (analysis.modes[k].normalization.kind == EigenvectorNormalization::Kind::Hermitian) ++hermitian;
+      }
+    }
+    EXPECT_GE(checked, 8 * all.size());
+    EXPECT_GE(hermitian, 6 * all.size());  // the cyclic modes (and every mode with the Hermitian rule)
+  }
+}
+
 TEST(EigenvectorDerivatives, PanelsEqualTheSpectralSolutionOnSmoothSystems) {
   // docs/models.md N-6: a system that says it is not azimuthally smooth gets Eq. 27a by
   // variation of constants over the sample intervals, with the forcing integrated on adaptive

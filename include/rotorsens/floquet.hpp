@@ -23,7 +23,7 @@ enum class BranchRule {
 struct EigenvectorNormalization {
   enum class Kind {
     Transpose,  ///< Eq. 28 with the plain transpose (ERRATA 8): ∫₀ᵀ u_kᵀu_k dψ = 1
-    Hermitian,  ///< ∫₀ᵀ u_kᴴu_k dψ = 1 and the mean of state `phase_state` real positive
+    Hermitian,  ///< ∫₀ᵀ u_kᴴu_k dψ = 1 and the mean of state `phase_state` real positive (the first of the largest, ties within 1e-6)
   };
   Kind kind = Kind::Transpose;
   int phase_state = 0;
