@@ -690,6 +690,14 @@ int runSweep(const Arguments& args) {
       if (terminal) std::cerr << "\n";
       std::cerr << "rotorsens: point " << point.index << " failed: " << point.failure << "\n";
     }
+    // A method that failed at a point that was otherwise analysed leaves its derivatives empty in
+    // points.csv (its error only in points.jsonl): say so, as `analyze` does.
+    for (const auto& method : point.methods)
+      if (point.ok && !method.ok) {
+        if (terminal) std::cerr << "\n";
+        std::cerr << "rotorsens: point " << point.index << ": " << rotorsens::methodName(method.method)
+                  << " failed (its derivatives are empty there): " << method.error << "\n";
+      }
     if (!terminal) return;  // quiet when not a terminal
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const double left = elapsed / done_now * (total - done);

@@ -25,6 +25,12 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"lock_numbr": 6}}}' 
 grep -q "/model/parameters/lock_numbr" "$work/err.txt"; check "message names the JSON path" $?
 [ ! -e "$work/bad_result.json" ]; check "no partial output file" $?
 
+printf '{"model": {"type": "flapping_blade", "parameters": {"lock_number": 6, "lock_number": 12}}}' > "$work/repeated.json"
+"$bin" analyze "$work/repeated.json" -o "$work/repeated_result.json" 2> "$work/err.txt"; rc=$?
+[ $rc = 2 ]; check "a repeated key exits 2 (got $rc)" $?
+grep -q "/model/parameters/lock_number: found the key \"lock_number\" a second time" "$work/err.txt"; check "the repeated key is named at its path" $?
+[ ! -e "$work/repeated_result.json" ]; check "no output for a repeated key" $?
+
 printf '{"model": ' > "$work/broken.json"
 "$bin" analyze "$work/broken.json" 2>/dev/null; rc=$?
 [ $rc = 2 ]; check "syntax error exits 2" $?
@@ -89,6 +95,30 @@ for f in root_locus.png modes_vs_frequency_1.png; do [ -s "$work/sw_fail/plots/$
 grep -q -- "--mode lagg" "$work/err6.txt"; check "the unknown plot mode is named" $?
 "$bin" plot "$work/sw_fail" --optimum "$work/opt/result.json" -o "$work/sw_fail_plots" 2> "$work/err7.txt"; rc=$?
 [ $rc = 2 ]; check "plot --optimum on a one-parameter study exits 2 (got $rc)" $?
+# a method failing at points that are otherwise analysed is reported, not only left empty in points.csv
+printf '{"model": {"type": "flapping_blade"}, "floquet": {"azimuth_steps": 8, "integrator": {"max_steps": 100}},
+ "sensitivity": {"methods": ["adjoint", "chain_rule"]},
+ "sweep": {"parameters": [{"name": "lock_number", "values": [0, 10]}]}}' > "$work/sw_method.json"
+"$bin" sweep "$work/sw_method.json" -o "$work/sw_method" > /dev/null 2> "$work/sw_method.err"; rc=$?
+check "a sweep whose chain rule fails exits 0 (got $rc)" $rc
+[ "$(grep -c '^rotorsens: point [01]: chain_rule failed (its derivatives are empty there): .*CV_TOO_MUCH_WORK' "$work/sw_method.err")" = 2 ]
+check "each point's chain-rule failure is reported with its reason" $?
+
+# a decay rate constant over a two-parameter map (the flapping blade's pair: Re λ = −γ/16 by
+# Liouville, whatever μ and k_β) still gives the contour map, on a grid and on scattered points
+for design in '"parameters": [{"name": "advance_ratio", "values": [0.1, 0.2]}, {"name": "k_beta", "values": [0.0, 0.5]}]' \
+              '"design": "points", "parameters": ["advance_ratio", "k_beta"], "points": [{"advance_ratio": 0.1, "k_beta": 0.0}, {"advance_ratio": 0.2, "k_beta": 2.0}, {"advance_ratio": 0.15, "k_beta": 0.5}]'; do
+  rm -rf "$work/flat"
+  printf '{"model": {"type": "flapping_blade", "parameters": {"lock_number": 8}}, "floquet": {"azimuth_steps": 32}, "sweep": {%s}}' "$design" > "$work/flat.json"
+  "$bin" sweep "$work/flat.json" -o "$work/flat" > /dev/null 2> "$work/flat.err"; rc=$?
+  check "a flat two-parameter sweep exits 0 (got $rc)" $rc
+  ! grep -q "no figures" "$work/flat.err"; check "a flat decay rate is mapped" $?
+  [ -s "$work/flat/plots/contour_flap_decay_rate.png" ]; check "the flat map is written" $?
+  awk 'NF == 3 { if ($3 < 0.5 - 1e-9 || $3 > 0.5 + 1e-9) bad = 1; n++ } END { exit bad || n < 3 }' "$work/flat/plots/contour.dat"
+  check "the mapped decay rate is γ/16 = 0.5" $?
+  "$bin" plot "$work/flat" -o "$work/flat_plots" > /dev/null 2>&1; rc=$?
+  check "plot of a flat map exits 0 (got $rc)" $rc
+done
 "$bin" sweep "$work/sw_fail.json" -o "$work/sw_fail" 2> "$work/sw_again.err"; rc=$?
 [ $rc = 2 ]; check "a second sweep into a study's directory exits 2 (got $rc)" $?
 grep -q -- "--resume" "$work/sw_fail.err" "$work/sw_again.err"; check "the message points to --resume" $?

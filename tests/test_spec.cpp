@@ -109,6 +109,29 @@ TEST(Spec, SyntaxErrorIsASpecError) {
   EXPECT_THROW(parseJsonText(R"({"model": {"parameters": {"pretwist": -0.039269E081698724}}})", "overflow"), SpecError);
 }
 
+// A repeated key is not a JSON syntax error, and the JSON library keeps the last value: the spec
+// below ran with γ = 12 and exit 0. Every repetition is a problem at its own path.
+TEST(Spec, ARepeatedKeyIsReportedAtItsPathNotSilentlyReplaced) {
+  const std::string text = R"({"model": {"type": "flapping_blade",
+                                          "parameters": {"lock_number": 6, "k_beta": 0.2, "lock_number": 12}},
+                                "sweep": {"parameters": [{"name": "k_beta", "values": [0.1]},
+                                                         {"name": "advance_ratio", "from": 0, "name": "lock_number"}]},
+                                "floquet": {}, "floquet": {"azimuth_steps": 64}})";
+  try {
+    parseJsonText(text, "repeated.json");
+    FAIL() << "a spec with repeated keys was accepted";
+  } catch (const SpecError& error) {
+    ASSERT_EQ(error.issues().size(), 3u) << error.what();
+    EXPECT_EQ(error.issues()[0].path, "/model/parameters/lock_number");
+    EXPECT_EQ(error.issues()[1].path, "/sweep/parameters/1/name");
+    EXPECT_EQ(error.issues()[2].path, "/floquet");
+    EXPECT_NE(std::string(error.what()).find("a second time"), std::string::npos) << error.what();
+  }
+  // The same key in different objects, and arrays of objects, are fine and parse as without the check.
+  const std::string fine = R"({"a": {"x": 1, "y": [{"x": 2}, {"x": 3}, [4, {"x": 5}]]}, "x": {"a": null}})";
+  EXPECT_EQ(parseJsonText(fine, "fine.json"), Json::parse(fine));
+}
+
 TEST(ResultJson, ComplexNumbersAsPairsAndNonFiniteAsNull) {
   EXPECT_EQ(complexJson(Complex(1.5, -2.0)).dump(), "[1.5,-2.0]");
   EXPECT_EQ(complexJson(Complex(NAN, 1.0)).dump(), "[null,1.0]");

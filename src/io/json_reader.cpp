@@ -228,12 +228,58 @@ void JsonReader::rejectUnknownKeys(const std::vector<std::string>& known) {
 }
 
 Json parseJsonText(const std::string& text, const std::string& source) {
+  // A key given twice in one object is not an error to the JSON library, which keeps the last
+  // value: `"lock_number": 6, "lock_number": 12` silently ran with 12. Each one is reported at its
+  // path, the container's position tracked through the parser's events.
+  struct Frame {
+    bool array = false;
+    long index = 0;             // array: elements completed so far
+    std::string key;            // object: the key being read
+    std::vector<std::string> keys;
+  };
+  std::vector<Frame> frames;
+  std::vector<SpecIssue> duplicates;
+  const auto path = [&frames]() {
+    std::string out;
+    for (size_t f = 0; f + 1 < frames.size(); ++f)
+      out += "/" + (frames[f].array ? std::to_string(frames[f].index) : frames[f].key);
+    return out;
+  };
+  const auto elementDone = [&frames]() {
+    if (!frames.empty() && frames.back().array) ++frames.back().index;
+  };
+  const Json::parser_callback_t track = [&](int, Json::parse_event_t event, Json& parsed) {
+    switch (event) {
+      case Json::parse_event_t::object_start: frames.push_back({}); break;
+      case Json::parse_event_t::array_start: frames.push_back({true, 0, {}, {}}); break;
+      case Json::parse_event_t::key: {
+        Frame& frame = frames.back();
+        frame.key = parsed.get<std::string>();
+        if (std::find(frame.keys.begin(), frame.keys.end(), frame.key) != frame.keys.end())
+          duplicates.push_back({path() + "/" + frame.key, "the key \"" + frame.key + "\" a second time",
+                                "each key once in an object (a repeated key would silently replace the first value)"});
+        else
+          frame.keys.push_back(frame.key);
+        break;
+      }
+      case Json::parse_event_t::object_end:
+      case Json::parse_event_t::array_end:
+        frames.pop_back();
+        elementDone();
+        break;
+      case Json::parse_event_t::value: elementDone(); break;
+    }
+    return true;
+  };
+  Json json;
   try {
-    return Json::parse(text);
+    json = Json::parse(text, track);
   } catch (const Json::exception& error) {
     // parse_error for syntax, out_of_range for a number beyond double (found by the fuzzer).
     throw SpecError({{"", source + " is not valid JSON", std::string("JSON (") + error.what() + ")"}});
   }
+  if (!duplicates.empty()) throw SpecError(duplicates);
+  return json;
 }
 
 Json readJsonFile(const std::string& path) {

@@ -233,7 +233,15 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
       const double decay = -re(track.at("exponent")[i]);
       if (std::isfinite(decay)) low = std::min(low, decay), high = std::max(high, decay);
     }
-    if (!(high > low)) low -= 1e-6 * (1 + std::abs(low)), high += 1e-6 * (1 + std::abs(high));
+    // A decay rate constant over the map (the flapping blade's −γ/16 wherever its pair is complex,
+    // Liouville) varies only by round-off: printed with 10 digits, both ends were the same number
+    // and gnuplot refused the empty range, so the study had no map. Below 1e-6 of its size the
+    // range is widened to that.
+    if (!std::isfinite(low) || !std::isfinite(high)) low = high = 0.0;
+    if (!(high - low > 1e-6 * (1 + std::abs(high) + std::abs(low)))) {
+      const double middle = 0.5 * (low + high), half = 1e-6 * (1 + std::abs(middle));
+      low = middle - half, high = middle + half;
+    }
     // Markers sit at the top of the colour range so they do not widen it.
     const std::string top = number(high), range = "[" + number(low) + ":" + top + "]";
     const std::string surface = gnuplotString(grid ? map_file : gridded_file);
