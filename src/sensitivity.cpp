@@ -52,8 +52,17 @@ std::vector<std::vector<int>> linkedGroups(int n, const std::vector<std::pair<in
 }  // namespace
 
 std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& analysis) {
+  // Degenerate perturbation theory is right only for a multiplier repeated to the integration's
+  // accuracy: for two distinct roots the derivatives are the diagonal of the cluster block, not
+  // its eigenvalues. `floquet.lock_tolerance` (up to 0.01) widens the locked pairs, whose
+  // eigenvector derivatives are withheld; it must not widen this. With lock_tolerance 0.01 the
+  // flapping blade's pair 0.017 apart (k_β = 0.202, μ = 0.3) got dλ/dμ = −0.12 (real, adjoint)
+  // and +0.12 (chain rule) for the −0.49i both give as distinct roots.
+  const double kRepeated = FloquetOptions().lock_tolerance;  // the default: round-off of Φ(T)
   std::vector<std::pair<int, int>> links;
-  for (const auto& pair : analysis.locked_pairs) links.emplace_back(pair.first, pair.second);
+  for (const auto& pair : analysis.locked_pairs)
+    if (pair.distance <= kRepeated * (1.0 + std::abs(analysis.modes[pair.first].exponent)))
+      links.emplace_back(pair.first, pair.second);
   return linkedGroups(static_cast<int>(analysis.modes.size()), links);
 }
 

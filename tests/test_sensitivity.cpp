@@ -207,6 +207,54 @@ TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {
           << chain.d_exponent(k, i);
 }
 
+// floquet.lock_tolerance may be raised to 0.01 (docs/spec_format.md): a pair of distinct roots
+// within it is locked, so its eigenvector derivatives are withheld, but its eigenvalue
+// derivatives are still those of two distinct roots. The flapping blade at k_β = 0.202, μ = 0.3
+// has its pair 0.017 apart modulo i (Im ±0.0086 per rev); treated as a repeated multiplier, the
+// adjoint gave dλ/dμ = −0.12 and the chain rule +0.12 (both real) for −0.49i. Checked against
+// central differences of independent analyses.
+TEST(FrequencyLock, AWideLockToleranceDoesNotMakeDistinctRootsADegenerateCluster) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("k_beta", 0.202);
+  blade.setParameter("advance_ratio", 0.3);
+  FloquetOptions options = tightOptions();
+  options.lock_tolerance = 0.01;
+  const FloquetAnalysis analysis = analyzeFloquet(blade, options);
+  ASSERT_EQ(analysis.locked_pairs.size(), 1u);
+  ASSERT_GT(analysis.locked_pairs[0].distance, 1e-3);  // distinct roots, locked by the wide tolerance
+  const auto all = selectParameters(blade, blade.parameterNames());
+  const auto adjoint = adjointExponentSensitivity(blade, analysis, all);
+  const auto chain = chainRuleExponentSensitivity(blade, analysis, all, options.integrator);
+  const auto eigenvectors = adjointEigenvectorSensitivity(blade, analysis, all);
+  for (size_t k = 0; k < analysis.modes.size(); ++k) EXPECT_FALSE(eigenvectors.available[k]);
+  for (int i = 0; i < all.size(); ++i) {
+    const double p = blade.parameter(all.names[i]), h = 1e-6;
+    FloquetAnalysis side[2];
+    for (int s = 0; s < 2; ++s) {
+      auto copy = blade.clone();
+      copy->setParameter(all.names[i], p + (s ? -h : h));
+      side[s] = analyzeFloquet(*copy, tightOptions());
+    }
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      Complex at[2];
+      for (int s = 0; s < 2; ++s) {  // the nearest root modulo i, moved onto the base's branch
+        double best = INFINITY;
+        for (const auto& mode : side[s].modes) {
+          int harmonic = 0;
+          const double d = distanceModuloHarmonics(mode.exponent, analysis.modes[k].exponent, kTwoPi, &harmonic);
+          if (d < best) best = d, at[s] = mode.exponent - Complex(0, harmonic);
+        }
+      }
+      const Complex difference = (at[0] - at[1]) / (2 * h);
+      EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - difference), 1e-5 * std::max(1.0, std::abs(difference)))
+          << all.names[i] << " mode " << k << ": adjoint " << adjoint.d_exponent(k, i) << ", differences " << difference;
+      EXPECT_LE(std::abs(chain.d_exponent(k, i) - difference), 1e-5 * std::max(1.0, std::abs(difference)))
+          << all.names[i] << " mode " << k << ": chain rule " << chain.d_exponent(k, i) << ", differences " << difference;
+    }
+  }
+  EXPECT_TRUE(adjoint.notes.empty()) << adjoint.notes.front();
+}
+
 TEST(RotorBodyHover, EveryParameterAdjointMatchesChainRuleAndFiniteDifferences) {
   AutoDiffSystem<RotorBodyHover> periodic;
   const FloquetOptions options = tightOptions();

@@ -378,6 +378,27 @@ TEST(SweepSpec, AnEmptyMethodListIsNamed) {
       "sweep": {"parameters": [{"name": "advance_ratio", "from": 0, "to": 0.5, "count": 3}]}})")));
 }
 
+// A study writes no eigenvectors: asking for them (computed at every point, then dropped, exit 0)
+// is named; false is accepted.
+TEST(SweepSpec, EigenvectorOutputOrDerivativesAreNamed) {
+  const std::string sweep = R"("sweep": {"parameters": [{"name": "advance_ratio", "values": [0.1, 0.2]}]})";
+  const auto paths = [&](const std::string& more) {
+    std::vector<std::string> out;
+    try {
+      io::parseSweepSpec(Json::parse(R"({"model": {"type": "flapping_blade"}, )" + more + sweep + "}"));
+    } catch (const io::SpecError& e) {
+      for (const auto& issue : e.issues()) out.push_back(issue.path);
+    }
+    return out;
+  };
+  using V = std::vector<std::string>;
+  EXPECT_EQ(paths(R"("sensitivity": {"eigenvectors": true}, )"), V{"/sensitivity/eigenvectors"});
+  EXPECT_EQ(paths(R"("output": {"eigenvectors": true}, )"), V{"/output/eigenvectors"});
+  EXPECT_EQ(paths(R"("sensitivity": {"eigenvectors": true}, "output": {"eigenvectors": true}, )"),
+            (V{"/sensitivity/eigenvectors", "/output/eigenvectors"}));
+  EXPECT_EQ(paths(R"("sensitivity": {"eigenvectors": false}, "output": {"eigenvectors": false}, )"), V{});
+}
+
 // A point whose trim fails keeps the trim's record (reason, iterations) beside its failure.
 TEST(SweepStudy, AFailedTrimIsRecordedWithItsReasonAndIterations) {
   const auto spec = io::parseSweepSpec(Json::parse(R"({"model": {"type": "flap_lag_torsion_rotor",

@@ -148,6 +148,14 @@ SweepSpec parseSweepSpec(const Json& json) {
     issues.add("/sensitivity/methods", "[]",
                "at least one of \"adjoint\", \"chain_rule\", \"finite_difference\": a sweep differentiates "
                "along its swept parameters for the mode tracking (or no \"methods\": the adjoint)");
+  // A study's files hold no eigenvectors (each mode's unit `shape` only): eigenvector output or
+  // derivatives asked for here were computed at every point and thrown away, with exit 0.
+  const Json* output = json.contains("output") ? &json.at("output") : nullptr;
+  const char* no_eigenvectors = "false or absent: a sweep writes no eigenvectors (its points have each mode's unit "
+                                "`shape`); run `rotorsens analyze` at a point for U(ψ) and dU/dp";
+  if (spec.base.request.eigenvector_derivatives) issues.add("/sensitivity/eigenvectors", "true", no_eigenvectors);
+  if (output && output->is_object() && output->contains("eigenvectors") && output->at("eigenvectors") == true)
+    issues.add("/output/eigenvectors", "true", no_eigenvectors);
   if (spec.request.analysis.methods.empty()) spec.request.analysis.methods = {SensitivityMethod::Adjoint};
   issues.throwIfAny();
   return spec;
