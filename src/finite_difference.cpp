@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <tuple>
 
 namespace rotorsens {
 namespace {
@@ -86,6 +87,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     eigenvectors->unavailable_reason.assign(n, "");
   }
 
+  const auto clusters = repeatedMultiplierClusters(base);
   // Central difference of every mode (and eigenvector) at step h: D(h).
   auto centralDifference = [&](const std::string& name, double value, double h,
                                ComplexVector* d_exponent, std::vector<ComplexMatrix>* dU) {
@@ -97,8 +99,32 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
       out.rhs_evaluations += minus.analysis.diagnostics.rhs_evaluations;
     }
     const double span = central ? 2.0 * h : h;
+    // Within a repeated-multiplier cluster every perturbed root is as near each base mode (modulo
+    // i), so matching each side to the base paired one root at +h with another at −h: the hover
+    // rotor's triple blade root at ν_β = 1 (multiblade form) gave the mean of two split roots'
+    // derivatives, 1.40 + 0.59i, for 0.07 + 1.03i and 2.73 + 0.15i. Pair the sides with each
+    // other instead: a root at λ + d h has its partner at λ − d h.
+    std::vector<int> minus_of(n);
+    for (int k = 0; k < n; ++k) minus_of[k] = k;
+    if (central)
+      for (const auto& cluster : clusters) {
+        std::vector<std::tuple<double, int, int>> pairs;
+        for (int a : cluster)
+          for (int b : cluster)
+            pairs.emplace_back(std::abs(exponentOnBaseBranch(plus, base, a) - base.modes[a].exponent +
+                                        exponentOnBaseBranch(minus, base, b) - base.modes[b].exponent), a, b);
+        std::sort(pairs.begin(), pairs.end());
+        std::vector<int> taken_plus, taken_minus;
+        for (const auto& [cost, a, b] : pairs) {
+          if (std::count(taken_plus.begin(), taken_plus.end(), a) || std::count(taken_minus.begin(), taken_minus.end(), b)) continue;
+          taken_plus.push_back(a), taken_minus.push_back(b);
+          minus_of[a] = b;
+        }
+      }
     for (int k = 0; k < n; ++k) {
-      const Complex low = central ? exponentOnBaseBranch(minus, base, k) : base.modes[k].exponent;
+      const int j = minus_of[k];
+      const Complex low = central ? exponentOnBaseBranch(minus, base, j) - base.modes[j].exponent + base.modes[k].exponent
+                                  : base.modes[k].exponent;
       (*d_exponent)(k) = (exponentOnBaseBranch(plus, base, k) - low) / span;
       if (dU) {
         const auto up = eigenvectorOnBaseBranch(plus, base, k);
@@ -121,6 +147,21 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
       ComplexVector d_half(n);
       std::vector<ComplexMatrix> dU_half(N, ComplexMatrix(n, n));
       centralDifference(name, value, 0.5 * h, &d_half, dU ? &dU_half : nullptr);
+      // A cluster's split roots may reach its modes in another order at h/2: pair them with D(h)'s.
+      for (const auto& cluster : clusters) {
+        std::vector<std::tuple<double, int, int>> pairs;
+        for (int a : cluster)
+          for (int b : cluster) pairs.emplace_back(std::abs(d(a) - d_half(b)), a, b);
+        std::sort(pairs.begin(), pairs.end());
+        std::vector<int> done_a, done_b;
+        ComplexVector reordered = d_half;
+        for (const auto& [cost, a, b] : pairs) {
+          if (std::count(done_a.begin(), done_a.end(), a) || std::count(done_b.begin(), done_b.end(), b)) continue;
+          done_a.push_back(a), done_b.push_back(b);
+          reordered(a) = d_half(b);
+        }
+        d_half = reordered;
+      }
       // Relative to the parameter's largest derivative, or, for a parameter whose derivatives
       // vanish (by symmetry), to one that would move the exponents by 0.1% over its magnitude.
       double exponent_size = 0;

@@ -255,6 +255,40 @@ TEST(FrequencyLock, AWideLockToleranceDoesNotMakeDistinctRootsADegenerateCluster
   EXPECT_TRUE(adjoint.notes.empty()) << adjoint.notes.front();
 }
 
+// At ν_β = 1 the body does not feel the blades' stiffness and the three blade roots coincide
+// (a repeated multiplier: in the multiblade form the exponents −γ/16 + i(√(1−γ²/256) + m) on three
+// branches). The parameter splits them: every split root's derivative, as the adjoint's degenerate
+// perturbation theory gives it, must be among the finite differences of the cluster. Matching
+// each side to the base paired one root at +h with another at −h (the mean of two derivatives).
+TEST(FrequencyLock, FiniteDifferencesOfARepeatedRootPairTheSplitRootsAcrossTheStep) {
+  for (auto scheme : {FiniteDifferenceOptions::Scheme::Central, FiniteDifferenceOptions::Scheme::Richardson}) {
+    AutoDiffSystem<RotorBodyHoverMultiblade> rotor;
+    rotor.setParameter("nu_beta", 1.0);
+    const FloquetOptions options = tightOptions();
+    const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
+    const auto clusters = repeatedMultiplierClusters(analysis);
+    const auto all = selectParameters(rotor, {"nu_beta", "lock_number"});
+    const auto adjoint = adjointExponentSensitivity(rotor, analysis, all);
+    FiniteDifferenceOptions fd;
+    fd.scheme = scheme;
+    const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, all, options, fd);
+    int checked = 0;
+    for (const auto& cluster : clusters) {
+      if (!std::isfinite(adjoint.d_exponent(cluster[0], 0).real())) continue;  // the defective body roots
+      ASSERT_EQ(cluster.size(), 3u);
+      for (int i = 0; i < all.size(); ++i)
+        for (int a : cluster) {
+          double nearest = INFINITY;
+          for (int b : cluster) nearest = std::min(nearest, std::abs(differences.d_exponent(b, i) - adjoint.d_exponent(a, i)));
+          EXPECT_LE(nearest, 1e-5 * std::max(1.0, std::abs(adjoint.d_exponent(a, i))))
+              << all.names[i] << " mode " << a << ": adjoint " << adjoint.d_exponent(a, i);
+          ++checked;
+        }
+    }
+    EXPECT_EQ(checked, 12);  // two clusters (the conjugate triples), three modes, two parameters
+  }
+}
+
 TEST(RotorBodyHover, EveryParameterAdjointMatchesChainRuleAndFiniteDifferences) {
   AutoDiffSystem<RotorBodyHover> periodic;
   const FloquetOptions options = tightOptions();
