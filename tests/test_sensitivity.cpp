@@ -207,6 +207,88 @@ TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {
           << chain.d_exponent(k, i);
 }
 
+// floquet.lock_tolerance may be raised to 0.01 (docs/spec_format.md): a pair of distinct roots
+// within it is locked, so its eigenvector derivatives are withheld, but its eigenvalue
+// derivatives are still those of two distinct roots. The flapping blade at k_β = 0.202, μ = 0.3
+// has its pair 0.017 apart modulo i (Im ±0.0086 per rev); treated as a repeated multiplier, the
+// adjoint gave dλ/dμ = −0.12 and the chain rule +0.12 (both real) for −0.49i. Checked against
+// central differences of independent analyses.
+TEST(FrequencyLock, AWideLockToleranceDoesNotMakeDistinctRootsADegenerateCluster) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("k_beta", 0.202);
+  blade.setParameter("advance_ratio", 0.3);
+  FloquetOptions options = tightOptions();
+  options.lock_tolerance = 0.01;
+  const FloquetAnalysis analysis = analyzeFloquet(blade, options);
+  ASSERT_EQ(analysis.locked_pairs.size(), 1u);
+  ASSERT_GT(analysis.locked_pairs[0].distance, 1e-3);  // distinct roots, locked by the wide tolerance
+  const auto all = selectParameters(blade, blade.parameterNames());
+  const auto adjoint = adjointExponentSensitivity(blade, analysis, all);
+  const auto chain = chainRuleExponentSensitivity(blade, analysis, all, options.integrator);
+  const auto eigenvectors = adjointEigenvectorSensitivity(blade, analysis, all);
+  for (size_t k = 0; k < analysis.modes.size(); ++k) EXPECT_FALSE(eigenvectors.available[k]);
+  for (int i = 0; i < all.size(); ++i) {
+    const double p = blade.parameter(all.names[i]), h = 1e-6;
+    FloquetAnalysis side[2];
+    for (int s = 0; s < 2; ++s) {
+      auto copy = blade.clone();
+      copy->setParameter(all.names[i], p + (s ? -h : h));
+      side[s] = analyzeFloquet(*copy, tightOptions());
+    }
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      Complex at[2];
+      for (int s = 0; s < 2; ++s) {  // the nearest root modulo i, moved onto the base's branch
+        double best = INFINITY;
+        for (const auto& mode : side[s].modes) {
+          int harmonic = 0;
+          const double d = distanceModuloHarmonics(mode.exponent, analysis.modes[k].exponent, kTwoPi, &harmonic);
+          if (d < best) best = d, at[s] = mode.exponent - Complex(0, harmonic);
+        }
+      }
+      const Complex difference = (at[0] - at[1]) / (2 * h);
+      EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - difference), 1e-5 * std::max(1.0, std::abs(difference)))
+          << all.names[i] << " mode " << k << ": adjoint " << adjoint.d_exponent(k, i) << ", differences " << difference;
+      EXPECT_LE(std::abs(chain.d_exponent(k, i) - difference), 1e-5 * std::max(1.0, std::abs(difference)))
+          << all.names[i] << " mode " << k << ": chain rule " << chain.d_exponent(k, i) << ", differences " << difference;
+    }
+  }
+  EXPECT_TRUE(adjoint.notes.empty()) << adjoint.notes.front();
+}
+
+// At ν_β = 1 the body does not feel the blades' stiffness and the three blade roots coincide
+// (a repeated multiplier: in the multiblade form the exponents −γ/16 + i(√(1−γ²/256) + m) on three
+// branches). The parameter splits them: every split root's derivative, as the adjoint's degenerate
+// perturbation theory gives it, must be among the finite differences of the cluster. Matching
+// each side to the base paired one root at +h with another at −h (the mean of two derivatives).
+TEST(FrequencyLock, FiniteDifferencesOfARepeatedRootPairTheSplitRootsAcrossTheStep) {
+  for (auto scheme : {FiniteDifferenceOptions::Scheme::Central, FiniteDifferenceOptions::Scheme::Richardson}) {
+    AutoDiffSystem<RotorBodyHoverMultiblade> rotor;
+    rotor.setParameter("nu_beta", 1.0);
+    const FloquetOptions options = tightOptions();
+    const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
+    const auto clusters = repeatedMultiplierClusters(analysis);
+    const auto all = selectParameters(rotor, {"nu_beta", "lock_number"});
+    const auto adjoint = adjointExponentSensitivity(rotor, analysis, all);
+    FiniteDifferenceOptions fd;
+    fd.scheme = scheme;
+    const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, all, options, fd);
+    int checked = 0;
+    for (const auto& cluster : clusters) {
+      if (!std::isfinite(adjoint.d_exponent(cluster[0], 0).real())) continue;  // the defective body roots
+      ASSERT_EQ(cluster.size(), 3u);
+      for (int i = 0; i < all.size(); ++i)
+        for (int a : cluster) {
+          double nearest = INFINITY;
+          for (int b : cluster) nearest = std::min(nearest, std::abs(differences.d_exponent(b, i) - adjoint.d_exponent(a, i)));
+          EXPECT_LE(nearest, 1e-5 * std::max(1.0, std::abs(adjoint.d_exponent(a, i))))
+              << all.names[i] << " mode " << a << ": adjoint " << adjoint.d_exponent(a, i);
+          ++checked;
+        }
+    }
+    EXPECT_EQ(checked, 12);  // two clusters (the conjugate triples), three modes, two parameters
+  }
+}
+
 TEST(RotorBodyHover, EveryParameterAdjointMatchesChainRuleAndFiniteDifferences) {
   AutoDiffSystem<RotorBodyHover> periodic;
   const FloquetOptions options = tightOptions();
@@ -306,6 +388,62 @@ TEST(EigenvectorDerivatives, AdjointEqualsFiniteDifferencesOfNormalizedU) {
       }
     }
     EXPECT_GE(checked, 2 * all.size());
+  }
+}
+
+// The reported U itself, re-analysed at p ± h (fresh analyses, each choosing its own normalization),
+// against the adjoint dU/dp. The hover rotor in blade coordinates has cyclic modes with Eq. 28
+// degenerate, normalized Hermitian with the phase of one state fixed; its three blades have equal
+// mean magnitudes, and choosing whichever was larger by round-off rotated U by e^{±2πi/3} between
+// p and p + h (the difference quotient ~1e5 instead of dU/dp).
+TEST(EigenvectorDerivatives, AdjointEqualsDifferencesOfIndependentlyNormalizedAnalyses) {
+  for (NormalizationRule rule : {NormalizationRule::Automatic, NormalizationRule::Hermitian}) {
+    AutoDiffSystem<RotorBodyHover> hover;
+    FloquetOptions options = tightOptions();
+    options.normalization = rule;
+    options.azimuth_steps = 32;
+    const FloquetAnalysis analysis = analyzeFloquet(hover, options);
+    const auto all = selectParameters(hover, hover.parameterNames());
+    const auto adjoint = adjointEigenvectorSensitivity(hover, analysis, all);
+    int checked = 0, hermitian = 0;
+    for (int i = 0; i < all.size(); ++i) {
+      const double p = hover.parameter(all.names[i]);
+      const double h = 1e-5 * std::max(std::abs(p), 1.0);
+      std::vector<FloquetAnalysis> side;
+      for (double sign : {1.0, -1.0}) {
+        auto copy = hover.clone();
+        copy->setParameter(all.names[i], p + sign * h);
+        side.push_back(analyzeFloquet(*copy, options));
+      }
+      for (size_t k = 0; k < analysis.modes.size(); ++k) {
+        if (!adjoint.available[k]) continue;
+        int match[2];
+        for (int s = 0; s < 2; ++s) {  // the same mode at p ± h: nearest exponent
+          match[s] = 0;
+          for (size_t q = 1; q < side[s].modes.size(); ++q)
+            if (std::abs(side[s].modes[q].exponent - analysis.modes[k].exponent) <
+                std::abs(side[s].modes[match[s]].exponent - analysis.modes[k].exponent))
+              match[s] = static_cast<int>(q);
+        }
+        // Eq. 28 fixes u up to its sign: align each side with the base
+        Complex sign[2] = {1.0, 1.0};
+        for (int s = 0; s < 2; ++s) {
+          Complex overlap = 0;
+          for (size_t j = 0; j < analysis.U.size(); ++j)
+            overlap += analysis.U[j].col(k).dot(side[s].U[j].col(match[s]));
+          if (overlap.real() < 0) sign[s] = -1.0;
+        }
+        std::vector<ComplexMatrix> difference(analysis.U.size(), analysis.U[0]);
+        for (size_t j = 0; j < analysis.U.size(); ++j)
+          difference[j].col(k) = (sign[0] * side[0].U[j].col(match[0]) - sign[1] * side[1].U[j].col(match[1])) / (2 * h);
+        EXPECT_LE(relativeError(adjoint.dU[i], difference, static_cast<int>(k)), 1e-6)
+            << all.names[i] << " mode " << k << " (" << analysis.modes[k].label << ")";
+        ++checked;
+        if (analysis.modes[k].normalization.kind == EigenvectorNormalization::Kind::Hermitian) ++hermitian;
+      }
+    }
+    EXPECT_GE(checked, 8 * all.size());
+    EXPECT_GE(hermitian, 6 * all.size());  // the cyclic modes (and every mode with the Hermitian rule)
   }
 }
 
