@@ -520,6 +520,55 @@ TEST(Spec, ADesignVariableNeedsItsInitialValueAndEachBadStepIsNamed) {
   }
 }
 
+// Wrong types of the design lists were silently dropped (a frequency constraint given as an
+// object vanished from the problem; a condition that is a number became an empty condition), and a
+// design space reaching hinge_offset > root_cutout or root_cutout >= tip_loss, or a fractional
+// blade count, was evaluated although analyze rejects such a rotor (exit 2).
+TEST(Spec, EveryDesignListIsTypedAndTheWholeDesignSpaceIsAValidRotor) {
+  auto paths_of = [](const std::string& text) {
+    std::vector<std::string> paths;
+    try {
+      io::parseOptimizeSpec(io::parseJsonText(text, "t"));
+    } catch (const io::SpecError& error) {
+      for (const auto& issue : error.issues()) paths.push_back(issue.path);
+    }
+    return paths;
+  };
+  using Paths = std::vector<std::string>;
+  EXPECT_EQ(paths_of(R"({"model": {"type": "flap_lag_torsion_rotor"},
+      "design": {"variables": [{"name": "precone", "lower": 0, "upper": 0.05, "initial": 0}],
+                 "constraints": {"frequencies": {"mode": "lag", "at_least": 0.6}}}})"),
+            (Paths{"/design/constraints/frequencies"}));
+  EXPECT_EQ(paths_of(R"({"model": {"type": "flap_lag_torsion_rotor"},
+      "design": {"variables": [{"name": "precone", "lower": 0, "upper": 0.05, "initial": 0}],
+                 "constraints": {"frequencies": [{"mode": "lag", "at_least": 0.9, "at_most": 0.6}]}}})"),
+            (Paths{"/design/constraints/frequencies/0/at_most"}));
+  EXPECT_EQ(paths_of(R"({"model": {"type": "flap_lag_torsion_rotor"},
+      "design": {"variables": [{"name": "precone", "lower": 0, "upper": 0.05, "initial": 0}],
+                 "conditions": [5, {"name": "a", "advance_ratio": 0.2}, {"name": "a", "advance_ratio": 0.3}]}})"),
+            (Paths{"/design/conditions/0", "/design/conditions/2/name"}));
+  // Default stations: hinge_offset = root_cutout = 0.05, tip_loss = 0.97.
+  EXPECT_EQ(paths_of(R"({"model": {"type": "flap_lag_torsion_rotor"},
+      "design": {"variables": [{"name": "hinge_offset", "lower": 0, "upper": 0.1, "initial": 0.05},
+                               {"name": "number_of_blades", "lower": 3, "upper": 5, "initial": 4}]}})"),
+            (Paths{"/design/variables/1/name", "/design/variables/0/upper"}));
+  EXPECT_EQ(paths_of(R"({"model": {"type": "flap_lag_torsion_rotor"},
+      "design": {"variables": [{"name": "root_cutout", "lower": 0.02, "upper": 0.3, "initial": 0.1}],
+                 "conditions": [{"name": "a", "tip_loss": 0.97}, {"name": "b", "tip_loss": 0.25}]}})"),
+            (Paths{"/design/variables/0/lower", "/design/variables/0/upper"}));
+  EXPECT_EQ(paths_of(R"({"model": {"type": "flap_lag_torsion_rotor"},
+      "design": {"variables": [{"name": "precone", "lower": 0, "upper": 0.05, "initial": 0}],
+                 "conditions": [{"name": "a", "root_cutout": 0.01}]}})"),
+            (Paths{"/design/conditions/0/root_cutout"}));
+  // A design space that is valid everywhere is accepted.
+  EXPECT_EQ(paths_of(R"({"model": {"type": "flap_lag_torsion_rotor", "parameters": {"root_cutout": 0.1}},
+      "design": {"variables": [{"name": "hinge_offset", "lower": 0, "upper": 0.1, "initial": 0.05},
+                               {"name": "root_cutout", "lower": 0.1, "upper": 0.2, "initial": 0.1},
+                               {"name": "tip_loss", "lower": 0.9, "upper": 1, "initial": 0.97}],
+                 "constraints": {"frequencies": [{"mode": "lag", "at_least": 0.6, "at_most": 0.6}]}}})"),
+            Paths{});
+}
+
 TEST(Spec, AnObjectiveModeTheModelDoesNotHaveIsBadInputNamedByPath) {
   const auto spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"},
       "floquet": {"azimuth_steps": 32},

@@ -1,8 +1,73 @@
 #include "rotorsens/io/design_spec.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace rotorsens::io {
+
+namespace {
+
+// The lift acts from the root cutout to the tip-loss station, outboard of the hinge:
+// hinge_offset <= root_cutout < tip_loss must hold at every design the optimizer may evaluate
+// (anywhere within the bounds) at every flight condition, as analyze requires of one rotor.
+void checkBladeStations(const trim::RotorParameters& base, const design::DesignProblem& problem,
+                        const std::string& design_path, SpecIssues& issues) {
+  struct Station {
+    double lower, upper;
+    std::string lower_path, upper_path;  // where the smallest / largest value comes from
+  };
+  std::vector<design::FlightCondition> conditions = problem.conditions;
+  if (conditions.empty()) conditions.push_back({"nominal", {}});
+  std::vector<std::string> reported;
+  auto add = [&](const std::string& path, const std::string& found, const std::string& expected) {
+    if (std::find(reported.begin(), reported.end(), path) != reported.end()) return;
+    reported.push_back(path);
+    issues.add(path, found, expected);
+  };
+  for (size_t c = 0; c < conditions.size(); ++c) {
+    auto station = [&](const std::string& name) {
+      for (size_t i = 0; i < problem.variables.size(); ++i)
+        if (problem.variables[i].name == name) {
+          const std::string at = design_path + "/variables/" + std::to_string(i);
+          return Station{problem.variables[i].lower, problem.variables[i].upper, at + "/lower", at + "/upper"};
+        }
+      for (const auto& [key, value] : conditions[c].values)
+        if (key == name) {
+          const std::string at = design_path + "/conditions/" + std::to_string(c) + "/" + name;
+          return Station{value, value, at, at};
+        }
+      const double value = trim::rotorParameter(base, name);
+      return Station{value, value, "/model/parameters/" + name, "/model/parameters/" + name};
+    };
+    const Station hinge = station("hinge_offset"), cutout = station("root_cutout"), tip = station("tip_loss");
+    auto text = [](double v) {
+      std::ostringstream out;
+      out << v;
+      return out.str();
+    };
+    // The design side is named: a variable's bound, else a condition's value (the model's own
+    // values were checked with the model).
+    auto inDesign = [&](const std::string& path) { return path.rfind(design_path + "/", 0) == 0; };
+    auto designSide = [&](const std::string& first, const std::string& second) {
+      return inDesign(first) ? first : second;
+    };
+    if (hinge.upper > cutout.lower && (inDesign(cutout.lower_path) || inDesign(hinge.upper_path))) {
+      const std::string path = designSide(cutout.lower_path, hinge.upper_path);
+      add(path, path == cutout.lower_path ? text(cutout.lower) : text(hinge.upper),
+          "hinge_offset <= root_cutout at every design within the bounds (hinge_offset up to " + text(hinge.upper) +
+              ", root_cutout down to " + text(cutout.lower) + "): the lifting blade starts outboard of the hinge");
+    }
+    if (cutout.upper >= tip.lower && (inDesign(cutout.upper_path) || inDesign(tip.lower_path))) {
+      const std::string path = designSide(cutout.upper_path, tip.lower_path);
+      add(path, path == cutout.upper_path ? text(cutout.upper) : text(tip.lower),
+          "root_cutout < tip_loss at every design within the bounds (root_cutout up to " + text(cutout.upper) +
+              ", tip_loss down to " + text(tip.lower) + "): the lifting blade ends at the tip-loss station");
+    }
+  }
+}
+
+}  // namespace
 
 OptimizeSpec parseOptimizeSpec(const Json& json) {
   SpecIssues issues;
@@ -36,6 +101,11 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       v.rejectUnknownKeys({"name", "lower", "upper", "initial", "scale"});
       design::DesignVariable var;
       var.name = v.text("name", "", known, true);
+      // The optimizers move every variable continuously: a blade count between whole numbers is
+      // never a valid rotor (as in analyze and sweep, where a fractional one is rejected).
+      if (var.name == "number_of_blades" && spec.base.rotor)
+        v.issue("name", "a continuous rotor parameter (number_of_blades is a whole number: run one optimization per "
+                        "blade count, setting it in model.parameters)");
       // The bounds stay inside the parameter's physical range, as a spec's parameter value must
       // (analyze, sweep): the optimizer evaluates the bounds themselves.
       const bool rotor = spec.base.rotor.has_value();
@@ -64,8 +134,14 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
     else
       for (size_t i = 0; i < list.size(); ++i) {
         JsonReader c(list[i], d.path() + "/conditions/" + std::to_string(i), issues);
+        if (!list[i].is_object()) {
+          issues.add(c.path(), list[i].dump(), "an object {name, parameter: value, ...}");
+          continue;
+        }
         design::FlightCondition condition;
         condition.name = c.text("name", "condition " + std::to_string(i));
+        for (const auto& other : problem.conditions)
+          if (other.name == condition.name) c.issue("name", "a name not already used by another condition");
         std::vector<std::string> keys = known;
         keys.push_back("name");
         c.rejectUnknownKeys(keys);
@@ -79,6 +155,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
         problem.conditions.push_back(condition);
       }
   }
+  if (spec.base.rotor) checkBladeStations(spec.base.rotor->parameters, problem, d.path(), issues);
   JsonReader objective = d.object("objective");
   objective.rejectUnknownKeys({"maximize", "mode"});
   problem.objective.measure = objective.text("maximize", "decay_rate", {"decay_rate", "damping_ratio"}) == "damping_ratio"
@@ -90,6 +167,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
   if (constraints.has("decay_margin")) problem.decay_margin = constraints.number("decay_margin", 0.0, -10.0, 10.0);
   if (constraints.has("frequencies")) {
     const Json& list = constraints.raw().at("frequencies");
+    if (!list.is_array()) constraints.issue("frequencies", "an array of {mode, at_least, at_most}");
     for (size_t i = 0; list.is_array() && i < list.size(); ++i) {
       JsonReader f(list[i], constraints.path() + "/frequencies/" + std::to_string(i), issues);
       f.rejectUnknownKeys({"mode", "at_least", "at_most"});
@@ -98,6 +176,8 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       fc.at_least = f.number("at_least", -INFINITY);
       fc.at_most = f.number("at_most", INFINITY);
       if (!f.has("at_least") && !f.has("at_most")) f.issue("at_least", "at_least and/or at_most");
+      else if (fc.at_least > fc.at_most)
+        f.issue("at_most", "at_most >= at_least (" + std::to_string(fc.at_least) + "): no frequency satisfies both");
       problem.frequencies.push_back(fc);
     }
   }
