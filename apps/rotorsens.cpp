@@ -567,8 +567,11 @@ int runCheckGradients(const Arguments& args) {
   const auto g_analytic = gradients(analytic), g_chain = gradients(chain);
   const auto f_analytic = values(analytic);
   const int F = static_cast<int>(g_analytic.size()), P = evaluator.dimension();
-  // sweep[s][i] = the function values at x ± h e_i.
+  // central[s][i] = the central differences of every function at step s along variable i. A step
+  // whose design x ± h cannot be evaluated (e.g. the trim fails beyond the largest trimmable thrust)
+  // is recorded with its failure and left out of the best difference; the other steps still count.
   std::vector<std::vector<std::vector<double>>> central(spec.check_steps.size(), std::vector<std::vector<double>>(P));
+  std::vector<std::vector<std::string>> step_failure(spec.check_steps.size(), std::vector<std::string>(P));
   for (size_t s = 0; s < spec.check_steps.size(); ++s)
     for (int i = 0; i < P; ++i) {
       const auto& v = spec.problem.variables[i];
@@ -578,7 +581,16 @@ int runCheckGradients(const Arguments& args) {
       minus(i) -= h;
       const auto up = evaluator.evaluateWith(plus, spec.problem.gradient, false);
       const auto down = evaluator.evaluateWith(minus, spec.problem.gradient, false);
-      if (!up.ok || !down.ok) throw std::runtime_error("finite-difference point failed: " + (up.ok ? down.failure : up.failure));
+      if (!up.ok || !down.ok || values(up).size() != static_cast<size_t>(F) || values(down).size() != static_cast<size_t>(F)) {
+        std::ostringstream why;
+        why << v.name << " = " << std::setprecision(10) << (up.ok ? minus(i) : plus(i)) << ": "
+            << (!up.ok ? up.failure : !down.ok ? down.failure : "the set of constraints changed");
+        step_failure[s][i] = why.str();
+        central[s][i].assign(F, NAN);
+        std::cerr << "rotorsens: finite-difference step " << spec.check_steps[s] << " of " << v.name
+                  << " left out: the design " << why.str() << "\n";
+        continue;
+      }
       const auto a = values(up), b = values(down);
       for (int f = 0; f < F; ++f) central[s][i].push_back((a[f] - b[f]) / (2 * h));
     }
@@ -615,6 +627,11 @@ int runCheckGradients(const Arguments& args) {
       Json sweep = Json::array();
       double best = INFINITY, best_value = NAN;
       for (size_t s = 0; s < spec.check_steps.size(); ++s) {
+        if (!step_failure[s][i].empty()) {
+          sweep.push_back({{"relative_step", spec.check_steps[s]}, {"finite_difference", nullptr},
+                           {"relative_error", nullptr}, {"failure", step_failure[s][i]}});
+          continue;
+        }
         const double d = central[s][i][f];
         const double error = std::abs(d - a) / scale;
         sweep.push_back({{"relative_step", spec.check_steps[s]}, {"finite_difference", d}, {"relative_error", error}});

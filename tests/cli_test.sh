@@ -216,6 +216,27 @@ python3 -c "
 import json; d = json.load(open('$work/cg_zero_result.json'))
 assert d['pass'] and all(abs(c['analytic']) < 1e-12 for c in d['checks']), d['checks']" ; check "its JSON says pass, with round-off derivatives" $?
 
+# check-gradients where one step's design cannot be trimmed (beyond the largest trimmable thrust,
+# C_T ~ 0.0168 here): that step is recorded with its failure, the others still check the gradient
+# (they were all lost before: "run failed", no result)
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.3, "hinge_sequence": "flap_lag_pitch"}},
+ "floquet": {"azimuth_steps": 128},
+ "design": {"variables": [{"name": "thrust_coefficient", "lower": 0.005, "upper": 0.0175, "initial": 0.0166}],
+  "objective": {"maximize": "decay_rate", "mode": "lag"}},
+ "check_gradients": {"steps": [5e-2, 1e-4, 1e-5]}}' > "$work/cg_trimfail.json"
+"$bin" check-gradients "$work/cg_trimfail.json" -o "$work/cg_trimfail_result.json" > "$work/cg_trimfail.txt" 2> "$work/cg_trimfail.err"; rc=$?
+check "check-gradients with a step beyond the trimmable thrust still checks the gradient (got $rc)" $rc
+grep -q "finite-difference step 0.05 of thrust_coefficient left out: .*trim did not converge" "$work/cg_trimfail.err"
+check "the left-out step is reported with its reason" $?
+python3 -c "
+import json; d = json.load(open('$work/cg_trimfail_result.json'))
+c = d['checks'][0]; s = c['sweep']
+assert s[0]['finite_difference'] is None and 'trim did not converge' in s[0]['failure'], s[0]
+assert all(isinstance(x['finite_difference'], float) for x in s[1:]), s
+# the adjoint derivative against the central differences of the trimmed designs (a second method)
+assert abs(c['best_finite_difference'] - c['analytic']) <= 1e-5 * abs(c['analytic']), c
+assert d['pass'], d" ; check "its JSON records the failed step and the others agree with the adjoint gradient" $?
+
 # an optimizer 'converged' at a design its KKT check says is not optimal is not a success
 printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},
  "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4}, {"name": "k_beta", "lower": 0, "upper": 1, "initial": 0.21},
