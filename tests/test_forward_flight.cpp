@@ -109,6 +109,36 @@ TEST(Trim, AnIntegratorFailureBeforeAnyIterationLeavesNothingButTheReason) {
   EXPECT_EQ(json["reason"], trim.reason);
 }
 
+// Beyond the largest thrust this rotor can be trimmed to (c_l = a sin α cos α saturates; about
+// C_T = 0.0168 at μ = 0.3) the line search fails. The last iteration took no step, and its record
+// said "step fraction 1" with the norm of the smallest step tried; what is returned is the last
+// accepted iterate, whose residual an independent integration confirms.
+TEST(Trim, AFailedLineSearchRecordsNoStepAndReturnsTheLastAcceptedIterate) {
+  RotorParameters p = rotorAt(0.3);
+  p.hinge_sequence = models::HingeSequence::kFlapLagPitch;
+  p.thrust_coefficient = 0.0175;
+  const TrimOptions options;
+  const TrimResult trim = trimRotor(p, options);
+  ASSERT_FALSE(trim.converged);
+  ASSERT_EQ(trim.reason.rfind("line search failed", 0), 0u) << trim.reason;
+  ASSERT_GE(trim.history.size(), 2u);
+  EXPECT_EQ(trim.history.back().step_fraction, 0.0);
+  EXPECT_EQ(trim.history.back().step_norm, 0.0);
+  for (size_t k = 0; k + 1 < trim.history.size(); ++k) EXPECT_GT(trim.history[k].step_fraction, 0.0) << k;
+  // The returned z, its residual and loads belong together (RK4, independent of CVODES).
+  // At this collective and cyclic the loads have kinks (reverse flow, U = 0), so their trapezoid
+  // sums converge as O(h): extrapolated from 20000 and 80000 steps.
+  const ReferenceRevolution coarse = integrateReference(p, trim, 20000);
+  ReferenceRevolution check = integrateReference(p, trim, 80000);
+  check.loads = (4.0 * check.loads - coarse.loads) / 3.0;
+  Eigen::Matrix<double, kUnknowns, 1> residual;
+  residual << check.x_end - trim.unknowns.tail<6>(), check.loads(0) - p.thrust_coefficient, check.loads(1),
+      check.loads(2);
+  EXPECT_LE((residual - trim.residual).lpNorm<Eigen::Infinity>(), 1e-8);
+  EXPECT_NEAR(trim.history.back().residual_norm, residual.lpNorm<Eigen::Infinity>(), 1e-8);
+  EXPECT_NEAR(trim.rotor_loads(0), check.loads(0), 1e-8);
+}
+
 TEST(Trim, WarmStartConvergesInFewerIterations) {
   const TrimOptions options;
   const TrimResult base = trimRotor(rotorAt(0.3), options);

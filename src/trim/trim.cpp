@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <memory>
 #include <sstream>
 
@@ -346,9 +347,19 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
           result.rhs_evaluations += error.rhs_evaluations;
         }
       }
+      if (!accepted) {
+        // No step was taken: the record says so (it showed a full step, fraction 1, before), and
+        // the reason gives what was tried.
+        record.step_fraction = 0;
+        record.step_norm = 0;
+        result.history.push_back(record);
+        std::ostringstream why;
+        why << "line search failed: no step reduced the residual (the Newton step, max-norm " << std::setprecision(3)
+            << step.lpNorm<Eigen::Infinity>() << ", and its halvings down to 1/128 of it were tried)";
+        return fail(why.str()), result;
+      }
       record.step_norm = (fraction * 2.0) * step.lpNorm<Eigen::Infinity>();
       result.history.push_back(record);
-      if (!accepted) return fail("line search failed: no step reduced the residual"), result;
     }
   } catch (const IntegrationError& error) {
     result.rhs_evaluations += error.rhs_evaluations;  // the work of the failed integration too

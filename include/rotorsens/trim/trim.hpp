@@ -48,8 +48,8 @@ struct TrimOptions {
 struct TrimIteration {
   int iteration = 0;
   double residual_norm = 0;   ///< max-norm of R before the step
-  double step_norm = 0;       ///< max-norm of the Newton step taken
-  double step_fraction = 1;   ///< line-search fraction of the full Newton step
+  double step_norm = 0;       ///< max-norm of the Newton step taken (0: none, the line search failed)
+  double step_fraction = 1;   ///< line-search fraction of the full Newton step (0: no step was taken)
 };
 
 /// A fixed-size matrix of NaN: "not computed", written as null.
