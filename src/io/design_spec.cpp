@@ -119,7 +119,11 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       // Checked as given (not replaced by a fallback), so one bad bound is one issue.
       for (const auto& [key, value] : {std::pair{"lower", var.lower}, {"upper", var.upper}, {"initial", var.initial}})
         if (v.has(key)) checkParameterValue(v, key, rotor, var.name, value);
-      var.scale = v.number("scale", std::max(std::abs(var.upper - var.lower), 1e-12), 0.0, INFINITY, false, true);
+      // The optimizers see x / scale. A fixed variable (lower = upper) has no width to scale by:
+      // scaling it by 1e-12 made it ~1e12 in the optimizer's units, which swamped NLopt's
+      // relative step test ‖Δy‖ < tol·‖y‖ (it stopped after 2-4 evaluations, far from the optimum).
+      const double width = std::abs(var.upper - var.lower);
+      var.scale = v.number("scale", width > 0 ? width : std::max(std::abs(var.initial), 1.0), 0.0, INFINITY, false, true);
       if (var.lower > var.upper) v.issue("upper", "upper >= lower (" + std::to_string(var.lower) + ")");
       else if (v.has("initial") && (var.initial < var.lower || var.initial > var.upper))
         v.issue("initial", "a value within [lower, upper] = [" + std::to_string(var.lower) + ", " + std::to_string(var.upper) + "]");
