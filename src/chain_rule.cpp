@@ -8,6 +8,7 @@ ExponentSensitivity chainRuleExponentSensitivity(const PeriodicSystem& system,
                                                  const FloquetAnalysis& analysis,
                                                  const ParameterSelection& parameters,
                                                  const IntegratorOptions& integrator) {
+  requireWellConditionedModes(analysis, "chain_rule");
   const auto start = std::chrono::steady_clock::now();
   const int n = analysis.dimension;
   const int segments = analysis.diagnostics.segments;

@@ -177,6 +177,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     out.d_exponent.col(i) = d;
   }
   markDefectiveRoots(base, out);
+  markIllConditionedModes(base, out);
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (eigenvectors) {
     eigenvectors->wall_seconds = out.wall_seconds;

@@ -500,7 +500,9 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
       if (pair.distance <= options.lock_tolerance * scale) result.locked_pairs.push_back(pair);
     }
 
-  if (options.modal_matrices) {
+  // The modal matrices are always formed (a few products and real LUs per sample): the periodic
+  // condition numbers (N-8) need them; they are kept only if asked for.
+  {
     result.U.assign(N, ComplexMatrix(n, n));
     result.V.resize(N);
     double residual = 0.0, largest = 0.0;
@@ -538,6 +540,24 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
         for (int r = 0; r < n; ++r) V(r, k) = Complex(X(r, k), X(r, n + k)) * inverse_d;
       }
     }
+    for (int k = 0; k < n; ++k) {
+      double largest_u = 0, largest_v = 0, pointwise = 0;
+      for (int j = 0; j < N; ++j) {
+        const double u = result.U[j].col(k).norm(), v = result.V[j].col(k).norm();
+        largest_u = std::max(largest_u, u);
+        largest_v = std::max(largest_v, v);
+        pointwise = std::max(pointwise, u * v);
+      }
+      FloquetMode& mode = result.modes[k];
+      mode.periodic_condition_number = largest_u * largest_v;  // v_kᵀu_k = 1 at every sample
+      mode.eigenvector_range = mode.periodic_condition_number / pointwise;
+      if (!std::isfinite(mode.periodic_condition_number)) mode.periodic_condition_number = INFINITY;
+      if (!std::isfinite(mode.eigenvector_range)) mode.eigenvector_range = INFINITY;
+      result.diagnostics.max_periodic_condition_number =
+          std::max(result.diagnostics.max_periodic_condition_number, mode.periodic_condition_number);
+      result.diagnostics.max_eigenvector_range = std::max(result.diagnostics.max_eigenvector_range, mode.eigenvector_range);
+    }
+    if (!options.modal_matrices) result.U.clear(), result.V.clear();
   }
   std::vector<Vector> participations;
   for (const auto& mode : result.modes) participations.push_back(mode.participation);

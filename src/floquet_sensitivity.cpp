@@ -434,6 +434,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
                                                const FloquetAnalysis& analysis,
                                                const ParameterSelection& parameters) {
   requireModalMatrices(analysis);
+  requireWellConditionedModes(analysis, "adjoint");
   const auto start = Clock::now();
   const int n = analysis.dimension;
   const int N = static_cast<int>(analysis.azimuths.size());
@@ -528,6 +529,7 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
                                                      const ParameterSelection& parameters,
                                                      EigenvectorDiagonal diagonal) {
   requireModalMatrices(analysis);
+  requireWellConditionedModes(analysis, "adjoint eigenvector");
   const auto start = Clock::now();
   const int n = analysis.dimension;
   const int N = static_cast<int>(analysis.azimuths.size());

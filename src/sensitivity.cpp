@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 #include <utility>
 
@@ -135,6 +136,54 @@ void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& se
     notes.erase(std::remove(notes.begin(), notes.end(), degenerateClusterNote(cluster)), notes.end());
     notes.push_back(note.str());
   }
+}
+
+namespace {
+// A defective cluster's modes have unbounded κ by nature (their eigenvectors coalesce); they are
+// markDefectiveRoots' to mark, and the other modes' left vectors do not depend on how the pair's
+// two are split within their span.
+std::string illConditionedModes(const FloquetAnalysis& analysis, std::vector<int>* modes) {
+  std::vector<bool> defective(analysis.modes.size(), false);
+  for (const auto& cluster : defectiveClusters(analysis))
+    for (int k : cluster) defective[k] = true;
+  std::ostringstream list;
+  for (size_t k = 0; k < analysis.modes.size(); ++k) {
+    const FloquetMode& mode = analysis.modes[k];
+    if (!defective[k] && !(mode.eigenvector_range <= kPeriodicConditionLimit)) {
+      if (modes) modes->push_back(static_cast<int>(k));
+      list << (list.tellp() > 0 ? ", " : "") << "mode " << k << " (" << mode.label << ", λ = " << mode.exponent.real()
+           << (mode.exponent.imag() < 0 ? " - " : " + ") << std::abs(mode.exponent.imag()) << "i) "
+           << std::setprecision(2) << mode.eigenvector_range << std::setprecision(6);
+    }
+  }
+  return list.str();
+}
+}  // namespace
+
+void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* method) {
+  const std::string modes = illConditionedModes(analysis, nullptr);
+  if (modes.empty()) return;
+  std::ostringstream message;
+  message << method << " derivatives refused: the eigenvector range of " << modes
+          << " exceeds " << kPeriodicConditionLimit
+          << " (the product of its right and left eigenvectors' largest magnitudes over the period, over the largest at any one azimuth, docs/models.md N-8); the modal "
+             "matrices every mode's derivative is built from cannot be formed that accurately, and the "
+             "derivatives would be off by about 1e-13 of that number. Finite differences give the other "
+             "modes' derivatives";
+  throw std::runtime_error(message.str());
+}
+
+void markIllConditionedModes(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {
+  std::vector<int> modes;
+  const std::string list = illConditionedModes(analysis, &modes);
+  if (modes.empty()) return;
+  for (int k : modes) {
+    sensitivity.d_exponent.row(k).setConstant(Complex(NAN, NAN));
+    sensitivity.undefined_modes.push_back(k);
+  }
+  sensitivity.notes.push_back("eigenvector range above " + std::to_string(static_cast<long>(kPeriodicConditionLimit)) +
+                              " for " + list + " (docs/models.md N-8): that exponent is accurate only to about "
+                              "1e-16 of the number, and its differences are written null");
 }
 
 }  // namespace rotorsens

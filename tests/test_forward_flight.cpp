@@ -2,6 +2,7 @@
 // integration, linearization by finite differences, hover limit, total derivatives through the
 // trim by three methods.
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -321,6 +322,67 @@ TEST(Stability, TotalDerivativesThroughTheTrimAgreeByThreeMethods) {
       EXPECT_LE(std::abs(adjoint(k, i) - fd(k, i)), 1e-5 * scale + 1e-9) << request.parameters[i] << " mode " << k;
       EXPECT_LE(std::abs(chain(k, i) - fd(k, i)), 1e-5 * scale + 1e-9) << request.parameters[i] << " mode " << k;
     }
+}
+
+// docs/models.md N-8: with a chord of 0.3R at μ = 0.3 the pitch root near −25.7/rev comes from an
+// instantaneous damping between −41 and −10/rev, and its eigenvectors span 13 decades over the
+// period. The analytic methods gave noise for every mode (the lag dλ/dprecone 0.54 + 0.46i at
+// N = 128 against the finite differences' 0.1404 + 0.3612i): they are refused with the mode named,
+// finite differences keep the other modes, and the refused exponent itself moves with N far more
+// than the integration tolerance, as its condition number says it must.
+TEST(PeriodicCondition, AModeSpanningThirteenDecadesRefusesTheAnalyticMethods) {
+  RotorParameters p = rotorAt(0.3);
+  p.chord = 0.3;
+  TrimmedBladeSystem system(p, TrimOptions{});
+  AnalysisRequest request;
+  request.parameters = {"precone"};
+  request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::ChainRule, SensitivityMethod::FiniteDifference};
+  request.floquet.azimuth_steps = 128;
+  const AnalysisReport report = runAnalysis(system, request);
+  const auto& modes = report.floquet.modes;
+  int ill = -1;
+  for (size_t k = 0; k < modes.size(); ++k) {
+    if (modes[k].eigenvector_range > kPeriodicConditionLimit) {
+      EXPECT_EQ(ill, -1) << "a second ill-conditioned mode " << k;
+      ill = static_cast<int>(k);
+    } else {
+      EXPECT_LT(modes[k].periodic_condition_number, 100.0) << "mode " << k;
+    }
+  }
+  ASSERT_GE(ill, 0);
+  EXPECT_GT(modes[ill].eigenvector_range, 1e10);
+  EXPECT_GE(modes[ill].periodic_condition_number, modes[ill].eigenvector_range);
+  EXPECT_LT(modes[ill].exponent.real(), -20.0);
+  EXPECT_EQ(report.floquet.diagnostics.max_eigenvector_range, modes[ill].eigenvector_range);
+  ASSERT_EQ(report.methods.size(), 3u);
+  for (int m = 0; m < 2; ++m) {
+    EXPECT_FALSE(report.methods[m].ok) << methodName(report.methods[m].method);
+    EXPECT_NE(report.methods[m].error.find("eigenvector range of mode " + std::to_string(ill)), std::string::npos)
+        << report.methods[m].error;
+  }
+  const MethodOutcome& fd = report.methods[2];
+  ASSERT_TRUE(fd.ok) << fd.error;
+  for (size_t k = 0; k < modes.size(); ++k)
+    EXPECT_EQ(std::isfinite(std::abs(fd.exponents.d_exponent(k, 0))), static_cast<int>(k) != ill) << "mode " << k;
+  EXPECT_NE(std::find(fd.exponents.undefined_modes.begin(), fd.exponents.undefined_modes.end(), ill),
+            fd.exponents.undefined_modes.end());
+  // The exponent the limit refuses to differentiate is that inaccurate; the others are not.
+  FloquetOptions fine;
+  fine.azimuth_steps = 1024;
+  const FloquetAnalysis refined = analyzeFloquet(system, fine);
+  double moved_ill = INFINITY, moved_other = 0;
+  for (size_t k = 0; k < modes.size(); ++k) {
+    double nearest = INFINITY;
+    for (const auto& mode : refined.modes) nearest = std::min(nearest, std::abs(mode.exponent - modes[k].exponent));
+    if (static_cast<int>(k) == ill) moved_ill = nearest;
+    else moved_other = std::max(moved_other, nearest);
+  }
+  EXPECT_GT(moved_ill, 1e-6);
+  EXPECT_LT(moved_other, 1e-9);
+  // The default rotor's modes are all well conditioned: nothing is refused there.
+  const FloquetAnalysis nominal = analyzeFloquet(TrimmedBladeSystem(rotorAt(0.3), TrimOptions{}));
+  EXPECT_LT(nominal.diagnostics.max_periodic_condition_number, 10.0);
+  EXPECT_LT(nominal.diagnostics.max_eigenvector_range, 10.0);
 }
 
 TEST(Stability, AdjointResolvesTheReverseFlowFeaturesFromFewAzimuthNodes) {

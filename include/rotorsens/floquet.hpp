@@ -47,6 +47,12 @@ struct FloquetOptions {
   NormalizationRule normalization = NormalizationRule::Automatic;
 };
 
+/// Above this eigenvector range (N-8) a mode's eigenvectors vary over the period by more
+/// than the modal matrices can carry: the adjoint and chain-rule derivatives of every mode, which
+/// are built from them, are refused (their errors grow like 1e-13 of it), and finite differences
+/// of that mode are not written.
+constexpr double kPeriodicConditionLimit = 1e6;
+
 /// One Floquet mode.
 struct FloquetMode {
   Complex multiplier;            ///< Λ_k, eigenvalue of Φ(T)
@@ -54,6 +60,13 @@ struct FloquetMode {
   Complex principal_exponent;    ///< λ_k with Im in (−π/T, π/T]
   int branch_shift = 0;          ///< m in λ_k = principal + i m 2π/T
   double condition_number = 1;   ///< ‖w_k‖‖s_k‖/|w_kᴴ s_k| of the multiplier
+  /// max_ψ‖u_k(ψ)‖ · max_ψ‖v_k(ψ)‖ over the samples (v_kᵀu_k = 1; docs/models.md N-8): the
+  /// dynamic range of the mode's periodic eigenvectors over the period. Round-off costs its
+  /// exponent about this times 1e-16, and every mode's modal matrices V = U⁻ᵀ lose as much.
+  double periodic_condition_number = 1;
+  /// periodic_condition_number / max_ψ ‖u_k(ψ)‖‖v_k(ψ)‖: the part of it due to the variation over
+  /// the period alone (a near-defective root is ill-conditioned at every ψ instead, ~1 here).
+  double eigenvector_range = 1;
   double dominant_harmonic_fraction = 1;  ///< |u_m*| / Σ|u_m| of the principal eigenvector
   bool real_multiplier = false;  ///< Λ real: exponent locked to a multiple of 1/2 per rev
   EigenvectorNormalization normalization;  ///< how the columns of U were scaled
@@ -73,6 +86,8 @@ struct FloquetDiagnostics {
   double periodicity_residual = 0;     ///< max‖U(T) − U(0)‖ / max‖U‖
   double normalization_quadrature = 0; ///< max_k |Q_N − Q_{N/2}| / |Q_N| of ∫ u_kᵀu_k (Eq. 28)
   double max_condition_number = 1;
+  double max_periodic_condition_number = 1;  ///< over the modes (FloquetMode::periodic_condition_number)
+  double max_eigenvector_range = 1;          ///< over the modes (FloquetMode::eigenvector_range)
   double modal_matrix_condition = 1;   ///< cond(S)
   long rhs_evaluations = 0;            ///< of every pass (a segmented analysis repeats the integration)
   long steps = 0;

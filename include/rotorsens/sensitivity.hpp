@@ -94,4 +94,13 @@ std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis)
 /// with a note saying why, and the modes are listed in `undefined_modes`.
 void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity);
 
+/// The analytic methods (adjoint, chain rule) build every mode's derivative from modal matrices or
+/// segment eigenvectors that a mode with a periodic condition number above kPeriodicConditionLimit
+/// spoils (docs/models.md N-8): they throw std::runtime_error naming the mode and the number.
+void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* method);
+
+/// Finite differences: the derivatives of such a mode (its exponent itself is that inaccurate)
+/// become NaN with a note, and the mode is listed in `undefined_modes`; the others are kept.
+void markIllConditionedModes(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity);
+
 }  // namespace rotorsens

@@ -81,6 +81,8 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
        {{"periodicity_residual", finiteOrNull(d.periodicity_residual)},
         {"normalization_quadrature_error", finiteOrNull(d.normalization_quadrature)},
         {"max_condition_number", finiteOrNull(d.max_condition_number)},
+        {"max_periodic_condition_number", finiteOrNull(d.max_periodic_condition_number)},
+        {"max_eigenvector_range", finiteOrNull(d.max_eigenvector_range)},
         {"modal_matrix_condition", finiteOrNull(d.modal_matrix_condition)},
         {"rhs_evaluations", d.rhs_evaluations},
         {"steps", d.steps},
@@ -128,6 +130,8 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
     m["decay_rate"] = finiteOrNull(-mode.exponent.real());
     m["damping_ratio"] = finiteOrNull(-mode.exponent.real() / std::abs(mode.exponent));
     m["condition_number"] = finiteOrNull(mode.condition_number);
+    m["periodic_condition_number"] = finiteOrNull(mode.periodic_condition_number);
+    m["eigenvector_range"] = finiteOrNull(mode.eigenvector_range);
     m["real_multiplier"] = mode.real_multiplier;
     if (!floquet.U.empty())
       m["normalization"] = mode.normalization.kind == EigenvectorNormalization::Kind::Transpose
