@@ -72,6 +72,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
   const int N = static_cast<int>(base.azimuths.size());
   FloquetOptions perturbed_options = options;
   perturbed_options.modal_matrices = false;  // Φ history suffices; U is rebuilt on base branches
+  perturbed_options.periodic_conditioning = false;  // the base analysis's decide (markIllConditionedModes)
   perturbed_options.branch = BranchRule::Principal;
   perturbed_options.azimuth_steps = eigenvectors ? N : 1;
 

@@ -500,9 +500,9 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
       if (pair.distance <= options.lock_tolerance * scale) result.locked_pairs.push_back(pair);
     }
 
-  // The modal matrices are always formed (a few products and real LUs per sample): the periodic
-  // condition numbers (N-8) need them; they are kept only if asked for.
-  {
+  // The modal matrices are formed for the periodic condition numbers (N-8) too (a few products and
+  // real LUs per sample), and kept only if asked for.
+  if (options.modal_matrices || options.periodic_conditioning) {
     result.U.assign(N, ComplexMatrix(n, n));
     result.V.resize(N);
     double residual = 0.0, largest = 0.0;

@@ -43,6 +43,9 @@ struct FloquetOptions {
   int azimuth_steps = 128;           ///< N samples of U, V over one period (quadrature nodes)
   BranchRule branch = BranchRule::Dominant;
   bool modal_matrices = true;        ///< compute U, V (needed for adjoint sensitivities)
+  /// Form U, V even when they are not kept, for the periodic condition numbers (N-8). Off only for
+  /// analyses that differentiate a base analysis which has them (finite differences' perturbed ones).
+  bool periodic_conditioning = true;
   double lock_tolerance = 1e-7;      ///< |λ_k − λ_j − i m 2π/T| below this (× (1+|λ|)): locked pair
   NormalizationRule normalization = NormalizationRule::Automatic;
 };
