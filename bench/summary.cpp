@@ -468,7 +468,10 @@ int main(int argc, char** argv) {
         "the same for every method timed.\n\n";
   md << "**Method.** Each time is divided by one plain Floquet analysis of the same system "
         "(`analyzeFloquet`, `modal_matrices = false`, default options: CVODES Adams, rtol 1e-12, atol 1e-14, "
-        "N = 128 azimuth nodes). Columns:\n\n"
+        "N = 128 azimuth nodes; it forms U(ψ_j), V(ψ_j) at the samples for the periodic condition numbers, "
+        "docs/models.md N-8, without keeping them, so `with modal matrices` differs from it only by the kept "
+        "matrices and, for the forward-flight blade, the kept step polynomials; finite differences' perturbed "
+        "analyses skip that). Columns:\n\n"
         "- `adjoint`: `analyzeFloquet` with modal matrices + `adjointExponentSensitivity` (everything needed from "
         "scratch); `adjoint ∂ only`: the derivative call alone, given the analysis;\n"
         "- `adjoint+dU`: the analysis + eigenvalue and eigenvector derivatives (`adjointEigenvectorSensitivity`), on "
