@@ -8,6 +8,23 @@
 namespace rotorsens {
 namespace {
 
+// Pairs each mode a of `cluster` with a distinct mode b, cheapest cost(a, b) first (greedy):
+// `partner[a] = b` for the cluster's modes, the rest of `partner` untouched.
+template <class Cost>
+void pairWithinCluster(const std::vector<int>& cluster, Cost&& cost, std::vector<int>& partner) {
+  std::vector<std::tuple<double, int, int>> pairs;
+  for (int a : cluster)
+    for (int b : cluster) pairs.emplace_back(cost(a, b), a, b);
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<int> taken_a, taken_b;
+  for (const auto& [c, a, b] : pairs) {
+    if (std::count(taken_a.begin(), taken_a.end(), a) || std::count(taken_b.begin(), taken_b.end(), b)) continue;
+    taken_a.push_back(a), taken_b.push_back(b);
+    partner[a] = b;
+  }
+}
+
+
 const Complex kI(0.0, 1.0);
 
 struct Perturbed {
@@ -108,20 +125,11 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     std::vector<int> minus_of(n);
     for (int k = 0; k < n; ++k) minus_of[k] = k;
     if (central)
-      for (const auto& cluster : clusters) {
-        std::vector<std::tuple<double, int, int>> pairs;
-        for (int a : cluster)
-          for (int b : cluster)
-            pairs.emplace_back(std::abs(exponentOnBaseBranch(plus, base, a) - base.modes[a].exponent +
-                                        exponentOnBaseBranch(minus, base, b) - base.modes[b].exponent), a, b);
-        std::sort(pairs.begin(), pairs.end());
-        std::vector<int> taken_plus, taken_minus;
-        for (const auto& [cost, a, b] : pairs) {
-          if (std::count(taken_plus.begin(), taken_plus.end(), a) || std::count(taken_minus.begin(), taken_minus.end(), b)) continue;
-          taken_plus.push_back(a), taken_minus.push_back(b);
-          minus_of[a] = b;
-        }
-      }
+      for (const auto& cluster : clusters)
+        pairWithinCluster(cluster, [&](int a, int b) {
+          return std::abs(exponentOnBaseBranch(plus, base, a) - base.modes[a].exponent +
+                          exponentOnBaseBranch(minus, base, b) - base.modes[b].exponent);
+        }, minus_of);
     for (int k = 0; k < n; ++k) {
       const int j = minus_of[k];
       const Complex low = central ? exponentOnBaseBranch(minus, base, j) - base.modes[j].exponent + base.modes[k].exponent
@@ -150,18 +158,11 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
       centralDifference(name, value, 0.5 * h, &d_half, dU ? &dU_half : nullptr);
       // A cluster's split roots may reach its modes in another order at h/2: pair them with D(h)'s.
       for (const auto& cluster : clusters) {
-        std::vector<std::tuple<double, int, int>> pairs;
-        for (int a : cluster)
-          for (int b : cluster) pairs.emplace_back(std::abs(d(a) - d_half(b)), a, b);
-        std::sort(pairs.begin(), pairs.end());
-        std::vector<int> done_a, done_b;
-        ComplexVector reordered = d_half;
-        for (const auto& [cost, a, b] : pairs) {
-          if (std::count(done_a.begin(), done_a.end(), a) || std::count(done_b.begin(), done_b.end(), b)) continue;
-          done_a.push_back(a), done_b.push_back(b);
-          reordered(a) = d_half(b);
-        }
-        d_half = reordered;
+        std::vector<int> half_of(n);
+        for (int k = 0; k < n; ++k) half_of[k] = k;
+        pairWithinCluster(cluster, [&](int a, int b) { return std::abs(d(a) - d_half(b)); }, half_of);
+        const ComplexVector unordered = d_half;
+        for (int a : cluster) d_half(a) = unordered(half_of[a]);
       }
       // Relative to the parameter's largest derivative, or, for a parameter whose derivatives
       // vanish (by symmetry), to one that would move the exponents by 0.1% over its magnitude.
