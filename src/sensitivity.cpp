@@ -70,13 +70,15 @@ std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& 
 void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& block,
                           ComplexMatrix& d_exponent, int parameter) {
   const int m = static_cast<int>(cluster.size());
-  const Eigen::ComplexEigenSolver<ComplexMatrix> solver(block, false);
-  if (solver.info() != Eigen::Success) {
-    // Eigen leaves the eigenvalues uninitialised when its Schur iteration fails (a block with
-    // non-finite or overflowing entries): no derivative, rather than whatever the memory held.
+  auto undefined = [&] {
     for (int a = 0; a < m; ++a) d_exponent(cluster[a], parameter) = Complex(NAN, NAN);
-    return;
-  }
+  };
+  // A block with non-finite entries has no eigenvalues, and Eigen's Schur iteration must not see
+  // it: on NaN its deflation tests fail and it reads outside the matrix (valgrind), besides
+  // leaving the eigenvalues uninitialised.
+  if (!block.allFinite()) return undefined();
+  const Eigen::ComplexEigenSolver<ComplexMatrix> solver(block, false);
+  if (solver.info() != Eigen::Success) return undefined();  // uninitialised eigenvalues: no derivative
   const ComplexVector split = solver.eigenvalues();
   std::vector<bool> used(m, false);
   for (int a = 0; a < m; ++a) {
