@@ -159,9 +159,8 @@ void printSummary(const rotorsens::AnalysisReport& report, const rotorsens::Anal
     out << "  " << std::setw(2) << k << "  " << formatComplex(mode.exponent) << "   |Lambda| "
         << std::fixed << std::setprecision(6) << std::abs(mode.multiplier) << "   " << mode.label << "\n";
   }
-  for (size_t k = 0; k < floquet.modes.size(); ++k)
-    if (!(floquet.modes[k].eigenvector_range <= rotorsens::kPeriodicConditionLimit))
-      out << "  warning: mode " << k << " has eigenvector range " << std::scientific << std::setprecision(2)
+  for (int k : rotorsens::illConditionedModes(floquet))
+    out << "  warning: mode " << k << " has eigenvector range " << std::scientific << std::setprecision(2)
           << floquet.modes[k].eigenvector_range << std::fixed
           << " (docs/models.md N-8): its exponent is accurate to about 1e-16 of that, and no method's derivative"
              " of it is written; adjoint and chain_rule derivatives are refused for every mode\n";

@@ -140,31 +140,37 @@ void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& se
   }
 }
 
-namespace {
 // A defective cluster's modes have unbounded κ by nature (their eigenvectors coalesce); they are
 // markDefectiveRoots' to mark, and the other modes' left vectors do not depend on how the pair's
 // two are split within their span.
-std::string illConditionedModes(const FloquetAnalysis& analysis, std::vector<int>* modes) {
+std::vector<int> illConditionedModes(const FloquetAnalysis& analysis) {
   std::vector<bool> defective(analysis.modes.size(), false);
   for (const auto& cluster : defectiveClusters(analysis))
     for (int k : cluster) defective[k] = true;
+  std::vector<int> modes;
+  for (size_t k = 0; k < analysis.modes.size(); ++k)
+    if (!defective[k] && !(analysis.modes[k].eigenvector_range <= kPeriodicConditionLimit))
+      modes.push_back(static_cast<int>(k));
+  return modes;
+}
+
+namespace {
+std::string describeModes(const FloquetAnalysis& analysis, const std::vector<int>& modes) {
   std::ostringstream list;
-  for (size_t k = 0; k < analysis.modes.size(); ++k) {
+  for (int k : modes) {
     const FloquetMode& mode = analysis.modes[k];
-    if (!defective[k] && !(mode.eigenvector_range <= kPeriodicConditionLimit)) {
-      if (modes) modes->push_back(static_cast<int>(k));
-      list << (list.tellp() > 0 ? ", " : "") << "mode " << k << " (" << mode.label << ", λ = " << mode.exponent.real()
-           << (mode.exponent.imag() < 0 ? " - " : " + ") << std::abs(mode.exponent.imag()) << "i) "
-           << std::setprecision(2) << mode.eigenvector_range << std::setprecision(6);
-    }
+    list << (list.tellp() > 0 ? ", " : "") << "mode " << k << " (" << mode.label << ", λ = " << mode.exponent.real()
+         << (mode.exponent.imag() < 0 ? " - " : " + ") << std::abs(mode.exponent.imag()) << "i) "
+         << std::setprecision(2) << mode.eigenvector_range << std::setprecision(6);
   }
   return list.str();
 }
 }  // namespace
 
 void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* method) {
-  const std::string modes = illConditionedModes(analysis, nullptr);
-  if (modes.empty()) return;
+  const std::vector<int> ill = illConditionedModes(analysis);
+  if (ill.empty()) return;
+  const std::string modes = describeModes(analysis, ill);
   std::ostringstream message;
   message << method << " derivatives refused: the eigenvector range of " << modes
           << " exceeds " << kPeriodicConditionLimit
@@ -176,9 +182,9 @@ void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* me
 }
 
 void markIllConditionedModes(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {
-  std::vector<int> modes;
-  const std::string list = illConditionedModes(analysis, &modes);
+  const std::vector<int> modes = illConditionedModes(analysis);
   if (modes.empty()) return;
+  const std::string list = describeModes(analysis, modes);
   for (int k : modes) {
     sensitivity.d_exponent.row(k).setConstant(Complex(NAN, NAN));
     sensitivity.undefined_modes.push_back(k);

@@ -94,6 +94,10 @@ std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis)
 /// with a note saying why, and the modes are listed in `undefined_modes`.
 void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity);
 
+/// The modes whose eigenvector range exceeds kPeriodicConditionLimit (docs/models.md N-8),
+/// defective clusters excepted (markDefectiveRoots handles those).
+std::vector<int> illConditionedModes(const FloquetAnalysis& analysis);
+
 /// The analytic methods (adjoint, chain rule) build every mode's derivative from modal matrices or
 /// segment eigenvectors that a mode with a periodic condition number above kPeriodicConditionLimit
 /// spoils (docs/models.md N-8): they throw std::runtime_error naming the mode and the number.

@@ -40,24 +40,23 @@ void checkBladeStations(const trim::RotorParameters& base, const design::DesignP
       return Station{value, value, "/model/parameters/" + name, "/model/parameters/" + name};
     };
     const Station hinge = station("hinge_offset"), cutout = station("root_cutout"), tip = station("tip_loss");
-    auto text = [](double v) { return formatNumber(v); };
     // The design side is named: a variable's bound, else a condition's value (the model's own
     // values were checked with the model).
     auto inDesign = [&](const std::string& path) { return path.rfind(design_path + "/", 0) == 0; };
     auto designSide = [&](const std::string& first, const std::string& second) {
       return inDesign(first) ? first : second;
     };
-    if (hinge.upper > cutout.lower && (inDesign(cutout.lower_path) || inDesign(hinge.upper_path))) {
+    const std::string hinge_conflict = hingeCutoutConflict(hinge.upper, cutout.lower);
+    if (!hinge_conflict.empty() && (inDesign(cutout.lower_path) || inDesign(hinge.upper_path))) {
       const std::string path = designSide(cutout.lower_path, hinge.upper_path);
-      add(path, path == cutout.lower_path ? text(cutout.lower) : text(hinge.upper),
-          "hinge_offset <= root_cutout at every design within the bounds (hinge_offset up to " + text(hinge.upper) +
-              ", root_cutout down to " + text(cutout.lower) + "): the lifting blade starts outboard of the hinge");
+      add(path, formatNumber(path == cutout.lower_path ? cutout.lower : hinge.upper),
+          "bounds within which the span is valid everywhere; at their extremes it needs " + hinge_conflict);
     }
-    if (cutout.upper >= tip.lower && (inDesign(cutout.upper_path) || inDesign(tip.lower_path))) {
+    const std::string tip_conflict = cutoutTipConflict(cutout.upper, tip.lower);
+    if (!tip_conflict.empty() && (inDesign(cutout.upper_path) || inDesign(tip.lower_path))) {
       const std::string path = designSide(cutout.upper_path, tip.lower_path);
-      add(path, path == cutout.upper_path ? text(cutout.upper) : text(tip.lower),
-          "root_cutout < tip_loss at every design within the bounds (root_cutout up to " + text(cutout.upper) +
-              ", tip_loss down to " + text(tip.lower) + "): the lifting blade ends at the tip-loss station");
+      add(path, formatNumber(path == cutout.upper_path ? cutout.upper : tip.lower),
+          "bounds within which the span is valid everywhere; at their extremes it needs " + tip_conflict);
     }
   }
 }

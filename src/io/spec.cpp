@@ -73,17 +73,23 @@ std::string ParameterRange::describe() const {
   return (integer ? "an integer, " : "") + rangeDescription(lower, upper, open_lower);
 }
 
-std::string spanLayoutConflict(const trim::RotorParameters& p) {
-  auto text = [](double x) { return formatNumber(x); };
-  if (p.root_cutout < p.hinge_offset)
-    return "a root cutout >= hinge_offset: root_cutout " + text(p.root_cutout) + " < hinge_offset " +
-           text(p.hinge_offset) + ", and the lifting blade starts outboard of the hinge";
+std::string hingeCutoutConflict(double hinge_offset, double root_cutout) {
+  if (root_cutout >= hinge_offset) return {};
+  return "a root cutout >= hinge_offset: root_cutout " + formatNumber(root_cutout) + " < hinge_offset " +
+         formatNumber(hinge_offset) + ", and the lifting blade starts outboard of the hinge";
+}
+
+std::string cutoutTipConflict(double root_cutout, double tip_loss) {
   // The lift is integrated from the root cutout to the tip-loss station B: a cutout at or beyond B
   // leaves no lifting blade, and the trim would fail (exit 1) instead of the spec (exit 2).
-  if (p.root_cutout >= p.tip_loss)
-    return "a root cutout < tip_loss: root_cutout " + text(p.root_cutout) + " >= tip_loss " + text(p.tip_loss) +
-           ", and the lifting blade ends at the tip-loss station";
-  return {};
+  if (root_cutout < tip_loss) return {};
+  return "a root cutout < tip_loss: root_cutout " + formatNumber(root_cutout) + " >= tip_loss " +
+         formatNumber(tip_loss) + ", and the lifting blade ends at the tip-loss station";
+}
+
+std::string spanLayoutConflict(const trim::RotorParameters& p) {
+  const std::string first = hingeCutoutConflict(p.hinge_offset, p.root_cutout);
+  return first.empty() ? cutoutTipConflict(p.root_cutout, p.tip_loss) : first;
 }
 
 bool entersSpanLayout(const std::string& name) {

@@ -62,6 +62,10 @@ AnalyzeSpec readAnalyzeSpec(const Json& spec, SpecIssues& issues, const std::vec
 /// outboard of the hinge and ends at the tip-loss station): empty if `p` satisfies it, else the
 /// relation that fails, in words.
 std::string spanLayoutConflict(const trim::RotorParameters& p);
+/// Its two relations on their own (a design space checks each at its own extremes): empty if
+/// hinge_offset <= root_cutout (resp. root_cutout < tip_loss), else the relation that fails.
+std::string hingeCutoutConflict(double hinge_offset, double root_cutout);
+std::string cutoutTipConflict(double root_cutout, double tip_loss);
 /// The parameters spanLayoutConflict reads: a design box or a sweep that varies one of them must
 /// keep the layout valid at every point it will evaluate, not only at the spec's base values.
 bool entersSpanLayout(const std::string& name);
