@@ -418,6 +418,10 @@ int main(int argc, char** argv) {
       tight.tolerance = 1e-12;
       tight.integrator.relative_tolerance = 1e-13;
       tight.integrator.absolute_tolerance = 1e-15;
+      // The response x₀(ψ) and dx₀/dp enter D(ψ) and ∂D/∂p by trigonometric interpolation of the
+      // trim's samples: the reference takes four times the default's, so the errors below include
+      // the interpolation's (docs/forward_flight_model.md, "What is neglected").
+      tight.samples = 4 * trim::TrimOptions{}.samples;
       trim::TrimmedBladeSystem forward_ref(rb::forwardFlightParameters(), tight);
       accuracies.push_back(
           accuracyFor("forward", forward, forward_ref, rb::firstNames(rb::forwardFlightParameterOrder(), 4)));
@@ -600,7 +604,8 @@ int main(int argc, char** argv) {
 
   if (accuracy) {
     md << "## Accuracy\n\nReference: the same system with CVODES rtol 1e-13, atol 1e-15 and N = 256 nodes "
-          "(forward flight: also re-trimmed to 1e-12 with rtol 1e-13), chain-rule derivatives (error-controlled "
+          "(forward flight: also re-trimmed to 1e-12 with rtol 1e-13 and " << 4 * trim::TrimOptions{}.samples
+       << " response samples instead of " << trim::TrimOptions{}.samples << "), chain-rule derivatives (error-controlled "
           "CVODES sensitivities); `ref check` is the adjoint at the reference settings against that reference "
           "(two independent methods). Errors of "
           "the default runs (rtol 1e-12, N = 128, default FD steps): exponent error max_k |Δλ_k|; derivative "
