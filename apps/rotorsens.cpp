@@ -550,8 +550,14 @@ int runCheckGradients(const Arguments& args) {
   if (!analytic.ok && !analytic.unknown_mode_path.empty())
     throw rotorsens::design::UnknownModeError(analytic.unknown_mode_path, analytic.failure);
   if (!analytic.ok) throw std::runtime_error("the initial design cannot be evaluated: " + analytic.failure);
+  // The chain rule is the check's second reference. Where it cannot be evaluated (refused where a
+  // mode's eigenvector range is too large, docs/models.md N-8) the analytic gradient is still
+  // checked against the finite differences and written, with the chain rule's column null and why:
+  // the run fails (exit 1), but what was computed is kept.
   const auto chain = evaluator.evaluateWith(x0, rotorsens::SensitivityMethod::ChainRule, true);
-  if (!chain.ok) throw std::runtime_error("chain-rule evaluation failed: " + chain.failure);
+  if (!chain.ok)
+    std::cerr << "rotorsens: the chain rule cannot be evaluated at the initial design (its column is null, and "
+                 "every check fails): " << chain.failure << "\n";
   // The functions: objective measure per condition, then the constraints.
   auto values = [&](const rotorsens::design::PointEvaluation& e) {
     std::vector<double> v;
@@ -569,7 +575,12 @@ int runCheckGradients(const Arguments& args) {
   for (size_t c = 0; c < analytic.conditions.size(); ++c)
     function_names.push_back("objective" + (analytic.conditions.size() > 1 ? "@" + spec.problem.conditions[c].name : ""));
   for (const auto& n : analytic.constraint_names) function_names.push_back(n);
-  const auto g_analytic = gradients(analytic), g_chain = gradients(chain);
+  const auto g_analytic = gradients(analytic);
+  auto g_chain = g_analytic;
+  std::string chain_failure = chain.ok ? "" : chain.failure;
+  if (chain.ok && gradients(chain).size() != g_analytic.size()) chain_failure = "the set of constraints changed";
+  if (chain_failure.empty()) g_chain = gradients(chain);
+  else for (auto& g : g_chain) g.setConstant(NAN);
   const auto f_analytic = values(analytic);
   const int F = static_cast<int>(g_analytic.size()), P = evaluator.dimension();
   // central[s][i] = the central differences of every function at step s along variable i. A step
@@ -660,6 +671,7 @@ int runCheckGradients(const Arguments& args) {
               {"design", designJson(spec.problem, x0)},
               {"pass", all_pass},
               {"checks", rows}};
+  if (!chain_failure.empty()) out["chain_rule_failure"] = chain_failure;
   if (!args.output_path.empty()) rotorsens::io::writeFileAtomically(args.output_path, out.dump(2) + "\n");
   std::cout << (all_pass ? "all gradient checks passed" : "GRADIENT CHECK FAILED") << "\n";
   return all_pass ? kSuccess : kRunFailure;

@@ -180,6 +180,21 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
   }
   markDefectiveRoots(base, out);
   markIllConditionedModes(base, out);
+  if (eigenvectors) {
+    // A repeated root's eigenvectors on either side are whichever basis of its eigenspace the
+    // perturbed eigensolver returned: their difference over 2h was written as a derivative (the
+    // rotating hover rotor at ν_β = 1: |dU/dν_β| 3e8), where the adjoint says unavailable.
+    markUnavailableEigenvectors(base, *eigenvectors);
+    for (int k : out.undefined_modes)  // an ill-conditioned mode's eigenvectors are as inaccurate
+      if (eigenvectors->available[k]) {
+        eigenvectors->available[k] = false;
+        eigenvectors->unavailable_reason[k] = "eigenvector range above " +
+                                               std::to_string(static_cast<long>(kPeriodicConditionLimit)) +
+                                               " (docs/models.md N-8): its exponent and eigenvectors are not accurate enough to difference";
+        for (auto& parameter : eigenvectors->dU)
+          for (auto& sample : parameter) sample.col(k).setConstant(Complex(NAN, NAN));
+      }
+  }
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (eigenvectors) {
     eigenvectors->wall_seconds = out.wall_seconds;

@@ -541,16 +541,7 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
   out.parameters = parameters.names;
   out.available.assign(n, true);
   out.unavailable_reason.assign(n, "");
-  for (const auto& pair : analysis.locked_pairs)
-    for (int mode : {pair.first, pair.second}) {
-      const int other = mode == pair.first ? pair.second : pair.first;
-      std::ostringstream why;
-      why << (pair.harmonic == 0 ? "repeated root with mode " : "frequency-locked with mode ")
-          << other << " (exponents differ by " << pair.harmonic << "i per rev, to "
-          << pair.distance << "): Eq. 27a has no unique periodic solution";
-      out.available[mode] = false;
-      if (out.unavailable_reason[mode].empty()) out.unavailable_reason[mode] = why.str();
-    }
+  markUnavailableEigenvectors(analysis, out);
 
   // dη/dp at the samples (Eq. 27a for r ≠ k, Eq. 22a for the ψ-varying part of dη_kk); the
   // constant part of dη_kk is set by the normalization below.

@@ -140,6 +140,32 @@ void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& se
   }
 }
 
+void markUnavailableEigenvectors(const FloquetAnalysis& analysis, EigenvectorSensitivity& eigenvectors) {
+  const int n = static_cast<int>(analysis.modes.size());
+  eigenvectors.available.resize(n, true);
+  eigenvectors.unavailable_reason.resize(n);
+  auto mark = [&](int mode, const std::string& why) {
+    if (!eigenvectors.available[mode]) return;  // the first reason stays
+    eigenvectors.available[mode] = false;
+    eigenvectors.unavailable_reason[mode] = why;
+    for (auto& parameter : eigenvectors.dU)
+      for (auto& sample : parameter)
+        if (mode < sample.cols()) sample.col(mode).setConstant(Complex(NAN, NAN));
+  };
+  for (const auto& pair : analysis.locked_pairs)
+    for (int mode : {pair.first, pair.second}) {
+      const int other = mode == pair.first ? pair.second : pair.first;
+      std::ostringstream why;
+      why << (pair.harmonic == 0 ? "repeated root with mode " : "frequency-locked with mode ")
+          << other << " (exponents differ by " << pair.harmonic << "i per rev, to "
+          << pair.distance << "): Eq. 27a has no unique periodic solution";
+      mark(mode, why.str());
+    }
+  for (const auto& cluster : defectiveClusters(analysis))
+    for (int mode : cluster)
+      mark(mode, "a defective repeated root (its eigenvectors coincide with another mode's): no eigenvector derivative");
+}
+
 // A defective cluster's modes have unbounded κ by nature (their eigenvectors coalesce); they are
 // markDefectiveRoots' to mark, and the other modes' left vectors do not depend on how the pair's
 // two are split within their span.
@@ -178,7 +204,7 @@ void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* me
              "matrices every mode's derivative is built from cannot be formed that accurately, and the "
              "derivatives would be off by about 1e-13 of that number. Finite differences give the other "
              "modes' derivatives";
-  throw std::runtime_error(message.str());
+  throw IllConditionedModesError(message.str());
 }
 
 void markIllConditionedModes(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {

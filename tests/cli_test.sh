@@ -267,6 +267,36 @@ assert all(isinstance(x['finite_difference'], float) for x in s[1:]), s
 assert abs(c['best_finite_difference'] - c['analytic']) <= 1e-5 * abs(c['analytic']), c
 assert d['pass'], d" ; check "its JSON records the failed step and the others agree with the adjoint gradient" $?
 
+# check-gradients of finite-difference gradients where the chain rule is refused (chord 0.3 at
+# mu 0.3: a pitch root's eigenvector range 1.9e13, docs/models.md N-8): the finite-difference
+# gradient is still checked against the step sweep and written, the chain rule null with its
+# refusal; exit 1 (before: exit 1, the computed gradient lost, no result)
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005, "chord": 0.3}},
+ "floquet": {"azimuth_steps": 128},
+ "design": {"variables": [{"name": "precone", "lower": -0.03, "upper": 0.05, "initial": 0.0}],
+  "objective": {"maximize": "decay_rate", "mode": "lag"}},
+ "optimizer": {"gradient": "finite_difference"},
+ "check_gradients": {"steps": [1e-3, 1e-4]}}' > "$work/cg_ill.json"
+"$bin" check-gradients "$work/cg_ill.json" -o "$work/cg_ill_result.json" > "$work/cg_ill.txt" 2> "$work/cg_ill.err"; rc=$?
+[ $rc = 1 ]; check "check-gradients where the chain rule is refused exits 1 (got $rc)" $?
+grep -q "chain rule cannot be evaluated at the initial design.*eigenvector range of mode" "$work/cg_ill.err"
+check "the refused chain rule is named on stderr" $?
+python3 -c "
+import json; d = json.load(open('$work/cg_ill_result.json'))
+assert 'eigenvector range' in d['chain_rule_failure'] and d['pass'] is False, d
+c = d['checks'][0]; assert c['chain_rule'] is None and c['relative_error_chain_rule'] is None, c
+# the finite-difference gradient against the check's own central differences (other steps)
+assert abs(c['best_finite_difference'] - c['analytic']) <= 1e-4 * abs(c['analytic']), c" ; check "its JSON keeps the finite-difference check and the chain rule's refusal" $?
+
+# optimize with the (default) adjoint gradient there: the initial design fails with the refusal and
+# the way through (finite-difference gradients), exit 1
+sed 's/"gradient": "finite_difference"/"gradient": "adjoint"/' "$work/cg_ill.json" > "$work/opt_ill.json"
+"$bin" optimize "$work/opt_ill.json" -o "$work/opt_ill" > "$work/opt_ill.txt" 2>&1; rc=$?
+[ $rc = 1 ]; check "optimize where the adjoint is refused exits 1 (got $rc)" $?
+python3 -c "
+import json; d = json.load(open('$work/opt_ill/result.json')); o = d['optimizer']
+assert o['status'] == 'initial_point_failed' and 'eigenvector range' in o['message'] and '\"gradient\": \"finite_difference\"' in o['message'], o" ; check "its message names the refusal and the finite-difference gradient" $?
+
 # an optimizer 'converged' at a design its KKT check says is not optimal is not a success
 printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},
  "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4}, {"name": "k_beta", "lower": 0, "upper": 1, "initial": 0.21},

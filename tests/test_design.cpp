@@ -1,6 +1,7 @@
 // Design optimization: closed-form optimum by NLopt and Ipopt, gradient sources agree, a failing
 // design point is survived and recorded.
 
+#include <chrono>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -293,6 +294,50 @@ TEST(Failures, ADesignPointThatFailsIsSurvivedAndRecorded) {
     EXPECT_GT(result.objective, 4.0 / 16.0);  // better than the start
     EXPECT_FALSE(result.message.empty());
   }
+}
+
+TEST(Failures, AFailedDesignPointRecordsTheTimeItTook) {
+  // A design that fails after its Floquet analysis (here: no mode has the objective's label)
+  // returned before its time was taken, and history.jsonl said wall_seconds 0.
+  DesignProblem problem = closedFormProblem(0.21, 0.9);
+  problem.objective.mode = "no such mode";
+  problem.floquet.azimuth_steps = 512;
+  DesignEvaluator evaluator(problem);
+  const auto start = std::chrono::steady_clock::now();
+  const PointEvaluation failed = evaluator.evaluateWith(evaluator.initialPoint(), SensitivityMethod::Adjoint);
+  const double outside = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_FALSE(failed.ok);
+  EXPECT_NE(failed.failure.find("no mode labelled"), std::string::npos) << failed.failure;
+  EXPECT_GT(failed.wall_seconds, 0.0);
+  EXPECT_LE(failed.wall_seconds, outside);
+  EXPECT_EQ(evaluator.floquetAnalyses(), 1);  // the time is the analysis's, which was done
+  // Its history line has no gradient norm (it was written 0, as for a stationary point).
+  HistoryEntry entry;
+  entry.x = failed.x;
+  entry.ok = false;
+  entry.failure = failed.failure;
+  entry.wall_seconds = failed.wall_seconds;
+  const auto line = io::historyLineJson(problem, entry);
+  EXPECT_TRUE(line.at("gradient_norm").is_null()) << line.dump();
+  EXPECT_EQ(line.at("wall_seconds").get<double>(), failed.wall_seconds);
+}
+
+TEST(Failures, ADesignWhoseObjectiveModeHasNoDerivativeSaysWhichFunctionAndWhy) {
+  // The hover blade at γ = 16√(1 + k_β) (closed form) is critically damped: its flap root is
+  // defective and has no derivative. The design fails, naming the function whose gradient is not a
+  // number and the cause, not "the objective or a constraint".
+  DesignProblem problem = closedFormProblem(0.0, 0.0);
+  problem.frequencies.clear();
+  problem.decay_margin = 0.01;
+  problem.variables = {{"lock_number", 1.0, 20.0, 16.0 * std::sqrt(1.0 + 0.0), 1.0}};
+  problem.floquet.azimuth_steps = 128;
+  DesignEvaluator evaluator(problem);
+  const PointEvaluation failed = evaluator.evaluateWith(evaluator.initialPoint(), SensitivityMethod::Adjoint);
+  ASSERT_FALSE(failed.ok);
+  EXPECT_NE(failed.failure.find("non-finite gradient of the objective, decay_rate[flap 0]"), std::string::npos) << failed.failure;
+  EXPECT_NE(failed.failure.find("defective root"), std::string::npos) << failed.failure;
+  // Off critical damping (γ = 12) the same design problem evaluates.
+  EXPECT_TRUE(evaluator.evaluateWith(Vector::Constant(1, 12.0), SensitivityMethod::Adjoint).ok);
 }
 
 // The flapping blade in hover at γ = 6 with k_β the design variable and the flap frequency ≥

@@ -144,6 +144,45 @@ TEST(Faults, NearlyRepeatedMultiplierIsFlaggedAndItsDerivativesStayExact) {
   }
 }
 
+TEST(Faults, FiniteDifferencesOfARepeatedRootsEigenvectorsAreUnavailableAsTheAdjointSays) {
+  // The rotating hover rotor at ν_β = 1: the blades' flap roots are a triple multiplier each side,
+  // the body roots a defective repeated zero. Their eigenvectors are a basis of an eigenspace that
+  // the eigensolver chooses afresh at p ± h, and finite differences wrote (u(p+h) − u(p−h))/2h as
+  // dU/dp: up to 3e8 for ν_β, where the adjoint reports them unavailable. The two methods must
+  // agree mode by mode on which eigenvectors have a derivative, and the others stay numbers.
+  auto system = makePeriodicModel("rotor_body_hover");
+  system->setParameter("nu_beta", 1.0);
+  AnalysisRequest request;
+  request.floquet.azimuth_steps = 64;
+  request.parameters = {"lock_number", "nu_beta"};
+  request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::FiniteDifference};
+  request.eigenvector_derivatives = true;
+  const AnalysisReport report = runAnalysis(*system, request);
+  ASSERT_EQ(report.methods.size(), 2u);
+  ASSERT_TRUE(report.methods[0].ok) << report.methods[0].error;
+  ASSERT_TRUE(report.methods[1].ok) << report.methods[1].error;
+  const auto& adjoint = report.methods[0].eigenvectors;
+  const auto& fd = report.methods[1].eigenvectors;
+  const int n = static_cast<int>(report.floquet.modes.size());
+  ASSERT_FALSE(report.floquet.locked_pairs.empty());
+  int unavailable = 0;
+  for (int k = 0; k < n; ++k) {
+    EXPECT_EQ(fd.available[k], adjoint.available[k]) << "mode " << k << ": " << fd.unavailable_reason[k];
+    if (fd.available[k]) continue;
+    ++unavailable;
+    EXPECT_FALSE(fd.unavailable_reason[k].empty()) << "mode " << k;
+    for (size_t i = 0; i < fd.dU.size(); ++i)
+      EXPECT_FALSE(fd.dU[i][0].col(k).allFinite()) << "mode " << k << " is no number";
+  }
+  EXPECT_EQ(unavailable, n);  // every root of this rotor is repeated at ν_β = 1
+  // Away from the repeated roots (ν_β = 1.1) every eigenvector has its derivative by both methods.
+  system->setParameter("nu_beta", 1.1);
+  const AnalysisReport regular = runAnalysis(*system, request);
+  ASSERT_TRUE(regular.methods[1].ok) << regular.methods[1].error;
+  for (int k = 0; k < n; ++k)
+    EXPECT_EQ(regular.methods[1].eigenvectors.available[k], regular.methods[0].eigenvectors.available[k]) << "mode " << k;
+}
+
 TEST(AllocatorTuning, FreedMemoryIsKeptAndReusedWithoutPageFaults) {
   // What the programs set at start-up (allocator_tuning.hpp): a block freed and allocated again,
   // as every Floquet analysis does with its modal matrices, must not be faulted in again.

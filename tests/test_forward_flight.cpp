@@ -338,6 +338,7 @@ TEST(PeriodicCondition, AModeSpanningThirteenDecadesRefusesTheAnalyticMethods) {
   request.parameters = {"precone"};
   request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::ChainRule, SensitivityMethod::FiniteDifference};
   request.floquet.azimuth_steps = 128;
+  request.eigenvector_derivatives = true;
   const AnalysisReport report = runAnalysis(system, request);
   const auto& modes = report.floquet.modes;
   int ill = -1;
@@ -366,6 +367,11 @@ TEST(PeriodicCondition, AModeSpanningThirteenDecadesRefusesTheAnalyticMethods) {
     EXPECT_EQ(std::isfinite(std::abs(fd.exponents.d_exponent(k, 0))), static_cast<int>(k) != ill) << "mode " << k;
   EXPECT_NE(std::find(fd.exponents.undefined_modes.begin(), fd.exponents.undefined_modes.end(), ill),
             fd.exponents.undefined_modes.end());
+  // Its eigenvectors are no more accurate than its exponent: no derivative of them either.
+  ASSERT_TRUE(fd.has_eigenvectors);
+  EXPECT_FALSE(fd.eigenvectors.available[ill]);
+  EXPECT_NE(fd.eigenvectors.unavailable_reason[ill].find("N-8"), std::string::npos) << fd.eigenvectors.unavailable_reason[ill];
+  EXPECT_FALSE(fd.eigenvectors.dU[0][0].col(ill).allFinite());
   // The exponent the limit refuses to differentiate is that inaccurate; the others are not.
   FloquetOptions fine;
   fine.azimuth_steps = 1024;

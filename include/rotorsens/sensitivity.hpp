@@ -4,6 +4,7 @@
 /// finite_difference) sit behind one interface and can be compared entry by entry.
 
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -100,8 +101,18 @@ std::vector<int> illConditionedModes(const FloquetAnalysis& analysis);
 
 /// The analytic methods (adjoint, chain rule) build every mode's derivative from modal matrices or
 /// segment eigenvectors that a mode with a periodic condition number above kPeriodicConditionLimit
-/// spoils (docs/models.md N-8): they throw std::runtime_error naming the mode and the number.
+/// spoils (docs/models.md N-8): they throw IllConditionedModesError naming the mode and the number.
+struct IllConditionedModesError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* method);
+
+/// Eigenvector derivatives (every method) of the modes whose periodic eigenvector is not unique:
+/// a frequency-locked or repeated pair (one multiplier, a plane of eigenvectors: Eq. 27a has no
+/// unique periodic solution, and a finite difference of the eigenvectors the solver happens to pick
+/// on either side is of order 1/h) and a defective root (its eigenvectors coalesce). They become
+/// unavailable with the reason, their columns of dU NaN.
+void markUnavailableEigenvectors(const FloquetAnalysis& analysis, EigenvectorSensitivity& eigenvectors);
 
 /// Finite differences: the derivatives of such a mode (its exponent itself is that inaccurate)
 /// become NaN with a note, and the mode is listed in `undefined_modes`; the others are kept.

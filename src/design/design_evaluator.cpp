@@ -120,7 +120,11 @@ void DesignEvaluator::replay(std::vector<PointEvaluation> recorded) {
 }
 
 PointEvaluation DesignEvaluator::evaluateWith(const Vector& x, SensitivityMethod method, bool gradients) {
+  const auto start = Clock::now();
   PointEvaluation out = evaluatePoint(x, method, gradients);
+  // Timed here, so that a design that failed (a trim, a refused method: evaluatePoint returns
+  // early) has its time too: it was written 0 in history.jsonl.
+  out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   out.carried = carriedState();
   return out;
 }
@@ -147,7 +151,6 @@ void DesignEvaluator::restore(const std::vector<CarriedState>& state) {
 }
 
 PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMethod method, bool gradients) {
-  const auto start = Clock::now();
   PointEvaluation out;
   out.x = x;
   const int P = dimension();
@@ -279,6 +282,12 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
       if (auto* trimmed = dynamic_cast<trim::TrimmedBladeSystem*>(system.get())) result.trim = trimmed->trim();
       out.conditions.push_back(std::move(result));
     }
+  } catch (const IllConditionedModesError& failure) {
+    // Every mode's analytic derivative is spoiled there, the objective's too (docs/models.md N-8):
+    // the design fails, with the way through such designs.
+    out.failure = std::string(failure.what()) + ". To optimize through such designs: \"optimizer\": {\"gradient\": "
+                                                "\"finite_difference\"}";
+    return out;
   } catch (const std::exception& failure) {
     out.failure = failure.what();
     return out;
@@ -289,14 +298,23 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
   out.ok = std::isfinite(out.objective) && out.constraints.allFinite();
   if (!out.ok && out.failure.empty()) out.failure = "non-finite objective or constraint";
   // A gradient with a NaN would steer the optimizer anywhere: the design point failed.
-  bool finite_gradients = out.constraint_gradients.allFinite();
-  for (const auto& condition : out.conditions) finite_gradients = finite_gradients && condition.measure_gradient.allFinite();
-  if (out.ok && gradients && !finite_gradients) {
+  // Named, with the usual cause: a mode without a derivative (a defective root, or a mode above the
+  // eigenvector-range limit under finite differences) that the objective or a constraint measures.
+  std::string non_finite;
+  for (size_t c = 0; c < out.conditions.size(); ++c)
+    if (!out.conditions[c].measure_gradient.allFinite())
+      non_finite += std::string(non_finite.empty() ? "" : ", ") + "the objective" +
+                    (out.conditions.size() > 1 ? " at condition '" + problem_.conditions[c].name + "'" : "");
+  for (Eigen::Index i = 0; i < out.constraint_gradients.rows(); ++i)
+    if (!out.constraint_gradients.row(i).allFinite())
+      non_finite += (non_finite.empty() ? "" : ", ") + out.constraint_names[i];
+  if (out.ok && gradients && !non_finite.empty()) {
     out.ok = false;
-    out.failure = "non-finite gradient of the objective or a constraint";
+    out.failure = "non-finite gradient of " + non_finite +
+                  " (its mode has no derivative here: a defective root, or an eigenvector range above the limit of "
+                  "docs/models.md N-8; the method's notes say which)";
   }
   if (out.ok) previous_mode_vectors_ = std::move(tracked_vectors);
-  out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return out;
 }
 

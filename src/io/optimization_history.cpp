@@ -34,7 +34,7 @@ Json designJson(const design::DesignProblem& problem, const Vector& x) {
 Json historyLineJson(const design::DesignProblem& problem, const design::HistoryEntry& h) {
   Json line = {{"evaluation", h.evaluation}, {"design", designJson(problem, h.x)}, {"ok", h.ok},
                {"objective", finiteOrNull(h.objective)}, {"constraints", vectorJson(h.constraints)},
-               {"gradient_norm", h.gradient_norm}, {"feasible", h.feasible}, {"wall_seconds", h.wall_seconds}};
+               {"gradient_norm", h.has_gradients ? Json(h.gradient_norm) : Json(nullptr)}, {"feasible", h.feasible}, {"wall_seconds", h.wall_seconds}};
   if (!h.ok) line["failure"] = h.failure;
   Json measures = Json::array();
   for (size_t c = 0; c < h.measures.size(); ++c)
