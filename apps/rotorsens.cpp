@@ -159,11 +159,29 @@ void printSummary(const rotorsens::AnalysisReport& report, const rotorsens::Anal
     out << "  " << std::setw(2) << k << "  " << formatComplex(mode.exponent) << "   |Lambda| "
         << std::fixed << std::setprecision(6) << std::abs(mode.multiplier) << "   " << mode.label << "\n";
   }
+  // What happened to the derivatives, in words: none requested, or per method refused (adjoint,
+  // chain_rule: every mode) or written null for this mode (finite differences).
+  std::string refused, nulled;
+  for (const auto& outcome : report.methods) {
+    const std::string name = rotorsens::methodName(outcome.method);
+    if (!outcome.ok && outcome.error.find("derivatives refused") != std::string::npos)
+      refused += (refused.empty() ? "" : " and ") + name;
+    else if (outcome.ok)
+      nulled += (nulled.empty() ? "" : " and ") + name;
+  }
+  std::string derivatives;
+  if (request.parameters.empty()) {
+    derivatives = "no derivatives were requested (adjoint and chain_rule would refuse them for every mode)";
+  } else {
+    if (!nulled.empty()) derivatives = "its " + nulled + " derivatives are written null";
+    if (!refused.empty())
+      derivatives += (derivatives.empty() ? "" : "; ") + refused + " derivatives are refused for every mode";
+    if (derivatives.empty()) derivatives = "no method gave derivatives";
+  }
   for (int k : rotorsens::illConditionedModes(floquet))
     out << "  warning: mode " << k << " has eigenvector range " << std::scientific << std::setprecision(2)
           << floquet.modes[k].eigenvector_range << std::fixed
-          << " (docs/models.md N-8): its exponent is accurate to about 1e-16 of that, and no method's derivative"
-             " of it is written; adjoint and chain_rule derivatives are refused for every mode\n";
+          << " (docs/models.md N-8): its exponent is accurate to about 1e-16 of that; " << derivatives << "\n";
   for (const auto& outcome : report.methods) {
     out << "\nd(exponent)/dp by " << rotorsens::methodName(outcome.method);
     if (!outcome.ok) {
@@ -484,7 +502,8 @@ int runOptimize(const Arguments& args) {
                       {"gradient", rotorsens::methodName(spec.problem.gradient)},
                       {"success", result.success}, {"feasible", result.feasible}, {"status", result.status},
                       {"message", result.message},
-                      {"evaluations", result.evaluations}, {"iterations", result.iterations},
+                      {"evaluations", result.evaluations}, {"reused_evaluations", result.reused_evaluations},
+                      {"iterations", result.iterations},
                       {"trims", result.trims}, {"floquet_analyses", result.floquet_analyses},
                       {"wall_seconds", result.wall_seconds}};
   if (args.resume)
@@ -492,7 +511,7 @@ int runOptimize(const Arguments& args) {
                                    {"left_the_record_early", evaluator.replayDiverged()}};
   if (!result.history.empty()) {
     out["initial"] = {{"design", designJson(spec.problem, result.history.front().x)},
-                      {"objective", result.history.front().ok ? Json(result.history.front().objective) : Json(nullptr)}};
+                      {"objective", std::isfinite(result.history.front().objective) ? Json(result.history.front().objective) : Json(nullptr)}};
   }
   if (result.x.size() > 0) {
     out["optimum"] = {{"design", designJson(spec.problem, result.x)}, {"objective", result.objective},

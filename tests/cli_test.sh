@@ -297,6 +297,51 @@ python3 -c "
 import json; d = json.load(open('$work/opt_ill/result.json')); o = d['optimizer']
 assert o['status'] == 'initial_point_failed' and 'eigenvector range' in o['message'] and '\"gradient\": \"finite_difference\"' in o['message'], o" ; check "its message names the refusal and the finite-difference gradient" $?
 
+# ... and its history line keeps what the analysis computed (it was "conditions": [] and objective
+# null): the objective, the condition's measure, exponents and labels, the gradient null; the same
+# numbers as analyze of that design (a separate run: cold trim, its own Floquet analysis)
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005, "chord": 0.3, "precone": 0.0}},
+ "floquet": {"azimuth_steps": 128}}' > "$work/an_ill.json"
+"$bin" analyze "$work/an_ill.json" --json > "$work/an_ill_result.json" 2> /dev/null; rc=$?
+check "analyze at the ill-conditioned design without derivatives exits 0 (got $rc)" $rc
+python3 -c "
+import json; a = json.load(open('$work/an_ill_result.json'))
+h = json.loads(open('$work/opt_ill/history.jsonl').readline())
+assert h['ok'] is False and 'eigenvector range' in h['failure'], h
+c = h['conditions'][0]
+assert len(c['exponents']) == len(a['modes']) and c['labels'] == [m['label'] for m in a['modes']], c
+for e, m in zip(c['exponents'], a['modes']):
+  assert abs(e[0] - m['exponent'][0]) <= 1e-9 and abs(e[1] - m['exponent'][1]) <= 1e-9, (e, m['exponent'])
+lag = [-m['exponent'][0] for m in a['modes'] if m['label'] == 'lag']
+assert h['objective'] == c['measure'] and min(abs(h['objective'] - x) for x in lag) <= 1e-9, (h['objective'], lag)
+assert c['gradient'] == [None] and h['gradient_norm'] is None, c" ; check "the refused design's history line keeps its objective, exponents and labels" $?
+# the console's N-8 warning says what happened to the derivatives: none were requested here
+"$bin" analyze "$work/an_ill.json" > "$work/an_ill.txt" 2>&1
+grep -q "warning: mode .* eigenvector range .*no derivatives were requested" "$work/an_ill.txt"; check "the N-8 warning says no derivatives were requested" $?
+! grep -q "are refused" "$work/an_ill.txt"; check "the N-8 warning does not claim a refusal that did not happen" $?
+sed 's/"floquet"/"sensitivity": {"parameters": ["precone"], "methods": ["adjoint", "finite_difference"]}, "floquet"/' "$work/an_ill.json" > "$work/an_ill_d.json"
+"$bin" analyze "$work/an_ill_d.json" > "$work/an_ill_d.txt" 2>&1; rc=$?
+[ $rc = 1 ]; check "analyze at the ill-conditioned design with adjoint derivatives exits 1 (got $rc)" $?
+grep -q "warning: mode .*finite_difference derivatives are written null; adjoint derivatives are refused for every mode" "$work/an_ill_d.txt"
+check "with derivatives requested the N-8 warning names the refused and the nulled ones" $?
+
+# sweep points carry the methods' notes and each mode's N-8 numbers, as analyze: the hover blade at
+# lock_number 16 (k_beta 0) is critically damped, its derivatives null with a note on the defective root
+printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.0, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 128},
+ "sweep": {"parameters": [{"name": "lock_number", "values": [12, 16]}]}}' > "$work/sw_notes.json"
+"$bin" sweep "$work/sw_notes.json" -o "$work/sw_notes" > /dev/null 2>&1; rc=$?
+check "a sweep through a defective root exits 0 (got $rc)" $rc
+python3 -c "
+import json; p = [json.loads(l) for l in open('$work/sw_notes/points.jsonl')]
+assert p[0]['methods']['adjoint']['notes'] == [], p[0]['methods']
+assert p[1]['modes'][0]['d_exponent']['adjoint']['lock_number'][0] is None
+assert any('defective' in n for n in p[1]['methods']['adjoint']['notes']), p[1]['methods']
+for m in p[0]['modes']: assert abs(m['eigenvector_range'] - 1) <= 1e-8 and m['periodic_condition_number'] >= 1, m
+assert all('eigenvector_range' in m and 'periodic_condition_number' in m for m in p[1]['modes']), p[1]['modes']
+s = json.load(open('$work/sw_notes/sweep.json'))
+assert [n['point'] for n in s['notes']] == [1] * len(p[1]['methods']['adjoint']['notes']) and s['notes'][0]['method'] == 'adjoint', s['notes']
+assert all(len(t['eigenvector_range']) == 2 for t in s['tracks']), s['tracks']" ; check "sweep points and sweep.json carry the notes and the per-mode N-8 numbers" $?
+
 # an optimizer 'converged' at a design its KKT check says is not optimal is not a success
 printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},
  "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4}, {"name": "k_beta", "lower": 0, "upper": 1, "initial": 0.21},

@@ -338,6 +338,87 @@ TEST(Failures, ADesignWhoseObjectiveModeHasNoDerivativeSaysWhichFunctionAndWhy) 
   EXPECT_NE(failed.failure.find("defective root"), std::string::npos) << failed.failure;
   // Off critical damping (γ = 12) the same design problem evaluates.
   EXPECT_TRUE(evaluator.evaluateWith(Vector::Constant(1, 12.0), SensitivityMethod::Adjoint).ok);
+
+  // Only the gradient failed: the analysis's values are kept with the failure, in the evaluation
+  // and in its history line (they were dropped: objective null). Closed form at γ = 16√(1 + k_β)
+  // with k_β = 0: the double root λ = −γ/16 = −1, so the decay rate 1 (a defective root moves by
+  // about the square root of the integration error: 1e-4 here), the decay margin 1 − 0.01.
+  EXPECT_TRUE(failed.values_complete);
+  EXPECT_NEAR(failed.objective, 1.0, 1e-4);
+  ASSERT_EQ(failed.conditions.size(), 1u);
+  ASSERT_EQ(failed.conditions[0].exponents.size(), 2);
+  EXPECT_EQ(failed.conditions[0].labels, (std::vector<std::string>{"flap", "flap"}));
+  for (int k = 0; k < 2; ++k) EXPECT_LE(std::abs(failed.conditions[0].exponents(k) - Complex(-1.0, 0.0)), 1e-4);
+  DesignEvaluator optimizing(problem);
+  const OptimizationResult run = optimize(optimizing, OptimizerOptions{});
+  ASSERT_EQ(run.history.size(), 1u);  // the initial design fails
+  const io::Json line = io::historyLineJson(problem, run.history[0]);
+  EXPECT_FALSE(line.at("ok").get<bool>());
+  EXPECT_NE(line.at("failure").get<std::string>().find("defective root"), std::string::npos);
+  ASSERT_TRUE(line.at("objective").is_number()) << line.dump();
+  EXPECT_NEAR(line.at("objective").get<double>(), 1.0, 1e-4);
+  ASSERT_EQ(line.at("constraints").size(), 1u);
+  EXPECT_NEAR(line.at("constraints")[0].get<double>(), 1.0 - 0.01, 1e-4);
+  const io::Json& condition = line.at("conditions").at(0);
+  EXPECT_NEAR(condition.at("measure").get<double>(), 1.0, 1e-4);
+  EXPECT_TRUE(condition.at("gradient").at(0).is_null());  // the gradient alone is missing
+  ASSERT_EQ(condition.at("exponents").size(), 2u);
+  EXPECT_NEAR(condition.at("exponents")[0][0].get<double>(), -1.0, 1e-4);
+  EXPECT_EQ(condition.at("labels"), io::Json({"flap", "flap"}));
+  // And read back for a resume, the same.
+  const PointEvaluation back = io::historyLineEvaluation(problem, line);
+  EXPECT_EQ(back.objective, run.history[0].objective);
+  EXPECT_EQ(back.conditions[0].exponents, failed.conditions[0].exponents);
+  EXPECT_EQ(back.conditions[0].labels, failed.conditions[0].labels);
+}
+
+TEST(Failures, AfterAFailedDesignTheRestartReusesTheBestDesignInsteadOfEvaluatingItAgain) {
+  // NLopt stops at a failed design and restarts from the best one so far: that design was
+  // evaluated again (a second trim and analysis, a second history line). Each design once now:
+  // the history has no repeated design and every line is one Floquet analysis.
+  DesignProblem problem = closedFormProblem(0.21, 0.9);
+  problem.model = std::make_shared<FailingModel>(8.0);
+  OptimizerOptions options;
+  options.algorithm = Algorithm::NloptSlsqp;
+  options.max_evaluations = 50;
+  DesignEvaluator evaluator(problem);
+  const OptimizationResult result = optimize(evaluator, options);
+  int failures = 0;
+  for (size_t i = 0; i < result.history.size(); ++i) {
+    failures += !result.history[i].ok;
+    EXPECT_EQ(result.history[i].evaluation, static_cast<int>(i) + 1);
+    for (size_t j = 0; j < i; ++j) EXPECT_NE(result.history[i].x, result.history[j].x) << "evaluations " << j + 1 << ", " << i + 1;
+  }
+  ASSERT_GE(failures, 1);
+  EXPECT_GE(result.reused_evaluations, 1);  // the restart's start
+  EXPECT_EQ(evaluator.floquetAnalyses(), static_cast<long>(result.history.size() - failures));
+  EXPECT_EQ(result.evaluations, static_cast<int>(result.history.size()));
+  ASSERT_EQ(result.x.size(), 1);
+  EXPECT_LE(result.x(0), 8.0);
+  EXPECT_GT(result.objective, 4.0 / 16.0);
+
+  // A run resumed from its history serves the repeats the same way: the same designs, numbered
+  // the same, nothing evaluated up to the cut.
+  int first_failure = 0;
+  while (result.history[first_failure].ok) ++first_failure;
+  for (int cut : {first_failure + 1, static_cast<int>(result.history.size()) - 1}) {
+    std::vector<PointEvaluation> record;
+    for (int i = 0; i < cut; ++i)
+      record.push_back(io::historyLineEvaluation(problem, io::historyLineJson(problem, result.history[i])));
+    DesignEvaluator resumed_evaluator(problem);
+    resumed_evaluator.replay(record);
+    const OptimizationResult resumed = optimize(resumed_evaluator, options);
+    EXPECT_FALSE(resumed_evaluator.replayDiverged()) << "cut " << cut;
+    EXPECT_EQ(resumed_evaluator.replayed(), cut);
+    ASSERT_EQ(resumed.history.size(), result.history.size()) << "cut " << cut;
+    for (size_t i = 0; i < result.history.size(); ++i) {
+      EXPECT_EQ(resumed.history[i].x, result.history[i].x) << "evaluation " << i + 1;
+      EXPECT_EQ(resumed.history[i].ok, result.history[i].ok) << "evaluation " << i + 1;
+    }
+    EXPECT_EQ(resumed.reused_evaluations, result.reused_evaluations);
+    EXPECT_EQ(resumed.x, result.x);
+    EXPECT_EQ(resumed.objective, result.objective);
+  }
 }
 
 // The flapping blade in hover at γ = 6 with k_β the design variable and the flap frequency ≥

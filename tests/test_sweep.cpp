@@ -417,5 +417,48 @@ TEST(SweepStudy, AFailedTrimIsRecordedWithItsReasonAndIterations) {
   EXPECT_TRUE(line["trim"]["iterations"].is_number_integer());
 }
 
+TEST(SweepStudy, APointCarriesTheMethodsNotesAndEachModesConditioningAsAnalyzeDoes) {
+  // The hover blade (k_β = 0) at γ = 16 is critically damped: its double root is defective and
+  // has no derivative, which every method writes null with a note saying so. A sweep point had the
+  // nulls without the notes, and none of the per-mode numbers (docs/models.md N-8) analyze writes.
+  const auto spec = io::parseSweepSpec(Json::parse(R"({"model": {"type": "flapping_blade",
+      "parameters": {"k_beta": 0.0, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 128},
+      "sensitivity": {"methods": ["adjoint", "finite_difference"]},
+      "sweep": {"parameters": [{"name": "lock_number", "values": [12, 16]}]}})"));
+  for (int index : {0, 1}) {
+    const study::SweepPointResult point = study::analyzeSweepPoint(spec.request, index);
+    ASSERT_TRUE(point.ok) << point.failure;
+    auto blade = makePeriodicModel("flapping_blade");
+    blade->setParameter("k_beta", 0.0);
+    blade->setParameter("advance_ratio", 0.0);
+    blade->setParameter("lock_number", point.values(0));
+    const AnalysisReport single = runAnalysis(*blade, spec.request.analysis);
+    ASSERT_EQ(point.methods.size(), single.methods.size());
+    const Json line = io::sweepPointJson(point, spec.request);
+    for (size_t m = 0; m < single.methods.size(); ++m) {
+      ASSERT_TRUE(single.methods[m].ok);
+      const Json& notes = line.at("methods").at(methodName(single.methods[m].method)).at("notes");
+      EXPECT_EQ(notes.get<std::vector<std::string>>(), single.methods[m].exponents.notes);
+      // the notes explain exactly the null derivatives: at γ = 16 both roots, at γ = 12 none
+      EXPECT_EQ(notes.empty(), index == 0) << notes.dump();
+      const bool null_derivative = line.at("modes").at(0).at("d_exponent").at(methodName(single.methods[m].method))
+                                       .at("lock_number").at(0).is_null();
+      EXPECT_EQ(null_derivative, index == 1);
+    }
+    if (index == 1) EXPECT_NE(line.at("methods").at("adjoint").at("notes").dump().find("defective"), std::string::npos);
+    ASSERT_EQ(point.modes.size(), single.floquet.modes.size());
+    for (size_t k = 0; k < point.modes.size(); ++k) {
+      const Json& mode = line.at("modes").at(k);
+      EXPECT_EQ(mode.at("periodic_condition_number").get<double>(), single.floquet.modes[k].periodic_condition_number);
+      EXPECT_EQ(mode.at("eigenvector_range").get<double>(), single.floquet.modes[k].eigenvector_range);
+      // time-invariant: ‖u(ψ)‖‖v(ψ)‖ is the same at every azimuth, so the range is 1
+      if (index == 0) EXPECT_NEAR(mode.at("eigenvector_range").get<double>(), 1.0, 1e-8);
+    }
+    // A resumed study reads them back (its files equal an uninterrupted study's).
+    const study::SweepPointResult back = io::sweepPointFromJson(line, spec.request);
+    EXPECT_EQ(io::sweepPointJson(back, spec.request), line);
+  }
+}
+
 }  // namespace
 }  // namespace rotorsens

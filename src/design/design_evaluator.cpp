@@ -92,24 +92,33 @@ Vector DesignEvaluator::upperBounds() const {
 }
 
 const PointEvaluation& DesignEvaluator::evaluate(const Vector& x, bool gradients) {
-  const bool cached = has_cache_ && cache_.x.size() == x.size() && cache_.x == x && (cache_has_gradients_ || !gradients);
-  if (cached) return cache_;
-  last_replayed_ = false;
+  // A design evaluated before is not evaluated again (an NLopt restart after a failed design starts
+  // at the best design so far, MMA's inner iterations repeat designs): its result, and the state
+  // it left, are those of that evaluation. The newest match first.
+  for (auto it = evaluated_.rbegin(); it != evaluated_.rend(); ++it)
+    if (it->first.x.size() == x.size() && it->first.x == x && (it->second || !gradients)) {
+      cache_ = it->first;
+      restore(cache_.carried);
+      last_reused_ = true;
+      last_replayed_ = false;
+      return cache_;
+    }
+  last_reused_ = last_replayed_ = false;
   if (replay_position_ < static_cast<int>(replay_.size())) {
     const PointEvaluation& next = replay_[replay_position_];
     if (next.x.size() == x.size() && next.x == x) {
       cache_ = next;
       ++replay_position_;
       restore(cache_.carried);  // the warm start and tracking the recorded run had after it
-      has_cache_ = cache_has_gradients_ = last_replayed_ = true;
+      last_replayed_ = true;
+      evaluated_.emplace_back(cache_, true);
       return cache_;
     }
     replay_diverged_ = true;
   }
   replay_.clear();
   cache_ = evaluateWith(x, problem_.gradient, gradients);
-  has_cache_ = true;
-  cache_has_gradients_ = gradients;
+  evaluated_.emplace_back(cache_, gradients);
   return cache_;
 }
 
@@ -171,6 +180,11 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
   // (a trim, a non-finite measure) must not become the reference of the next design's tracking.
   std::vector<ComplexVector> tracked_vectors = previous_mode_vectors_;
   out.objective = INFINITY;
+  // Gradients the method could not give (refused, docs/models.md N-8; a solver failure): the
+  // design fails, but its values are computed at every condition and kept with the reason, and
+  // no further gradient is computed.
+  std::string gradient_failure;
+  const bool with_gradients = gradients && P > 0;
   try {
     for (size_t c = 0; c < problem_.conditions.size(); ++c) {
       std::vector<std::pair<std::string, double>> values = problem_.conditions[c].values;
@@ -189,6 +203,8 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
       ConditionResult result;
       result.exponents = analysis.exponents();
       for (const auto& m : analysis.modes) result.labels.push_back(m.label);
+      result.measure = NAN;
+      result.measure_gradient = Vector::Constant(P, NAN);
       const ComplexVector* previous = previous_mode_vectors_[c].size() ? &previous_mode_vectors_[c] : nullptr;
       result.objective_mode = leastDampedRealRoot(analysis, trackMode(analysis, problem_.objective.mode, previous));
       auto unknownMode = [&](const std::string& label, const std::string& spec_path) {
@@ -202,22 +218,35 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
             listed += (listed.empty() ? "'" : ", '") + m.label + "'";
           }
         out.failure += " (its modes are labelled " + listed + ")";
+        out.conditions.push_back(result);  // its exponents and labels (and measure, once known)
         return out;
       };
       if (result.objective_mode < 0) return unknownMode(problem_.objective.mode, "/design/objective/mode");
       tracked_vectors[c] = analysis.eigenvectors.col(result.objective_mode).normalized();
 
+      const std::string at_condition =
+          problem_.conditions.size() > 1 ? "condition '" + problem_.conditions[c].name + "': " : "";
       ComplexMatrix d = ComplexMatrix::Zero(analysis.modes.size(), P);
-      if (gradients && P > 0) {
-        const ParameterSelection selection = selectParameters(*system, names);
-        if (method == SensitivityMethod::Adjoint)
-          d = adjointExponentSensitivity(*system, analysis, selection).d_exponent;
-        else if (method == SensitivityMethod::ChainRule)
-          d = chainRuleExponentSensitivity(*system, analysis, selection, options.integrator).d_exponent;
-        else
-          d = finiteDifferenceExponentSensitivity(*system, analysis, selection, options, problem_.finite_difference)
-                  .d_exponent;
+      if (with_gradients && gradient_failure.empty()) {
+        try {
+          const ParameterSelection selection = selectParameters(*system, names);
+          if (method == SensitivityMethod::Adjoint)
+            d = adjointExponentSensitivity(*system, analysis, selection).d_exponent;
+          else if (method == SensitivityMethod::ChainRule)
+            d = chainRuleExponentSensitivity(*system, analysis, selection, options.integrator).d_exponent;
+          else
+            d = finiteDifferenceExponentSensitivity(*system, analysis, selection, options, problem_.finite_difference)
+                    .d_exponent;
+        } catch (const IllConditionedModesError& failure) {
+          // Every mode's analytic derivative is spoiled there, the objective's too (docs/models.md
+          // N-8): the design fails, with the way through such designs.
+          gradient_failure = at_condition + failure.what() +
+                             ". To optimize through such designs: \"optimizer\": {\"gradient\": \"finite_difference\"}";
+        } catch (const std::exception& failure) {
+          gradient_failure = at_condition + failure.what();
+        }
       }
+      if (with_gradients && !gradient_failure.empty()) d.setConstant(Complex(NAN, NAN));
       const Complex lambda = analysis.modes[result.objective_mode].exponent;
       result.measure = measureOf(lambda, problem_.objective.measure);
       result.measure_gradient = measureGradient(lambda, d.row(result.objective_mode).transpose(), problem_.objective.measure);
@@ -270,7 +299,15 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
       if (!problem_.control_limits.empty()) {
         auto* trimmed = dynamic_cast<trim::TrimmedBladeSystem*>(system.get());
         const auto indices = selectParameters(*system, names).indices;
-        const Matrix dz = gradients && P > 0 ? trimmed->trimSensitivityFor(indices).dunknowns_dp : Matrix::Zero(9, P);
+        Matrix dz = Matrix::Zero(9, P);
+        if (with_gradients && gradient_failure.empty()) {
+          try {
+            dz = trimmed->trimSensitivityFor(indices).dunknowns_dp;
+          } catch (const std::exception& failure) {
+            gradient_failure = at_condition + "trim sensitivity: " + failure.what();
+          }
+        }
+        if (with_gradients && !gradient_failure.empty()) dz.setConstant(NAN);
         const char* control_names[3] = {"collective", "cosine_cyclic", "sine_cyclic"};
         for (const auto& limit : problem_.control_limits) {
           const double value = trimmed->trim().unknowns(limit.control);
@@ -282,12 +319,6 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
       if (auto* trimmed = dynamic_cast<trim::TrimmedBladeSystem*>(system.get())) result.trim = trimmed->trim();
       out.conditions.push_back(std::move(result));
     }
-  } catch (const IllConditionedModesError& failure) {
-    // Every mode's analytic derivative is spoiled there, the objective's too (docs/models.md N-8):
-    // the design fails, with the way through such designs.
-    out.failure = std::string(failure.what()) + ". To optimize through such designs: \"optimizer\": {\"gradient\": "
-                                                "\"finite_difference\"}";
-    return out;
   } catch (const std::exception& failure) {
     out.failure = failure.what();
     return out;
@@ -295,8 +326,13 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
   out.constraints = Eigen::Map<const Vector>(constraint_values.data(), constraint_values.size());
   out.constraint_gradients.resize(constraint_values.size(), P);
   for (size_t i = 0; i < constraint_rows.size(); ++i) out.constraint_gradients.row(i) = constraint_rows[i].transpose();
+  out.values_complete = true;
   out.ok = std::isfinite(out.objective) && out.constraints.allFinite();
   if (!out.ok && out.failure.empty()) out.failure = "non-finite objective or constraint";
+  if (out.ok && !gradient_failure.empty()) {
+    out.ok = false;
+    out.failure = gradient_failure;
+  }
   // A gradient with a NaN would steer the optimizer anywhere: the design point failed.
   // Named, with the usual cause: a mode without a derivative (a defective root, or a mode above the
   // eigenvector-range limit under finite differences) that the objective or a constraint measures.

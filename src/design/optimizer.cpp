@@ -53,7 +53,11 @@ class ScaledProblem {
                                    std::to_string(expected_constraints_) + "): the mode labels changed";
       e = &structure_changed_;
     }
-    if (!(recorded_.size() == x.size() && recorded_ == x)) record(*e);
+    // A design evaluated before is served from its result (DesignEvaluator::evaluate) and is not
+    // a new evaluation: the history has each design once, and its numbering stays that of the
+    // evaluations (a resumed run replays exactly these).
+    if (!evaluator_.lastWasReused()) record(*e);
+    else if (!(recorded_.size() == x.size() && recorded_ == x)) ++result_.reused_evaluations;
     return e->ok ? e : nullptr;
   }
   void fixConstraintCount(int m) { expected_constraints_ = m; }
@@ -125,7 +129,7 @@ class ScaledProblem {
     h.x = e.x;
     h.ok = e.ok;
     h.failure = e.failure;
-    h.objective = e.ok ? e.objective : NAN;
+    h.objective = e.ok || e.values_complete ? e.objective : NAN;
     h.constraints = e.constraints;
     h.wall_seconds = e.wall_seconds;
     h.has_gradients = e.ok && gradients_;
@@ -137,6 +141,8 @@ class ScaledProblem {
     for (const auto& c : e.conditions) {
       h.measures.push_back(c.measure);
       h.measure_gradients.push_back(c.measure_gradient);
+      h.exponents.push_back(c.exponents);
+      h.labels.push_back(c.labels);
     }
     h.constraint_names = e.constraint_names;
     h.constraint_gradients = e.constraint_gradients;
@@ -521,6 +527,7 @@ PointEvaluation recordedEvaluation(const HistoryEntry& entry) {
   e.failure = entry.failure;
   e.x = entry.x;
   e.objective = entry.objective;
+  e.values_complete = entry.ok || std::isfinite(entry.objective);
   e.constraints = entry.constraints;
   e.constraint_names = entry.constraint_names;
   e.constraint_gradients = entry.constraint_gradients;
@@ -530,6 +537,8 @@ PointEvaluation recordedEvaluation(const HistoryEntry& entry) {
     ConditionResult condition;
     condition.measure = entry.measures[c];
     condition.measure_gradient = c < entry.measure_gradients.size() ? entry.measure_gradients[c] : Vector();
+    if (c < entry.exponents.size()) condition.exponents = entry.exponents[c];
+    if (c < entry.labels.size()) condition.labels = entry.labels[c];
     e.conditions.push_back(std::move(condition));
   }
   return e;

@@ -37,9 +37,17 @@ Json historyLineJson(const design::DesignProblem& problem, const design::History
                {"gradient_norm", h.has_gradients ? Json(h.gradient_norm) : Json(nullptr)}, {"feasible", h.feasible}, {"wall_seconds", h.wall_seconds}};
   if (!h.ok) line["failure"] = h.failure;
   Json measures = Json::array();
-  for (size_t c = 0; c < h.measures.size(); ++c)
-    measures.push_back({{"measure", finiteOrNull(h.measures[c])},
-                        {"gradient", c < h.measure_gradients.size() ? vectorJson(h.measure_gradients[c]) : Json::array()}});
+  for (size_t c = 0; c < h.measures.size(); ++c) {
+    Json condition = {{"measure", finiteOrNull(h.measures[c])},
+                      {"gradient", c < h.measure_gradients.size() ? vectorJson(h.measure_gradients[c]) : Json::array()}};
+    Json exponents = Json::array();
+    if (c < h.exponents.size())
+      for (Eigen::Index k = 0; k < h.exponents[c].size(); ++k)
+        exponents.push_back({finiteOrNull(h.exponents[c](k).real()), finiteOrNull(h.exponents[c](k).imag())});
+    condition["exponents"] = exponents;
+    condition["labels"] = c < h.labels.size() ? Json(h.labels[c]) : Json::array();
+    measures.push_back(condition);
+  }
   Json jacobian = Json::array();
   for (Eigen::Index i = 0; i < h.constraint_gradients.rows(); ++i) jacobian.push_back(vectorJson(h.constraint_gradients.row(i).transpose()));
   line["conditions"] = measures;
@@ -72,6 +80,7 @@ design::PointEvaluation historyLineEvaluation(const design::DesignProblem& probl
   e.ok = line.at("ok").get<bool>();
   if (line.contains("failure")) e.failure = line.at("failure").get<std::string>();
   e.objective = numberOrNaN(line.at("objective"));
+  e.values_complete = e.ok || std::isfinite(e.objective);
   e.constraints = vectorFrom(line.at("constraints"));
   e.wall_seconds = line.at("wall_seconds").get<double>();
   e.constraint_names = line.at("constraint_names").get<std::vector<std::string>>();
@@ -91,6 +100,13 @@ design::PointEvaluation historyLineEvaluation(const design::DesignProblem& probl
     design::ConditionResult condition;
     condition.measure = numberOrNaN(c.at("measure"));
     condition.measure_gradient = vectorFrom(c.at("gradient"));
+    if (c.contains("exponents")) {  // absent in a history written before they were recorded
+      const Json& exponents = c.at("exponents");
+      condition.exponents.resize(exponents.size());
+      for (size_t k = 0; k < exponents.size(); ++k)
+        condition.exponents(k) = {numberOrNaN(exponents[k][0]), numberOrNaN(exponents[k][1])};
+    }
+    if (c.contains("labels")) condition.labels = c.at("labels").get<std::vector<std::string>>();
     e.conditions.push_back(std::move(condition));
   }
   return e;

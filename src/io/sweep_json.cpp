@@ -58,6 +58,7 @@ Json sweepPointJson(const SweepPointResult& point, const SweepRequest& request) 
   for (const auto& m : point.methods) {
     methods[methodName(m.method)] = {{"ok", m.ok}};
     if (!m.ok) methods[methodName(m.method)]["error"] = m.error;
+    else methods[methodName(m.method)]["notes"] = m.notes;  // as analyze's: why a derivative is null
   }
   out["methods"] = methods;
   Json modes = Json::array();
@@ -78,6 +79,8 @@ Json sweepPointJson(const SweepPointResult& point, const SweepRequest& request) 
                      {"frequency_per_rev", finiteOrNull(frequencyPerRev(mode.exponent, request.period))},
                      {"decay_rate", finiteOrNull(-mode.exponent.real())},
                      {"real_multiplier", mode.real_multiplier}, {"locked", mode.locked},
+                     {"periodic_condition_number", finiteOrNull(mode.periodic_condition_number)},
+                     {"eigenvector_range", finiteOrNull(mode.eigenvector_range)},
                      {"d_exponent", d}, {"shape", shape}});
   }
   out["modes"] = modes;
@@ -118,6 +121,7 @@ SweepPointResult sweepPointFromJson(const Json& line, const SweepRequest& reques
     if (!parseMethod(name, &method.method)) throw std::runtime_error("unknown method \"" + name + "\"");
     method.ok = m.at("ok").get<bool>();
     if (m.contains("error")) method.error = m.at("error").get<std::string>();
+    if (m.contains("notes")) method.notes = m.at("notes").get<std::vector<std::string>>();
     if (method.ok) {
       method.d_exponent.resize(modes.size(), parameters.size());
       for (size_t k = 0; k < modes.size(); ++k)
@@ -139,6 +143,8 @@ SweepPointResult sweepPointFromJson(const Json& line, const SweepRequest& reques
     mode.label = m.at("label").get<std::string>();
     mode.real_multiplier = m.at("real_multiplier").get<bool>();
     mode.locked = m.at("locked").get<bool>();
+    if (m.contains("periodic_condition_number")) mode.periodic_condition_number = numberOrNaN(m.at("periodic_condition_number"));
+    if (m.contains("eigenvector_range")) mode.eigenvector_range = numberOrNaN(m.at("eigenvector_range"));
     const Json& shape = m.at("shape");
     mode.shape.resize(shape.size());
     for (size_t i = 0; i < shape.size(); ++i) mode.shape(i) = complexFrom(shape[i]);
@@ -228,28 +234,36 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
   }
   int finished = 0;
   Json failed = Json::array();
+  Json notes = Json::array();
   Json values = Json::array();
   for (size_t i = 0; i < plan.points.size(); ++i) {
     values.push_back(std::vector<double>(plan.points[i].data(), plan.points[i].data() + plan.points[i].size()));
     if (i >= points.size() || points[i].index < 0) continue;
     ++finished;
     if (!points[i].ok) failed.push_back({{"point", i}, {"failure", points[i].failure}});
+    for (const auto& m : points[i].methods)  // the explanation of a null derivative at a point
+      for (const auto& note : m.notes) notes.push_back({{"point", i}, {"method", methodName(m.method)}, {"note", note}});
   }
   Json track_list = Json::array();
   for (size_t t = 0; t < tracks.labels.size(); ++t) {
     Json exponent = Json::array(), locked = Json::array(), label_at_point = Json::array();
+    Json condition = Json::array(), range = Json::array();
     for (size_t i = 0; i < plan.points.size(); ++i) {
       if (tracks.at[i].empty()) {
         exponent.push_back(nullptr), locked.push_back(nullptr), label_at_point.push_back(nullptr);
+        condition.push_back(nullptr), range.push_back(nullptr);
         continue;
       }
       const auto& tm = tracks.at[i][t];
       exponent.push_back(complexJson(tm.exponent));
       locked.push_back(tm.locked);
       label_at_point.push_back(points[i].modes[tm.mode].label);
+      condition.push_back(finiteOrNull(points[i].modes[tm.mode].periodic_condition_number));
+      range.push_back(finiteOrNull(points[i].modes[tm.mode].eigenvector_range));
     }
     track_list.push_back({{"track", t}, {"label", tracks.labels[t]}, {"exponent", exponent}, {"locked", locked},
-                          {"label_at_point", label_at_point}});
+                          {"label_at_point", label_at_point}, {"periodic_condition_number", condition},
+                          {"eigenvector_range", range}});
   }
   Json regions = Json::array();
   for (const auto& r : tracks.locked_regions)
@@ -265,6 +279,7 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
               {"points", plan.points.size()},
               {"finished", finished},
               {"failed", failed},
+              {"notes", notes},
               {"point_values", values},
               {"tracking_parent", tracks.parent},
               {"tracks", track_list},

@@ -35,7 +35,7 @@ SweepPointResult analyzeSweepPoint(const SweepRequest& request, int index) {
     for (size_t k = 0; k < floquet.modes.size(); ++k) {
       const FloquetMode& m = floquet.modes[k];
       SweepMode mode{m.exponent, m.multiplier, m.label, m.real_multiplier, m.real_multiplier,
-                     floquet.eigenvectors.col(k).normalized()};
+                     floquet.eigenvectors.col(k).normalized(), m.periodic_condition_number, m.eigenvector_range};
       for (const auto& pair : floquet.locked_pairs)
         if (pair.first == static_cast<int>(k) || pair.second == static_cast<int>(k)) mode.locked = true;
       if (!std::isfinite(m.exponent.real()) || !std::isfinite(m.exponent.imag())) {
@@ -45,7 +45,8 @@ SweepPointResult analyzeSweepPoint(const SweepRequest& request, int index) {
       out.modes.push_back(std::move(mode));
     }
     for (const auto& outcome : report.methods)
-      out.methods.push_back({outcome.method, outcome.ok, outcome.error, outcome.exponents.d_exponent});
+      out.methods.push_back({outcome.method, outcome.ok, outcome.error, outcome.exponents.d_exponent,
+                             outcome.ok ? outcome.exponents.notes : std::vector<std::string>{}});
     out.max_condition_number = floquet.diagnostics.max_condition_number;
     out.rhs_evaluations = floquet.diagnostics.rhs_evaluations;
     out.ok = true;

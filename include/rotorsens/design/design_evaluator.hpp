@@ -45,6 +45,10 @@ struct PointEvaluation {
   Vector constraints;                ///< g(x) ≥ 0
   Matrix constraint_gradients;       ///< rows: dg_i/dx
   double objective = 0;              ///< min over conditions of the measure
+  /// The values (objective, constraints, every condition's exponents and labels) were computed:
+  /// always when ok; also when only the gradients failed (refused by the method, e.g. N-8, or
+  /// not finite: a defective root), whose evaluation keeps them with its failure.
+  bool values_complete = false;
   double wall_seconds = 0;
   std::vector<CarriedState> carried; ///< the evaluator's state after this point, per condition
   /// Set when the point failed because the problem names a mode label the analysis does not have:
@@ -71,8 +75,11 @@ class DesignEvaluator {
   Vector upperBounds() const;
 
   /// Evaluates at x (design variable values), with gradients by the problem's method unless
-  /// `gradients` is false. Results at the last x are cached. Never throws for a failing design
-  /// point. While a replay is pending, the recorded evaluations are served instead (below).
+  /// `gradients` is false. Never throws for a failing design point. Every evaluation is kept: a
+  /// design evaluated before (exactly the same x, with gradients if they are asked for) is served
+  /// from its result, failed or not, and the evaluator's state is set back to the one recorded with
+  /// it (as if it had been evaluated again), without a trim or a Floquet analysis. While a replay
+  /// is pending, the recorded evaluations are served instead (below).
   const PointEvaluation& evaluate(const Vector& x, bool gradients = true);
   PointEvaluation evaluateWith(const Vector& x, SensitivityMethod method, bool gradients = true);
 
@@ -86,6 +93,8 @@ class DesignEvaluator {
   /// The optimizer asked for a point other than the recorded one (a changed problem).
   bool replayDiverged() const { return replay_diverged_; }
   bool lastWasReplayed() const { return last_replayed_; }
+  /// The last evaluate() served the result of a design evaluated (or replayed) earlier.
+  bool lastWasReused() const { return last_reused_; }
   /// The evaluation evaluate() returned last (failed ones included).
   const PointEvaluation& lastEvaluation() const { return cache_; }
 
@@ -98,12 +107,12 @@ class DesignEvaluator {
   void restore(const std::vector<CarriedState>& state);
 
   DesignProblem problem_;
-  PointEvaluation cache_;
-  bool has_cache_ = false;
-  bool cache_has_gradients_ = false;
+  PointEvaluation cache_;                   ///< what evaluate() returned last
+  /// Every evaluation evaluate() computed or replayed, in order, with whether it has gradients.
+  std::vector<std::pair<PointEvaluation, bool>> evaluated_;
   std::vector<PointEvaluation> replay_;
   int replay_position_ = 0;
-  bool replay_diverged_ = false, last_replayed_ = false;
+  bool replay_diverged_ = false, last_replayed_ = false, last_reused_ = false;
   std::vector<ComplexVector> previous_mode_vectors_;  ///< per condition: eigenvector of the tracked mode
   /// Per condition and label, the last frequency used in a constraint: the integer branch of
   /// Im λ is chosen nearest to it, so a change of the dominant harmonic does not jump the constraint.

@@ -41,8 +41,13 @@ struct HistoryEntry {
   bool feasible = false;
   /// Everything the optimizer used, so that a resumed run can replay the evaluation exactly:
   /// per condition the objective measure and its gradient, the constraint names and Jacobian.
+  /// A design whose values were computed but not its gradients (e.g. refused, N-8) has them all
+  /// with its failure, gradients NaN; `objective` too (NaN for any other failed design).
   std::vector<double> measures;
   std::vector<Vector> measure_gradients;
+  /// Per condition the analysis's exponents and mode labels (in mode order), whenever computed.
+  std::vector<ComplexVector> exponents;
+  std::vector<std::vector<std::string>> labels;
   std::vector<std::string> constraint_names;
   Matrix constraint_gradients;
   std::vector<CarriedState> carried;  ///< the evaluator's state after it (for a resume)
@@ -56,7 +61,10 @@ struct OptimizationResult {
   std::string message;         ///< what happened, in words
   Vector x;                    ///< best feasible point (or the least violating one if none)
   double objective = 0;
-  int evaluations = 0;
+  int evaluations = 0;         ///< designs evaluated (= history entries), each once
+  /// Requests for a design evaluated earlier (not the one just evaluated), served from its result
+  /// instead of evaluating it again; they add no history entry.
+  int reused_evaluations = 0;
   int iterations = 0;          ///< Ipopt iterations; NLopt: evaluations
   long trims = 0, floquet_analyses = 0;
   double wall_seconds = 0;

@@ -7,6 +7,7 @@
 /// a single `analyze` of it. A point that fails is recorded with its reason; the others go on.
 
 #include <atomic>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -28,6 +29,10 @@ struct SweepMode {
   bool real_multiplier = false;  ///< Λ real: Im λ locked to a multiple of 1/2 per rev
   bool locked = false;           ///< real multiplier or in a locked pair (Eq. 27a singular)
   ComplexVector shape;           ///< the unit eigenvector s_k of Φ(T) (for eigenvector overlap)
+  /// As `analyze` gives them (docs/models.md N-8): above the eigenvector-range limit the analytic
+  /// methods are refused and finite differences write this mode's derivatives null.
+  double periodic_condition_number = NAN;
+  double eigenvector_range = NAN;
 };
 
 /// One method's exponent derivatives at a point: d_exponent(mode, parameter), or why not.
@@ -36,6 +41,7 @@ struct SweepMethodResult {
   bool ok = false;
   std::string error;
   ComplexMatrix d_exponent;
+  std::vector<std::string> notes;  ///< the method's notes (why a derivative is null), as `analyze`'s
 };
 
 /// The trim at a point of the trimmed rotor.
