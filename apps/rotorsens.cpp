@@ -271,15 +271,19 @@ void checkOutputPath(const Arguments& args) {
   if (writes_directory) {
     if (fs::exists(path, ec) && !fs::is_directory(path, ec))
       throw rotorsens::io::SpecError({{option, "an existing file", "a directory for the results (it is created if missing)"}});
-    // The nearest existing ancestor must be a directory: create_directories makes the rest.
-    fs::path ancestor = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    while (!ancestor.empty() && !fs::exists(ancestor, ec) && ancestor.has_parent_path() && ancestor != ancestor.parent_path())
+    // The nearest existing ancestor must be a directory: create_directories makes the rest. A
+    // trailing separator ("run/") names the directory itself, and a relative path whose first
+    // component is missing too ("new/sub") is created under the working directory.
+    const fs::path directory = path.has_filename() ? path : path.parent_path();
+    fs::path ancestor = directory.parent_path();
+    while (!ancestor.empty() && !fs::exists(ancestor, ec) && ancestor != ancestor.parent_path())
       ancestor = ancestor.parent_path();
-    if (!ancestor.empty() && fs::exists(ancestor, ec) && !fs::is_directory(ancestor, ec))
+    if (ancestor.empty()) ancestor = ".";
+    if (fs::exists(ancestor, ec) && !fs::is_directory(ancestor, ec))
       throw rotorsens::io::SpecError({{option, "'" + ancestor.string() + "', which is a file",
                                        "a directory for the results (it is created if missing)"}});
     // Where the directory exists its files go in it; else it is created under the ancestor.
-    probeWritable(fs::is_directory(path, ec) ? path : (ancestor.empty() ? fs::path(".") : ancestor), option,
+    probeWritable(fs::is_directory(directory, ec) ? directory : ancestor, option,
                   "a directory for the results in a writable place");
     return;
   }

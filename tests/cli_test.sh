@@ -281,5 +281,21 @@ o = d['optimizer']; assert o['success'] is False and 'not a first-order optimum'
 assert d['optimality']['first_order_optimal'] is False" ; check "its result says success false, with the reason" $?
 grep -q "NOT converged" "$work/opt_stall.txt"; check "the console says NOT converged" $?
 
+# -o as the README writes it: a relative directory with a trailing slash ("run/"), or one whose
+# parent is missing too ("new/sub"), is created, not refused as unwritable (exit 2 before)
+mkdir -p "$work/cwd"
+(cd "$work/cwd" && "$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" -o run/ > /dev/null 2> "$work/err_slash.txt"); rc=$?
+why=$(head -c 200 "$work/err_slash.txt")
+[ $rc = 0 ]; check "optimize -o run/ (relative, trailing slash, missing) exits 0 (got $rc: $why)" $?
+[ -s "$work/cwd/run/result.json" ]; check "optimize -o run/ wrote run/result.json" $?
+(cd "$work/cwd" && "$bin" optimize --resume -o run/ > /dev/null 2>&1); rc=$?
+[ $rc = 0 ]; check "optimize --resume -o run/ exits 0 (got $rc)" $?
+printf '{"model": {"type": "flapping_blade"}, "floquet": {"azimuth_steps": 16},
+ "sweep": {"parameters": [{"name": "advance_ratio", "values": [0.1, 0.2]}]}}' > "$work/cwd/tiny_sweep.json"
+(cd "$work/cwd" && "$bin" sweep tiny_sweep.json -o new/sub > /dev/null 2> "$work/err_nested.txt"); rc=$?
+why=$(head -c 200 "$work/err_nested.txt")
+[ $rc = 0 ]; check "sweep -o new/sub (relative, parent missing) exits 0 (got $rc: $why)" $?
+[ -s "$work/cwd/new/sub/sweep.json" ]; check "sweep -o new/sub wrote new/sub/sweep.json" $?
+
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]
