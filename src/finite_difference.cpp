@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <sstream>
 #include <tuple>
 
 namespace rotorsens {
@@ -103,6 +104,19 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     eigenvectors->dU.assign(parameters.size(), std::vector<ComplexMatrix>(N, ComplexMatrix(n, n)));
     eigenvectors->available.assign(n, true);
     eigenvectors->unavailable_reason.assign(n, "");
+    // A frequency-locked (or repeated) pair shares one multiplier: any combination of its two
+    // eigenvectors is one, so each side of the difference picks its own and their difference is
+    // not du/dp (it was written as numbers ~1e5 too large). Unavailable, as for the adjoint.
+    for (const auto& pair : base.locked_pairs)
+      for (int mode : {pair.first, pair.second}) {
+        const int other = mode == pair.first ? pair.second : pair.first;
+        std::ostringstream why;
+        why << (pair.harmonic == 0 ? "repeated root with mode " : "frequency-locked with mode ") << other
+            << " (exponents differ by " << pair.harmonic << "i per rev, to " << pair.distance
+            << "): its eigenvectors are not unique, so their differences are no derivative";
+        eigenvectors->available[mode] = false;
+        if (eigenvectors->unavailable_reason[mode].empty()) eigenvectors->unavailable_reason[mode] = why.str();
+      }
   }
 
   const auto clusters = repeatedMultiplierClusters(base);

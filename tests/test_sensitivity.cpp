@@ -642,6 +642,31 @@ TEST(FrequencyLock, EigenvectorDerivativesUnavailableEigenvalueDerivativesGiven)
   }
 }
 
+TEST(FrequencyLock, FiniteDifferenceEigenvectorDerivativesOfALockedPairAreUnavailableNotNumbers) {
+  // Undamped oscillators at 0.5 and 1.5 per rev: ±0.5i and ±1.5i share one multiplier (−1), so
+  // every mode is locked with the others and its eigenvector is any combination within the
+  // eigenspace. The differences of U across ±h were written as numbers of order 1e5 (the unit
+  // eigenvectors' derivative is O(1)): they must be refused, with the reason, as the adjoint does.
+  AutoDiffSystem<ConstantOscillators> system;
+  system.setParameter("frequency_1", 0.5);
+  system.setParameter("frequency_2", 1.5);
+  system.setParameter("damping_1", 0.0);
+  system.setParameter("damping_2", 0.0);
+  FloquetOptions options = tightOptions();
+  options.azimuth_steps = 16;
+  const FloquetAnalysis analysis = analyzeFloquet(system, options);
+  ASSERT_EQ(analysis.locked_pairs.size(), 6u);
+  const auto coupling = selectParameters(system, {"coupling"});
+  EigenvectorSensitivity eigenvectors;
+  finiteDifferenceExponentSensitivity(system, analysis, coupling, options, {}, &eigenvectors);
+  ASSERT_EQ(eigenvectors.available.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) {
+    EXPECT_FALSE(eigenvectors.available[k]) << "mode " << k;
+    EXPECT_NE(eigenvectors.unavailable_reason[k].find("frequency-locked with mode"), std::string::npos)
+        << eigenvectors.unavailable_reason[k];
+  }
+}
+
 TEST(FrequencyLock, RealMultiplierRegionOfTheFlappingBladeKeepsExactDerivatives) {
   // Past μ ≈ 0.31 the flap pair locks to 1/rev: two real multipliers with distinct real parts
   // (the paper's frequency-locked region). Eq. 24 and the eigenvector derivatives stay valid.
