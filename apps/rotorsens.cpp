@@ -55,23 +55,27 @@ commands:
       Maximizes a mode's damping over design variables with NLopt or Ipopt, re-trimming at every
       design point, gradients by the chosen sensitivity method. Writes DIR/spec.json,
       DIR/history.jsonl (one line per evaluation, as it happens), DIR/result.json and
-      DIR/convergence.png. Without SPEC, runs the embedded default problem (lag damping of the
-      forward-flight rotor over precone, torque offset, cg offset and Lock number). --resume
-      continues an interrupted run recorded in DIR: its evaluations are replayed, not redone.
+      DIR/convergence.png (DIR: rotorsens-optimize unless -o). Without SPEC, runs the embedded
+      default problem (lag damping of the forward-flight rotor over precone, torque offset, cg
+      offset and Lock number). --resume continues an interrupted run recorded in DIR: its
+      evaluations are replayed, not redone.
   check-gradients [SPEC.json] [-o RESULT.json]
       Every objective and constraint derivative at the initial design: analytic beside central
       finite differences (a sweep of steps) and the chain rule; exits 1 if any check fails.
-  sweep SPEC.json [-o DIR] [--resume] [--threads N]
+      Without SPEC, checks the embedded default optimize problem.
+  sweep SPEC.json [-o DIR] [--resume] [--threads N] [--mode LABEL]
       A design-space study: at every point of a grid, explicit list or Latin hypercube over
       named parameters, trim (the forward-flight rotor), Floquet and the requested derivatives,
-      in parallel. Each finished point is appended to DIR/points.jsonl and DIR/points.csv as it
+      in parallel (DIR: rotorsens-sweep unless -o; --threads N overrides sweep.threads). Each
+      finished point is appended to DIR/points.jsonl and DIR/points.csv as it
       completes; an interrupted study is finished by the same command with --resume (or
       'rotorsens sweep --resume -o DIR'). Modes are tracked across points (DIR/tracks.csv,
-      DIR/sweep.json, frequency-locked regions marked) and plotted (DIR/plots/).
+      DIR/sweep.json, frequency-locked regions marked) and plotted (DIR/plots/; --mode as for plot).
   plot RESULT [-o DIR] [--optimum OPTIMIZE_RESULT.json] [--mode LABEL]
       PNG figures of a study's sweep.json (or its directory): root locus, decay rate and
       frequency versus the parameter, and for two parameters a contour map of the LABEL mode's
-      decay rate (default lag) with the optimizer's optimum marked.
+      decay rate (default lag) with the optimizer's optimum marked. DIR: the study's plots/
+      unless -o.
   help
       This text.
 
@@ -135,6 +139,26 @@ bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) 
     }
   }
   return true;
+}
+
+// An option the command does not take is bad input, not silently ignored (e.g. `optimize --json`
+// printed no JSON, `analyze --threads 4` ran on one thread): the commands' options as in kUsage.
+std::string inapplicableOption(const Arguments& args) {
+  const std::string& c = args.command;
+  const bool known = c == "analyze" || c == "trim" || c == "optimize" || c == "check-gradients" || c == "sweep" || c == "plot";
+  if (!known) return {};  // reported as an unknown command
+  const std::pair<bool, const char*> given[] = {{args.json_to_stdout, "--json"}, {args.resume, "--resume"},
+                                                 {args.threads > 0, "--threads"}, {!args.optimum_path.empty(), "--optimum"},
+                                                 {!args.mode_label.empty(), "--mode"}};
+  for (const auto& [present, option] : given) {
+    if (!present) continue;
+    const std::string o = option;
+    const bool applies = (o == "--json" && (c == "analyze" || c == "trim")) ||
+                         (o == "--resume" && (c == "optimize" || c == "sweep")) || (o == "--threads" && c == "sweep") ||
+                         (o == "--optimum" && c == "plot") || (o == "--mode" && (c == "plot" || c == "sweep"));
+    if (!applies) return "'" + c + "' takes no " + o + " option (see rotorsens help)";
+  }
+  return {};
 }
 
 std::string formatComplex(rotorsens::Complex z) {
@@ -788,6 +812,18 @@ int runPlot(const Arguments& args) {
   return kSuccess;
 }
 
+// The spec a message is about: the file given, else the one `--resume` reads from the directory.
+std::string specLabel(const Arguments& args) {
+  if (!args.spec_path.empty()) return args.spec_path;
+  if (args.resume && (args.command == "optimize" || args.command == "sweep")) {
+    const std::string dir = !args.output_path.empty() ? args.output_path
+                            : args.command == "optimize" ? "rotorsens-optimize"
+                                                         : rotorsens::io::SweepStudyOptions().directory;
+    return (std::filesystem::path(dir) / "spec.json").string();
+  }
+  return "default spec";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -802,6 +838,10 @@ int main(int argc, char** argv) {
     std::cout << kUsage;
     return kSuccess;
   }
+  if (const std::string wrong = inapplicableOption(args); !wrong.empty()) {
+    std::cerr << "rotorsens: " << wrong << "\n";
+    return kBadInput;
+  }
   try {
     checkOutputPath(args);
     if (args.command == "analyze") return runAnalyze(args);
@@ -813,14 +853,14 @@ int main(int argc, char** argv) {
     std::cerr << "rotorsens: unknown command '" << args.command << "'\n\n" << kUsage;
     return kBadInput;
   } catch (const rotorsens::io::SpecError& bad) {
-    std::cerr << "rotorsens: " << (args.spec_path.empty() ? "default spec" : args.spec_path) << ": "
+    std::cerr << "rotorsens: " << specLabel(args) << ": "
               << bad.what() << "\n";
     return kBadInput;
   } catch (const rotorsens::UnknownParameterError& bad) {
     std::cerr << "rotorsens: " << bad.what() << "\n";
     return kBadInput;
   } catch (const rotorsens::design::UnknownModeError& bad) {
-    std::cerr << "rotorsens: " << (args.spec_path.empty() ? "default spec" : args.spec_path) << ": " << bad.path
+    std::cerr << "rotorsens: " << specLabel(args) << ": " << bad.path
               << ": " << bad.what() << "\n";
     return kBadInput;
   } catch (const std::exception& failure) {

@@ -297,5 +297,33 @@ why=$(head -c 200 "$work/err_nested.txt")
 [ $rc = 0 ]; check "sweep -o new/sub (relative, parent missing) exits 0 (got $rc: $why)" $?
 [ -s "$work/cwd/new/sub/sweep.json" ]; check "sweep -o new/sub wrote new/sub/sweep.json" $?
 
+# a frequency-locked pair (undamped oscillators at 0.5 and 1.5 per rev share the multiplier -1): its
+# eigenvector derivatives are {"unavailable": reason} for every method, finite differences too
+# (their differences of non-unique eigenvectors were written as numbers ~1e5)
+printf '{"model": {"type": "constant_oscillators", "parameters": {"frequency_1": 0.5, "frequency_2": 1.5, "damping_1": 0, "damping_2": 0}},
+ "floquet": {"azimuth_steps": 16}, "sensitivity": {"parameters": ["coupling"], "methods": ["adjoint", "finite_difference"], "eigenvectors": true}}' > "$work/locked.json"
+"$bin" analyze "$work/locked.json" -o "$work/locked_result.json" > /dev/null; rc=$?
+check "a locked system's analysis exits 0 (got $rc)" $rc
+python3 -c "
+import json; d = json.load(open('$work/locked_result.json'))
+assert len(d['floquet']['locked_pairs']) == 6, d['floquet']['locked_pairs']
+for m in d['modes']:
+    for method in ('adjoint', 'finite_difference'):
+        assert 'frequency-locked with mode' in m['d_eigenvector'][method]['unavailable'], (m['index'], method)" ; check "every locked mode's d_eigenvector is unavailable by adjoint and finite differences" $?
+
+# an option the command does not take is bad input, not silently ignored
+"$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" --json -o "$work/opt_json" > /dev/null 2> "$work/err_opt.txt"; rc=$?
+[ $rc = 2 ]; check "optimize --json exits 2 (got $rc)" $?
+grep -q -- "'optimize' takes no --json option" "$work/err_opt.txt"; check "the inapplicable option is named" $?
+[ ! -e "$work/opt_json" ]; check "nothing is written for an inapplicable option" $?
+"$bin" analyze "$problems/flapping_blade.json" --threads 2 > /dev/null 2>&1; rc=$?
+[ $rc = 2 ]; check "analyze --threads exits 2 (got $rc)" $?
+
+# --resume without a spec reads DIR/spec.json: a message about it names that file, not "default spec"
+cp "$work/opt_stall/history.jsonl" "$work/cwd/run/history.jsonl"  # three design variables, not one
+(cd "$work/cwd" && "$bin" optimize --resume -o run/ > /dev/null 2> "$work/err_label.txt"); rc=$?
+[ $rc = 2 ]; check "resume with another run's history exits 2 (got $rc)" $?
+grep -q "^rotorsens: run/spec.json: " "$work/err_label.txt"; check "the message names run/spec.json" $?
+
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]
