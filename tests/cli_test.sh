@@ -311,5 +311,49 @@ o = d['optimizer']; assert o['success'] is False and 'not a first-order optimum'
 assert d['optimality']['first_order_optimal'] is False" ; check "its result says success false, with the reason" $?
 grep -q "NOT converged" "$work/opt_stall.txt"; check "the console says NOT converged" $?
 
+# -o as the README writes it: a relative directory with a trailing slash ("run/"), or one whose
+# parent is missing too ("new/sub"), is created, not refused as unwritable (exit 2 before)
+mkdir -p "$work/cwd"
+(cd "$work/cwd" && "$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" -o run/ > /dev/null 2> "$work/err_slash.txt"); rc=$?
+why=$(head -c 200 "$work/err_slash.txt")
+[ $rc = 0 ]; check "optimize -o run/ (relative, trailing slash, missing) exits 0 (got $rc: $why)" $?
+[ -s "$work/cwd/run/result.json" ]; check "optimize -o run/ wrote run/result.json" $?
+(cd "$work/cwd" && "$bin" optimize --resume -o run/ > /dev/null 2>&1); rc=$?
+[ $rc = 0 ]; check "optimize --resume -o run/ exits 0 (got $rc)" $?
+printf '{"model": {"type": "flapping_blade"}, "floquet": {"azimuth_steps": 16},
+ "sweep": {"parameters": [{"name": "advance_ratio", "values": [0.1, 0.2]}]}}' > "$work/cwd/tiny_sweep.json"
+(cd "$work/cwd" && "$bin" sweep tiny_sweep.json -o new/sub > /dev/null 2> "$work/err_nested.txt"); rc=$?
+why=$(head -c 200 "$work/err_nested.txt")
+[ $rc = 0 ]; check "sweep -o new/sub (relative, parent missing) exits 0 (got $rc: $why)" $?
+[ -s "$work/cwd/new/sub/sweep.json" ]; check "sweep -o new/sub wrote new/sub/sweep.json" $?
+
+# a frequency-locked pair (undamped oscillators at 0.5 and 1.5 per rev share the multiplier -1): its
+# eigenvector derivatives are {"unavailable": reason} for every method, finite differences too
+# (their differences of non-unique eigenvectors were written as numbers ~1e5)
+printf '{"model": {"type": "constant_oscillators", "parameters": {"frequency_1": 0.5, "frequency_2": 1.5, "damping_1": 0, "damping_2": 0}},
+ "floquet": {"azimuth_steps": 16}, "sensitivity": {"parameters": ["coupling"], "methods": ["adjoint", "finite_difference"], "eigenvectors": true}}' > "$work/locked.json"
+"$bin" analyze "$work/locked.json" -o "$work/locked_result.json" > /dev/null; rc=$?
+check "a locked system's analysis exits 0 (got $rc)" $rc
+python3 -c "
+import json; d = json.load(open('$work/locked_result.json'))
+assert len(d['floquet']['locked_pairs']) == 6, d['floquet']['locked_pairs']
+for m in d['modes']:
+    for method in ('adjoint', 'finite_difference'):
+        assert 'frequency-locked with mode' in m['d_eigenvector'][method]['unavailable'], (m['index'], method)" ; check "every locked mode's d_eigenvector is unavailable by adjoint and finite differences" $?
+
+# an option the command does not take is bad input, not silently ignored
+"$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" --json -o "$work/opt_json" > /dev/null 2> "$work/err_opt.txt"; rc=$?
+[ $rc = 2 ]; check "optimize --json exits 2 (got $rc)" $?
+grep -q -- "'optimize' takes no --json option" "$work/err_opt.txt"; check "the inapplicable option is named" $?
+[ ! -e "$work/opt_json" ]; check "nothing is written for an inapplicable option" $?
+"$bin" analyze "$problems/flapping_blade.json" --threads 2 > /dev/null 2>&1; rc=$?
+[ $rc = 2 ]; check "analyze --threads exits 2 (got $rc)" $?
+
+# --resume without a spec reads DIR/spec.json: a message about it names that file, not "default spec"
+cp "$work/opt_stall/history.jsonl" "$work/cwd/run/history.jsonl"  # three design variables, not one
+(cd "$work/cwd" && "$bin" optimize --resume -o run/ > /dev/null 2> "$work/err_label.txt"); rc=$?
+[ $rc = 2 ]; check "resume with another run's history exits 2 (got $rc)" $?
+grep -q "^rotorsens: run/spec.json: " "$work/err_label.txt"; check "the message names run/spec.json" $?
+
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]
