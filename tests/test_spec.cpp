@@ -65,6 +65,18 @@ TEST(Spec, TheBladeCountIsAWholeNumber) {
   EXPECT_TRUE(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor", "parameters": {"number_of_blades": 3}}})").empty());
 }
 
+// The shaft angle enters only through λ = μ tan α (FF-23): 3.0 rad used to trim silently as
+// 3.0 − π = −0.14 rad, and π/2 reached CVODES with an infinite inflow (exit 1, no name).
+TEST(Spec, AShaftAngleBeyondAQuarterTurnIsNamed) {
+  for (const char* angle : {"3.0", "1.5707963267948966", "-1.6", "100"}) {
+    const auto issues = issuesOf(std::string(R"({"model": {"type": "flap_lag_torsion_rotor", "parameters": {"shaft_angle": )") +
+                                 angle + "}}}");
+    EXPECT_TRUE(hasIssue(issues, "/model/parameters/shaft_angle", "a number in (-1.5708, 1.5708)")) << angle;
+  }
+  EXPECT_TRUE(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor", "parameters": {"shaft_angle": -1.2}}})").empty());
+  EXPECT_TRUE(issuesOf(R"({"model": {"type": "flap_lag_torsion_rotor", "parameters": {"shaft_angle": 0.1}}})").empty());
+}
+
 TEST(Spec, ParametersWithoutAnyMethodAreNamed) {
   const auto issues = issuesOf(R"({"model": {"type": "flapping_blade"},
     "sensitivity": {"parameters": ["lock_number"], "methods": []}})");

@@ -46,11 +46,12 @@ std::string formatNumber(double x) {
   return out.str();
 }
 
-std::string rangeDescription(double lower, double upper, bool open_lower) {
+std::string rangeDescription(double lower, double upper, bool open_lower, bool open_upper) {
   if (std::isfinite(lower) && std::isfinite(upper))
-    return std::string("a number ") + (open_lower ? "in (" : "in [") + formatNumber(lower) + ", " + formatNumber(upper) + "]";
+    return std::string("a number ") + (open_lower ? "in (" : "in [") + formatNumber(lower) + ", " + formatNumber(upper) +
+           (open_upper ? ")" : "]");
   if (std::isfinite(lower)) return std::string("a number ") + (open_lower ? "> " : ">= ") + formatNumber(lower);
-  if (std::isfinite(upper)) return "a number <= " + formatNumber(upper);
+  if (std::isfinite(upper)) return std::string("a number ") + (open_upper ? "< " : "<= ") + formatNumber(upper);
   return "a finite number";
 }
 

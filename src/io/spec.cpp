@@ -41,6 +41,9 @@ Range rotorRange(const std::string& name) {
     if (name == positive) return {0.0, inf, true};
   if (name == "root_cutout" || name == "hinge_offset") return {0.0, 0.5, false};
   if (name == "drag_coefficient") return {0.0, 1.0, false};
+  // α enters only through λ = μ tan α + λ_i (FF-11, FF-23): tan is π-periodic, so an angle beyond
+  // ±π/2 would silently fly as α ∓ π, and ±π/2 itself has no forward speed μ = V cos α.
+  if (name == "shaft_angle") return {-kPi / 2, kPi / 2, true, false, true};
   return {-inf, inf, false};
 }
 
@@ -65,12 +68,13 @@ double readParameterValue(JsonReader& where, const std::string& key, bool rotor,
 }
 
 bool ParameterRange::contains(double value) const {
-  return std::isfinite(value) && (open_lower ? value > lower : value >= lower) && value <= upper &&
+  return std::isfinite(value) && (open_lower ? value > lower : value >= lower) &&
+         (open_upper ? value < upper : value <= upper) &&
          (!integer || value == std::round(value));
 }
 
 std::string ParameterRange::describe() const {
-  return (integer ? "an integer, " : "") + rangeDescription(lower, upper, open_lower);
+  return (integer ? "an integer, " : "") + rangeDescription(lower, upper, open_lower, open_upper);
 }
 
 std::string hingeCutoutConflict(double hinge_offset, double root_cutout) {

@@ -48,7 +48,7 @@ class SpecIssues {
 std::string formatNumber(double x);
 
 /// "a number in [0, 1]", "a number > 0", ... as the messages of JsonReader::number say it.
-std::string rangeDescription(double lower, double upper, bool open_lower);
+std::string rangeDescription(double lower, double upper, bool open_lower, bool open_upper = false);
 
 /// The first JSON path where `a` and `b` differ ("" if they are equal; numbers compare by value).
 std::string firstDifference(const Json& a, const Json& b, const std::string& path = "");

@@ -38,6 +38,7 @@ struct ParameterRange {
   double lower, upper;
   bool open_lower;  ///< lower bound excluded
   bool integer = false;  ///< a count (number_of_blades)
+  bool open_upper = false;  ///< upper bound excluded
   bool contains(double value) const;
   std::string describe() const;  ///< "a number > 0 and <= 1"
 };
