@@ -9,6 +9,7 @@
 #include "rotorsens/floquet_sensitivity.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
+#include "../tools/paper_table3.hpp"
 
 namespace rotorsens {
 namespace {
@@ -125,3 +126,13 @@ TEST(Table1, MultibladeTransformOfThePeriodicModelGivesTheConstantMatrices) {
 
 }  // namespace
 }  // namespace rotorsens
+
+// results/forward_flight.md compares Table 3's frequencies with ours modulo whole harmonics: the
+// locked flap root at μ = 0.55 (reported at 3 per rev, dominant branch) was counted as 138.7 % off
+// the paper's 1.257 instead of 20.4 % (1 per rev).
+TEST(Table3, FrequenciesAreComparedOnTheNearestBranch) {
+  EXPECT_NEAR(rotorsens::paper::frequencyDifference(3.0, 1.257), 1.257 / 1.257 - 1.0 / 1.257, 1e-15);
+  EXPECT_NEAR(rotorsens::paper::frequencyDifference(2.803, 0.738), 0.803 / 0.738 - 1, 1e-12);
+  EXPECT_NEAR(rotorsens::paper::frequencyDifference(1.2348, 1.077), 1.2348 / 1.077 - 1, 1e-15);
+  EXPECT_NEAR(rotorsens::paper::frequencyDifference(-0.2, 0.6798), 0.8 / 0.6798 - 1, 1e-12);
+}

@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
              << " ± " << fixed(ours.imag(), 4) << "i";
           table_csv << name << ',' << kMu[m] << ',' << kLabels[l] << ',' << paper.real() << ',' << paper.imag() << ','
                     << std::setprecision(10) << ours.real() << ',' << ours.imag() << '\n';
-          const double frequency_error = std::abs(ours.imag() / paper.imag() - 1);
+          const double frequency_error = paper::frequencyDifference(ours.imag(), paper.imag());
           (l == 0 ? worst_flap : l == 1 ? worst_pitch : worst_lag) =
               std::max(l == 0 ? worst_flap : l == 1 ? worst_pitch : worst_lag, frequency_error);
         }
@@ -113,8 +113,10 @@ int main(int argc, char** argv) {
       }
       md << "\nLargest frequency differences from Table 3 over μ: flap " << fixed(100 * worst_flap, 1) << "%, pitch "
          << fixed(100 * worst_pitch, 1) << "%, lag " << fixed(100 * worst_lag, 1)
-         << "%. A flap root on a multiple of 1/2 per rev is frequency-locked in our model (real multipliers, e.g. "
-            "at μ = 0.55 with the paper's sequence): there the difference measures the lock, not a drift.\n\n"
+         << "% (ours on the branch nearest the paper's: the table shows the dominant-harmonic branch, and a Floquet "
+            "frequency is defined only up to whole harmonics). A flap root on a multiple of 1/2 per rev is "
+            "frequency-locked in our model (real multipliers, e.g. at μ = 0.55 with the paper's sequence, shown at 3 "
+            "per rev and compared at 1): there the difference measures the lock, not a drift.\n\n"
          << fig4_md.str() << "\n";
     }
     md << "![trim controls](fig2_trim_controls.png)\n\n![lag damping derivatives](fig4_lag_damping_derivatives.png)\n\n"
