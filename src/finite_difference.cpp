@@ -4,6 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <tuple>
+#include <utility>
+
+#include <Eigen/Eigenvalues>
 
 namespace rotorsens {
 namespace {
@@ -29,21 +32,75 @@ const Complex kI(0.0, 1.0);
 
 struct Perturbed {
   FloquetAnalysis analysis;
-  std::vector<int> match;  // base mode k -> perturbed mode match[k]
+  std::vector<int> match;         // base mode k -> perturbed mode match[k]
+  std::vector<Complex> exponent;  // the perturbed modes' exponents (unfolded: time-invariant)
 };
 
+// Greedy matching, nearest pair first: reference k -> other match[k].
+template <class Distance>
+std::vector<int> matchNearest(int n, Distance&& distance) {
+  using Cost = decltype(distance(0, 0));
+  std::vector<std::tuple<Cost, int, int>> candidates;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b) candidates.emplace_back(distance(a, b), a, b);
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const auto& x, const auto& y) { return std::get<0>(x) < std::get<0>(y); });
+  std::vector<int> match(n, -1);
+  std::vector<bool> taken(n, false);
+  for (const auto& [d, a, b] : candidates)
+    if (match[a] < 0 && !taken[b]) match[a] = b, taken[b] = true;
+  return match;
+}
+
+// A time-invariant system's exponents are the eigenvalues of its A, which Φ(T) = e^{AT} folds
+// modulo i (per rev). Two of them nearly congruent modulo i were matched across a step that
+// moved them further apart than that: the multiblade hover rotor at ν_β = 1.878 has
+// −0.1976 ± 1.50006i, 1.2e-4 apart modulo i, and dλ/dν_β came out 0.33i for 1.20i. Each mode's
+// exponent is moved by the multiple of i that makes it an eigenvalue of A (within one analysis
+// the multipliers resolve such pairs), and the modes are matched on those without folding.
+// Eigenvalues equal modulo i (a repeated multiplier: the multiblade rotor's collective and cyclic
+// roots at ν_β = 1, λ, λ ± i) are all as near modulo i: there the nearest without folding decides,
+// which keeps exponents already on their eigenvalues (the dominant branch) where they are.
+std::vector<Complex> unfoldedExponents(const PeriodicSystem& system, const FloquetAnalysis& analysis) {
+  const int n = analysis.dimension;
+  Matrix A(n, n);
+  system.systemMatrix(0.0, A);
+  const ComplexVector eigenvalues = Eigen::EigenSolver<Matrix>(A, false).eigenvalues();
+  const auto match = matchNearest(n, [&](int k, int j) {
+    const Complex lambda = analysis.modes[k].exponent;
+    const double tie = 1e-9 * std::max(1.0, std::abs(lambda));  // far below any split the steps make
+    return std::make_pair(std::floor(distanceModuloHarmonics(eigenvalues(j), lambda, analysis.period) / tie),
+                          std::abs(eigenvalues(j) - lambda));
+  });
+  std::vector<Complex> out(n);
+  for (int k = 0; k < n; ++k) {
+    int harmonic = 0;
+    distanceModuloHarmonics(eigenvalues(match[k]), analysis.modes[k].exponent, analysis.period, &harmonic);
+    out[k] = analysis.modes[k].exponent + kI * (harmonic * kTwoPi / analysis.period);
+  }
+  return out;
+}
+
+// `unfolded_base`: the base's unfolded exponents for a time-invariant system, else empty.
 Perturbed perturbedAnalysis(const PeriodicSystem& system, const std::string& name, double value,
-                            const FloquetAnalysis& base, const FloquetOptions& options) {
+                            const FloquetAnalysis& base, const std::vector<Complex>& unfolded_base,
+                            const FloquetOptions& options) {
   auto copy = system.clone();
   copy->setParameter(name, value);
-  Perturbed out{analyzeFloquet(*copy, options), {}};
-  out.match = matchModes(base, out.analysis);
+  Perturbed out{analyzeFloquet(*copy, options), {}, {}};
+  if (unfolded_base.empty()) {
+    out.match = matchModes(base, out.analysis);
+    for (const auto& mode : out.analysis.modes) out.exponent.push_back(mode.exponent);
+  } else {
+    out.exponent = unfoldedExponents(*copy, out.analysis);
+    out.match = matchNearest(base.dimension, [&](int a, int b) { return std::abs(out.exponent[b] - unfolded_base[a]); });
+  }
   return out;
 }
 
 // Perturbed exponent of base mode k, moved to the base's branch.
 Complex exponentOnBaseBranch(const Perturbed& p, const FloquetAnalysis& base, int k) {
-  const Complex other = p.analysis.modes[p.match[k]].exponent;
+  const Complex other = p.exponent[p.match[k]];
   int harmonic = 0;
   distanceModuloHarmonics(other, base.modes[k].exponent, base.period, &harmonic);
   return other - kI * (harmonic * kTwoPi / base.period);
@@ -106,14 +163,15 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
   }
 
   const auto clusters = repeatedMultiplierClusters(base);
+  const std::vector<Complex> unfolded_base = system.isTimeInvariant() ? unfoldedExponents(system, base) : std::vector<Complex>{};
   // Central difference of every mode (and eigenvector) at step h: D(h).
   auto centralDifference = [&](const std::string& name, double value, double h,
                                ComplexVector* d_exponent, std::vector<ComplexMatrix>* dU) {
-    const Perturbed plus = perturbedAnalysis(system, name, value + h, base, perturbed_options);
+    const Perturbed plus = perturbedAnalysis(system, name, value + h, base, unfolded_base, perturbed_options);
     out.rhs_evaluations += plus.analysis.diagnostics.rhs_evaluations;
     Perturbed minus;
     if (central) {
-      minus = perturbedAnalysis(system, name, value - h, base, perturbed_options);
+      minus = perturbedAnalysis(system, name, value - h, base, unfolded_base, perturbed_options);
       out.rhs_evaluations += minus.analysis.diagnostics.rhs_evaluations;
     }
     const double span = central ? 2.0 * h : h;

@@ -515,6 +515,48 @@ TEST(FiniteDifferences, RichardsonEstimatesTheTruncationErrorOfItsCentralDiffere
   EXPECT_LT(with_mu.truncation_error, 1e-5);
 }
 
+TEST(FiniteDifferences, ATimeInvariantSystemsRootsNearlyCongruentModuloIAreNotSwapped) {
+  // The multiblade hover rotor at ν_β = 1.878: its cyclic root −0.1976 ± 1.50006i has its
+  // conjugate 1.2e-4 away modulo i, less than the central step moves it (h = 8.6e-5 at rtol
+  // 1e-13, dλ/dν_β ≈ 1.2i); matched modulo i, the step at −h took the conjugate and dλ/dν_β
+  // was 0.49 off (0.33i for 1.20i at the CLI's default 1e-12). At ν_β = 1 the collective and
+  // cyclic roots are λ, λ ± i, one repeated multiplier: the split roots went to the wrong modes
+  // (dλ/dν_β of −0.165 + 1.986i was 1.023 + 0.843i for 0.007 + 1.013i). A time-invariant
+  // system's roots are the eigenvalues of A: against the left/right eigenvector derivative of
+  // the constant matrix, mode by mode.
+  struct Point {
+    double gamma, nu, roll, pitch;
+    double watched_imag;  // |Im λ| of the roots the point is about
+  };
+  for (const Point& point : {Point{4.789348296088829, 1.8779713866012344, 29.084058715884378, 1.8269596737223663, 1.5},
+                             Point{2.6431252543928494, 1.0, 13.524844938992349, 25.31167470037941, 1.986}}) {
+    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+    constant.setParameter("lock_number", point.gamma);
+    constant.setParameter("nu_beta", point.nu);
+    constant.setParameter("roll_inertia", point.roll);
+    constant.setParameter("pitch_inertia", point.pitch);
+    const FloquetAnalysis analysis = analyzeFloquet(constant, tightOptions());
+    const auto all = selectParameters(constant, constant.parameterNames());
+    const auto fd = finiteDifferenceExponentSensitivity(constant, analysis, all, tightOptions(), FiniteDifferenceOptions{});
+    int watched = 0;
+    for (int i = 0; i < all.size(); ++i) {
+      ComplexVector eigenvalues;
+      const ComplexVector exact = constantSystemDerivative(constant, all.names[i], &eigenvalues);
+      for (size_t k = 0; k < analysis.modes.size(); ++k) {
+        const Complex lambda = analysis.modes[k].exponent;
+        if (std::abs(lambda) < 1e-8) continue;  // the rigid-body zeros (repeated; defective at ν_β = 1)
+        Eigen::Index j;
+        (eigenvalues.array() - lambda).abs().minCoeff(&j);
+        ASSERT_LT(std::abs(eigenvalues(j) - lambda), 1e-9) << k;  // the dominant branch: A's eigenvalue
+        if (i == 0 && std::abs(std::abs(lambda.imag()) - point.watched_imag) < 1e-3) ++watched;
+        EXPECT_LT(std::abs(fd.d_exponent(k, i) - exact(j)), 1e-6 * std::max(1.0, std::abs(exact(j))))
+            << all.names[i] << " mode " << k << " " << lambda << " nu_beta " << point.nu;
+      }
+    }
+    EXPECT_EQ(watched, 2) << point.nu;  // the pair each point is about
+  }
+}
+
 TEST(EigenvectorDerivatives, ASmoothSystemsUnresolvedSamplesGoToThePanels) {
   // The flapping blade at μ = 0.4 on N = 8, 9 and 16 samples: its forcing has harmonics the DFT
   // aliases (1.5e-2, 4e-3 and 6e-7 off), so the panels take over; against the eigenvector
