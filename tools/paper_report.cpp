@@ -157,6 +157,7 @@ void tables456(const std::string& dir, std::ostringstream& md) {
          "| branch | p | ψ | row | paper \"present\" | ours, dη_kk constant (paper's variant) | ours exact | finite differences |\n"
          "|---|---|---|---|---|---|---|---|\n";
   std::ostringstream md6;
+  double variant_low = 1e300, variant_high = 0;  // the paper's variant against finite differences, |v − f|/f
   for (int b = 0; b < 2; ++b) {
     options.branch = b == 0 ? BranchRule::Principal : BranchRule::Dominant;
     const FloquetAnalysis floquet = analyzeFloquet(blade, options);
@@ -180,6 +181,8 @@ void tables456(const std::string& dir, std::ostringstream& md) {
         for (int r = 0; r < 2; ++r) {
           const double v = std::abs(variant.dU[i][20 * m](r, 0)), e = std::abs(exact.dU[i][20 * m](r, 0)),
                        f = std::abs(fd.dU[i][20 * m](r, 0));
+          variant_low = std::min(variant_low, std::abs(v - f) / f);
+          variant_high = std::max(variant_high, std::abs(v - f) / f);
           md5 << "| " << name << " | " << symbol[i] << " | " << psi_text[m] << " | U" << r + 1 << "1 | " << fixed(kT5[b][i][r][m], 5)
               << " | " << fixed(v, 5) << " | " << fixed(e, 5) << " | " << fixed(f, 5) << " |\n";
           csv5 << b + 1 << ',' << parameter[i] << ',' << psi_text[m] << ',' << r + 1 << ',' << kT5[b][i][r][m] << ','
@@ -203,7 +206,9 @@ void tables456(const std::string& dir, std::ostringstream& md) {
         "as printed, with the plain transpose). λ1 and λ2 eigenvectors are proportional in modulus, as the paper says.\n\n";
   md5 << "\nOurs exact (dη_kk(ψ) = c + ∫(v_kᵀA′u_k − λ′_k), ERRATA 10) equals finite differences of the normalized U to "
          "~1e-8. The paper's \"present\" column held dη_kk constant; our implementation of that variant "
-         "(`eigenvector_diagonal: paper_constant`) misses finite differences by 2–12%, as ERRATA 10 reports. Neither of ours "
+         "(`eigenvector_diagonal: paper_constant`) misses finite differences by "
+      << fixed(100 * variant_low, 1) << "–" << fixed(100 * variant_high, 0)
+      << "% (ERRATA 10 reports 2–12% for the paper's own numbers). Neither of ours "
          "reproduces the paper's absolute numbers, because of the normalization scale of Table 4 (ERRATA 8), which enters "
          "dU/dp non-uniformly. Two entries of the printed k_β/μ block are typos (ERRATA 11: at μ, ψ = 3.7699, 2.49840 → "
          "2.49480 and 1.06620 → 1.02620) and are used corrected here; the printed k_β block fits d/dν_β (a factor "
