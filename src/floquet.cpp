@@ -18,14 +18,33 @@ const Complex kI(0.0, 1.0);
 // The samples of one periodic eigenvector: column j is u(ψ_j) (n × samples).
 using Samples = ComplexMatrix;
 
-// Harmonic m (of the N-point DFT) with the largest vector magnitude in u(ψ_j), j < N:
-// the dominant frequency of x(t) = u(t)e^{λt} = Σ u_m e^{(λ + i m ω)t} (Table 4 discussion).
-int dominantHarmonic(const Samples& u, int N, double* fraction) {
-  const int n = static_cast<int>(u.rows());
+// The states in which the dominant branch measures a mode's harmonics. A rate carries harmonic m
+// of its displacement with weight |λ + i m ω|, which favours the sidebands forward flight gives
+// every mode (a lag mode at 2.80/rev that continues from hover at 0.80): a periodic system
+// measures its displacements, the states not named `<q>_dot` (the models name their rates so).
+// A time-invariant system keeps every state: each of its modes carries one harmonic, and a
+// repeated multiplier's aligned basis (alignRepeatedEigenvectors) may be concentrated on a rate.
+std::vector<int> harmonicStates(const PeriodicSystem& system) {
+  const std::vector<std::string> names = system.stateNames();
+  const int n = static_cast<int>(names.size());
+  std::vector<int> all(n), displacements;
+  std::iota(all.begin(), all.end(), 0);
+  if (system.isTimeInvariant()) return all;
+  const std::string rate = "_dot";
+  for (int i = 0; i < n; ++i)
+    if (names[i].size() <= rate.size() || names[i].compare(names[i].size() - rate.size(), rate.size(), rate) != 0)
+      displacements.push_back(i);
+  return displacements.empty() ? all : displacements;
+}
+
+// Harmonic m (of the N-point DFT) with the largest vector magnitude in u(ψ_j), j < N, over
+// `states` (harmonicStates): the dominant frequency of x(t) = u(t)e^{λt} = Σ u_m e^{(λ + i m ω)t}
+// (Table 4 discussion).
+int dominantHarmonic(const Samples& u, const std::vector<int>& states, int N, double* fraction) {
   Eigen::FFT<double> fft;
   std::vector<double> power(N, 0.0);
   std::vector<Complex> series(N), spectrum(N);
-  for (int state = 0; state < n; ++state) {
+  for (int state : states) {
     for (int j = 0; j < N; ++j) series[j] = u(state, j);
     fft.fwd(spectrum, series);
     for (int k = 0; k < N; ++k) power[k] += std::norm(spectrum[k]);
@@ -428,6 +447,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   };
 
   // Exponents on the principal branch, then the chosen branch (Eq. 11).
+  const std::vector<int> harmonic_states = harmonicStates(system);
   std::vector<FloquetMode> modes(n);
   std::vector<double> quadrature_error(n, 0.0);
   for (int k = 0; k < n; ++k) {
@@ -438,7 +458,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     const Samples principal = eigenvectorSamples(k, mode.principal_exponent, N);
     mode.participation = meanParticipation(system, principal, history.azimuths);
     if (options.branch == BranchRule::Dominant)
-      mode.branch_shift = dominantHarmonic(principal, N, &mode.dominant_harmonic_fraction);
+      mode.branch_shift = dominantHarmonic(principal, harmonic_states, N, &mode.dominant_harmonic_fraction);
     mode.exponent = mode.principal_exponent + kI * (mode.branch_shift * omega);
     // The half rule needs equally spaced nodes over the period: N even (else no estimate, NaN).
     const Complex full = meanSquare(principal, N, 1);

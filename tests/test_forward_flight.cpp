@@ -304,6 +304,80 @@ TEST(Stability, HoverExponentsAreTheEigenvaluesOfTheTimeInvariantLinearization) 
   EXPECT_EQ(pitch, 2);
 }
 
+// The dominant branch measures a periodic system's harmonics in its displacements (docs/models.md,
+// Floquet). The frequencies it reports must be those continued from hover, where the exponents are
+// the eigenvalues of the time-invariant linearization: each root is followed in small steps of μ,
+// keeping the integer shift that moves it least. A random two-bladed rotor at μ = 0.46 (an audit's
+// set): counting the rates too put its lag pair at ±2.80/rev instead of ±0.80.
+TEST(Stability, DominantBranchFrequenciesAreThoseContinuedFromHover) {
+  RotorParameters p;
+  p.advance_ratio = 0.0;
+  p.thrust_coefficient = 0.011407;
+  p.shaft_angle = 0.046322;
+  p.number_of_blades = 2;
+  p.lock_number = 3.346332;
+  p.solidity = 0.086618;
+  p.lift_curve_slope = 5.860688;
+  p.chord = 0.070107;
+  p.drag_coefficient = 0.010867;
+  p.drag_alpha_coefficient = 0.057242;
+  p.tip_loss = 0.942449;
+  p.hinge_offset = 0.063090;
+  p.root_cutout = 0.155767;
+  p.torque_offset = -0.005074;
+  p.cg_offset = 0.002251;
+  p.ac_offset = -0.001112;
+  p.precone = 0.023279;
+  p.presweep = -0.018538;
+  p.pretwist = -0.143757;
+  p.structural_damping = 0.025775;
+  p.radius_of_gyration = 0.010841;
+  p.flap_frequency = 0.413160;
+  p.lag_frequency = 0.666298;
+  p.pitch_frequency = 4.717880;
+  p.noncirculatory_pitch_damping = 0.497076;
+  TrimmedBladeSystem system(p, TrimOptions{});
+  Matrix D(6, 6);
+  system.systemMatrix(0.0, D);
+  const ComplexVector hover = Eigen::EigenSolver<Matrix>(D).eigenvalues();
+  std::vector<Complex> followed(hover.data(), hover.data() + hover.size());
+  const double target = 0.456712;
+  const int steps = 12;
+  FloquetAnalysis analysis;
+  for (int step = 1; step <= steps; ++step) {
+    system.setParameter("advance_ratio", target * step / steps);
+    analysis = analyzeFloquet(system);
+    std::vector<bool> used(analysis.modes.size(), false);
+    for (Complex& root : followed) {
+      double best = INFINITY;
+      int best_mode = -1;
+      Complex best_value;
+      for (size_t k = 0; k < analysis.modes.size(); ++k) {
+        if (used[k]) continue;
+        const Complex lambda = analysis.modes[k].exponent;
+        const Complex shifted = lambda + Complex(0.0, std::round(root.imag() - lambda.imag()));
+        if (std::abs(shifted - root) < best) best = std::abs(shifted - root), best_mode = int(k), best_value = shifted;
+      }
+      ASSERT_GE(best_mode, 0);
+      ASSERT_LT(best, 0.2) << "step " << step << ": a root moved too far to be followed";
+      used[best_mode] = true;
+      root = best_value;
+    }
+  }
+  for (const Complex& root : followed) {
+    double nearest = INFINITY;
+    for (const auto& mode : analysis.modes) nearest = std::min(nearest, std::abs(mode.exponent - root));
+    EXPECT_LE(nearest, 1e-9) << "the root continued from hover to " << root << " is reported on another branch";
+  }
+  int lag = 0;
+  for (const auto& mode : analysis.modes)
+    if (mode.label == "lag") {
+      ++lag;
+      EXPECT_NEAR(std::abs(mode.exponent.imag()), 0.803, 0.01);
+    }
+  EXPECT_EQ(lag, 2);
+}
+
 TEST(Stability, TotalDerivativesThroughTheTrimAgreeByThreeMethods) {
   TrimmedBladeSystem system(rotorAt(0.3), TrimOptions{});
   AnalysisRequest request;

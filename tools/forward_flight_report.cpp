@@ -115,8 +115,8 @@ int main(int argc, char** argv) {
          << fixed(100 * worst_pitch, 1) << "%, lag " << fixed(100 * worst_lag, 1)
          << "% (ours on the branch nearest the paper's: the table shows the dominant-harmonic branch, and a Floquet "
             "frequency is defined only up to whole harmonics). A flap root on a multiple of 1/2 per rev is "
-            "frequency-locked in our model (real multipliers, e.g. at μ = 0.55 with the paper's sequence, shown at 3 "
-            "per rev and compared at 1): there the difference measures the lock, not a drift.\n\n"
+            "frequency-locked in our model (real multipliers, e.g. at μ = 0.55 with the paper's sequence, at 1 per rev "
+            "where the paper has 1.257): there the difference measures the lock, not a drift.\n\n"
          << fig4_md.str() << "\n";
     }
     md << "![trim controls](fig2_trim_controls.png)\n\n![lag damping derivatives](fig4_lag_damping_derivatives.png)\n\n"

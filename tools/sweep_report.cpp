@@ -148,8 +148,8 @@ int main(int argc, char** argv) {
   }
   md << "\nLargest difference from the single analyses (Re, and Im modulo 1 per rev): " << std::scientific
      << std::setprecision(1) << worst_single << std::fixed
-     << ". The tracked flap root at μ = 0.55 sits on 1 per rev, where the single analysis's dominant-harmonic branch "
-        "reports it at 3 per rev: the branch is an integer choice, the tracking keeps it continuous along μ. At a "
+     << ". The tracked flap root at μ = 0.55 sits on 1 per rev, as does the single analysis's dominant-harmonic "
+        "branch (the branch is an integer choice; the tracking keeps it continuous along μ). At a "
         "frequency lock both real parts of the pair are shown: its two roots have collided on the frequency, and "
         "which track carries which root after the collision is not defined by continuity.\n\n";
   md << "Frequency-locked regions found:";
