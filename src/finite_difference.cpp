@@ -9,25 +9,18 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "rotorsens/nearest_matching.hpp"
+
 namespace rotorsens {
 namespace {
 
-// Pairs each mode a of `cluster` with a distinct mode b, cheapest cost(a, b) first (greedy):
+// Pairs each mode a of `cluster` with a distinct mode b, cheapest cost(a, b) first:
 // `partner[a] = b` for the cluster's modes, the rest of `partner` untouched.
 template <class Cost>
 void pairWithinCluster(const std::vector<int>& cluster, Cost&& cost, std::vector<int>& partner) {
-  std::vector<std::tuple<double, int, int>> pairs;
-  for (int a : cluster)
-    for (int b : cluster) pairs.emplace_back(cost(a, b), a, b);
-  std::sort(pairs.begin(), pairs.end());
-  std::vector<int> taken_a, taken_b;
-  for (const auto& [c, a, b] : pairs) {
-    if (std::count(taken_a.begin(), taken_a.end(), a) || std::count(taken_b.begin(), taken_b.end(), b)) continue;
-    taken_a.push_back(a), taken_b.push_back(b);
-    partner[a] = b;
-  }
+  const auto match = matchNearest(static_cast<int>(cluster.size()), [&](int i, int j) { return cost(cluster[i], cluster[j]); });
+  for (size_t i = 0; i < cluster.size(); ++i) partner[cluster[i]] = cluster[match[i]];
 }
-
 
 const Complex kI(0.0, 1.0);
 
@@ -36,22 +29,6 @@ struct Perturbed {
   std::vector<int> match;         // base mode k -> perturbed mode match[k]
   std::vector<Complex> exponent;  // the perturbed modes' exponents (unfolded: time-invariant)
 };
-
-// Greedy matching, nearest pair first: reference k -> other match[k].
-template <class Distance>
-std::vector<int> matchNearest(int n, Distance&& distance) {
-  using Cost = decltype(distance(0, 0));
-  std::vector<std::tuple<Cost, int, int>> candidates;
-  for (int a = 0; a < n; ++a)
-    for (int b = 0; b < n; ++b) candidates.emplace_back(distance(a, b), a, b);
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const auto& x, const auto& y) { return std::get<0>(x) < std::get<0>(y); });
-  std::vector<int> match(n, -1);
-  std::vector<bool> taken(n, false);
-  for (const auto& [d, a, b] : candidates)
-    if (match[a] < 0 && !taken[b]) match[a] = b, taken[b] = true;
-  return match;
-}
 
 // A time-invariant system's exponents are the eigenvalues of its A, which Φ(T) = e^{AT} folds
 // modulo i (per rev). Two of them nearly congruent modulo i were matched across a step that

@@ -10,6 +10,8 @@
 #include <Eigen/SVD>
 #include <unsupported/Eigen/FFT>
 
+#include "rotorsens/nearest_matching.hpp"
+
 namespace rotorsens {
 namespace {
 
@@ -351,28 +353,9 @@ std::vector<ComplexVector> normalizedPeriodicEigenvector(const FloquetAnalysis& 
 }
 
 std::vector<int> matchModes(const FloquetAnalysis& reference, const FloquetAnalysis& other) {
-  const int n = static_cast<int>(reference.modes.size());
-  struct Candidate {
-    double distance;
-    int ref, oth;
-  };
-  std::vector<Candidate> candidates;
-  candidates.reserve(n * n);
-  for (int a = 0; a < n; ++a)
-    for (int b = 0; b < n; ++b)
-      candidates.push_back({distanceModuloHarmonics(other.modes[b].exponent,
-                                                    reference.modes[a].exponent, reference.period),
-                            a, b});
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const Candidate& x, const Candidate& y) { return x.distance < y.distance; });
-  std::vector<int> match(n, -1);
-  std::vector<bool> taken(n, false);
-  for (const auto& c : candidates)
-    if (match[c.ref] < 0 && !taken[c.oth]) {
-      match[c.ref] = c.oth;
-      taken[c.oth] = true;
-    }
-  return match;
+  return matchNearest(static_cast<int>(reference.modes.size()), [&](int a, int b) {
+    return distanceModuloHarmonics(other.modes[b].exponent, reference.modes[a].exponent, reference.period);
+  });
 }
 
 ComplexVector FloquetAnalysis::exponents() const {
