@@ -66,7 +66,7 @@ commands:
   sweep SPEC.json [-o DIR] [--resume] [--threads N] [--mode LABEL]
       A design-space study: at every point of a grid, explicit list or Latin hypercube over
       named parameters, trim (the forward-flight rotor), Floquet and the requested derivatives,
-      in parallel (DIR: rotorsens-sweep unless -o; --threads N overrides sweep.threads). Each
+      in parallel (DIR: rotorsens-sweep unless -o; --threads N, 0 = all cores, overrides sweep.threads). Each
       finished point is appended to DIR/points.jsonl and DIR/points.csv as it
       completes; an interrupted study is finished by the same command with --resume (or
       'rotorsens sweep --resume -o DIR'). Modes are tracked across points (DIR/tracks.csv,
@@ -88,7 +88,7 @@ struct Arguments {
   std::string output_path;
   bool json_to_stdout = false;
   bool resume = false;          // sweep
-  int threads = 0;              // sweep: 0 = the spec's (or all cores)
+  int threads = -1;             // sweep: -1 = the spec's; 0 = all cores
   std::string optimum_path;     // plot
   std::string mode_label;       // plot
 };
@@ -122,8 +122,8 @@ bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) 
       else {
         char* end = nullptr;
         const long n = std::strtol(value.c_str(), &end, 10);
-        if (value.empty() || *end != '\0' || n < 1 || n > 256) {
-          *error = "--threads needs a whole number from 1 to 256 (got '" + value + "')";
+        if (value.empty() || *end != '\0' || n < 0 || n > 256) {  // as sweep.threads: 0 = all cores
+          *error = "--threads needs a whole number from 0 (all cores) to 256 (got '" + value + "')";
           return false;
         }
         args->threads = static_cast<int>(n);
@@ -148,7 +148,7 @@ std::string inapplicableOption(const Arguments& args) {
   const bool known = c == "analyze" || c == "trim" || c == "optimize" || c == "check-gradients" || c == "sweep" || c == "plot";
   if (!known) return {};  // reported as an unknown command
   const std::pair<bool, const char*> given[] = {{args.json_to_stdout, "--json"}, {args.resume, "--resume"},
-                                                 {args.threads > 0, "--threads"}, {!args.optimum_path.empty(), "--optimum"},
+                                                 {args.threads >= 0, "--threads"}, {!args.optimum_path.empty(), "--optimum"},
                                                  {!args.mode_label.empty(), "--mode"}};
   for (const auto& [present, option] : given) {
     if (!present) continue;

@@ -393,6 +393,12 @@ grep -q -- "'optimize' takes no --json option" "$work/err_opt.txt"; check "the i
 [ ! -e "$work/opt_json" ]; check "nothing is written for an inapplicable option" $?
 "$bin" analyze "$problems/flapping_blade.json" --threads 2 > /dev/null 2>&1; rc=$?
 [ $rc = 2 ]; check "analyze --threads exits 2 (got $rc)" $?
+# --threads 0 means all cores, as sweep.threads 0 does; a negative count is bad input
+"$bin" sweep "$work/sw_notes.json" -o "$work/sw_threads0" --threads 0 > /dev/null 2>&1; rc=$?
+check "sweep --threads 0 (all cores) runs (got $rc)" $rc
+[ -s "$work/sw_threads0/sweep.json" ]; check "sweep --threads 0 writes its study" $?
+"$bin" sweep "$work/sw_notes.json" -o "$work/sw_threads_neg" --threads -1 > /dev/null 2> "$work/err_threads.txt"; rc=$?
+[ $rc = 2 ] && grep -q -- "--threads needs a whole number from 0" "$work/err_threads.txt"; check "sweep --threads -1 exits 2 naming the option (got $rc)" $?
 
 # --resume without a spec reads DIR/spec.json: a message about it names that file, not "default spec"
 cp "$work/opt_stall/history.jsonl" "$work/cwd/run/history.jsonl"  # three design variables, not one

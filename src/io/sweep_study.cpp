@@ -10,7 +10,7 @@ namespace rotorsens::io {
 SweepStudyOutcome runSweepStudy(const Json& spec_json, const SweepStudyOptions& options, const SweepProgress& progress,
                                 const std::atomic<bool>* stop) {
   SweepSpec spec = parseSweepSpec(spec_json);
-  if (options.threads > 0) spec.request.threads = options.threads;
+  if (options.threads >= 0) spec.request.threads = options.threads;
   const study::SweepRequest& request = spec.request;
   SweepJournal journal(options.directory, spec_json, request, options.resume);
   SweepStudyOutcome outcome;

@@ -17,7 +17,7 @@ namespace rotorsens::io {
 struct SweepStudyOptions {
   std::string directory = "rotorsens-sweep";
   bool resume = false;
-  int threads = 0;  ///< > 0 overrides the spec's
+  int threads = -1;  ///< ≥ 0 overrides the spec's sweep.threads (0: all cores)
 };
 
 /// What the study did (the numbers are in the directory's files).
