@@ -363,6 +363,19 @@ TEST(SweepSpec, EveryProblemIsNamedByItsPath) {
             V{"/sweep/parameters/0/values/0"});
 }
 
+// The blade count is a whole number (analyze, values and points reject 3.5): a grid whose count
+// puts fractions between from and to, or a Latin hypercube, which draws every axis continuously,
+// is named before any point runs; a grid of whole counts is accepted.
+TEST(SweepSpec, AFractionalBladeCountFromAGridOrAHypercubeIsNamed) {
+  using V = std::vector<std::string>;
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "number_of_blades", "from": 2, "to": 5, "count": 3}]})"),
+            V{"/sweep/parameters/0/count"});
+  EXPECT_EQ(problemPaths(R"({"design": "latin_hypercube", "samples": 4, "parameters": [{"name": "number_of_blades", "from": 2, "to": 5}]})"),
+            V{"/sweep/parameters/0/name"});
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "number_of_blades", "from": 2, "to": 5, "count": 4}]})"), V{});
+  EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "number_of_blades", "values": [3.5]}]})"), V{"/sweep/parameters/0/values/0"});
+}
+
 // A sweep always differentiates along its axes: an explicit empty method list is rejected, as
 // `analyze` rejects it for listed parameters.
 TEST(SweepSpec, AnEmptyMethodListIsNamed) {

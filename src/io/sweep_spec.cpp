@@ -72,12 +72,27 @@ SweepSpec parseSweepSpec(const Json& json) {
           if (!axis.name.empty() && p.has("to")) checkParameterValue(p, "to", rotor, axis.name, axis.upper);
           if (lhs) {
             if (!(axis.upper > axis.lower)) p.issue("to", "a value > from (" + std::to_string(axis.lower) + ")");
+            // A Latin hypercube draws every axis continuously: a blade count would be fractional.
+            if (!axis.name.empty() && parameterRange(rotor, axis.name).integer)
+              p.issue("name", "a continuous parameter (" + axis.name +
+                                  " is a whole number: sweep it in a grid or with values, e.g. \"values\": [2, 3, 4, 5])");
           } else {
             const long count = p.integer("count", 0, 1, kMaxSweepPoints);
             if (!p.has("count")) p.issue("count", "the number of values from `from` to `to` (or give values)");
             if (count == 1 && axis.upper != axis.lower) p.issue("count", "at least 2 when from != to");
             for (long v = 0; v < count; ++v)
               axis.values.push_back(count == 1 ? axis.lower : axis.lower + (axis.upper - axis.lower) * v / (count - 1));
+            // A whole-number parameter (the blade count) checked at from and to only ran the
+            // values between them as fractions of a blade (from 2 to 5 with count 3: 3.5 blades).
+            if (!axis.name.empty() && parameterRange(rotor, axis.name).integer)
+              for (double x : axis.values)
+                if (x != std::round(x)) {
+                  p.issue("count", "a count that makes every value of " + axis.name + " a whole number (" +
+                                       formatNumber(x) + " is not; from " + formatNumber(axis.lower) + " to " +
+                                       formatNumber(axis.upper) + " in whole steps: count " +
+                                       std::to_string(static_cast<long>(std::abs(axis.upper - axis.lower)) + 1) + ")");
+                  break;
+                }
           }
         }
       }
