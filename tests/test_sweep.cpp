@@ -376,6 +376,25 @@ TEST(SweepSpec, AFractionalBladeCountFromAGridOrAHypercubeIsNamed) {
   EXPECT_EQ(problemPaths(R"({"parameters": [{"name": "number_of_blades", "values": [3.5]}]})"), V{"/sweep/parameters/0/values/0"});
 }
 
+// A grid's values are the decimals a user would type at `analyze`: 0.1 to 0.5 in 5 steps is
+// 0.1, 0.2, 0.3, 0.4, 0.5 exactly (0.1 + 0.4·2/4 is 0.30000000000000004 in binary), while a value
+// that is no short decimal (1/3) is left as computed.
+TEST(SweepSpec, GridValuesAreTheDecimalsBetweenFromAndTo) {
+  const auto values = [](const std::string& axis) {
+    const auto spec = io::parseSweepSpec(Json{{"model", {{"type", "flapping_blade"}}},
+                                              {"sweep", Json::parse(R"({"parameters": [)" + axis + "]}")}});
+    std::vector<double> out;
+    for (const auto& point : spec.request.plan.points) out.push_back(point(0));
+    return out;
+  };
+  EXPECT_EQ(values(R"({"name": "advance_ratio", "from": 0.1, "to": 0.5, "count": 5})"),
+            (std::vector<double>{0.1, 0.2, 0.3, 0.4, 0.5}));
+  const auto thirds = values(R"({"name": "advance_ratio", "from": 0, "to": 1, "count": 4})");
+  ASSERT_EQ(thirds.size(), 4u);
+  EXPECT_EQ(thirds[1], 1.0 / 3.0);
+  EXPECT_EQ(thirds[2], 2.0 / 3.0);
+}
+
 // A sweep always differentiates along its axes: an explicit empty method list is rejected, as
 // `analyze` rejects it for listed parameters.
 TEST(SweepSpec, AnEmptyMethodListIsNamed) {

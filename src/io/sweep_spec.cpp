@@ -2,8 +2,25 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
 
 namespace rotorsens::io {
+namespace {
+
+// from + (to − from)·v/(count − 1) in binary: 0.1 to 0.5 in 5 gives 0.30000000000000004, which
+// the study's CSVs print as 0.3, and `analyze` at 0.3 then differs from that point (by 7e-13). A
+// value within round-off (2 ulps) of a decimal of 12 significant digits is that decimal, the
+// number a user would type; any other (1/3) is left as computed.
+double decimalGridValue(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.12g", x);
+  const double decimal = std::strtod(text, nullptr);
+  return std::abs(decimal - x) <= 2 * std::numeric_limits<double>::epsilon() * std::abs(x) ? decimal : x;
+}
+
+}  // namespace
 
 SweepSpec parseSweepSpec(const Json& json) {
   SpecIssues issues;
@@ -81,7 +98,7 @@ SweepSpec parseSweepSpec(const Json& json) {
             if (!p.has("count")) p.issue("count", "the number of values from `from` to `to` (or give values)");
             if (count == 1 && axis.upper != axis.lower) p.issue("count", "at least 2 when from != to");
             for (long v = 0; v < count; ++v)
-              axis.values.push_back(count == 1 ? axis.lower : axis.lower + (axis.upper - axis.lower) * v / (count - 1));
+              axis.values.push_back(count == 1 ? axis.lower : decimalGridValue(axis.lower + (axis.upper - axis.lower) * v / (count - 1)));
             // A whole-number parameter (the blade count) checked at from and to only ran the
             // values between them as fractions of a blade (from 2 to 5 with count 3: 3.5 blades).
             if (!axis.name.empty() && parameterRange(rotor, axis.name).integer)
