@@ -60,6 +60,7 @@ add_library(rotorsens
   src/io/sweep_plots.cpp
   src/io/sweep_study.cpp
   src/io/optimization_history.cpp
+  src/io/optimization_result.cpp
 )
 target_include_directories(rotorsens PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -73,6 +74,8 @@ target_link_libraries(rotorsens PUBLIC
   PkgConfig::IPOPT
   Threads::Threads)
 target_compile_options(rotorsens PRIVATE -Wall -Wextra)
+# The version every result file names (io::programJson), from project() above.
+target_compile_definitions(rotorsens PRIVATE ROTORSENS_VERSION="${PROJECT_VERSION}")
 # The blade equations in fixed-size (and nested) AD scalars are one large function of thousands
 # of small scalar operations; with GCC's default inlining budget the scalar operations of the
 # larger gradient sizes stay out-of-line calls, which made them 3-4x slower (docs/models.md, N-4).

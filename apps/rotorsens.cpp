@@ -13,6 +13,7 @@
 #include <fstream>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -28,6 +29,7 @@
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/optimization_history.hpp"
+#include "rotorsens/io/optimization_result.hpp"
 #include "rotorsens/io/spec.hpp"
 #include "rotorsens/io/sweep_plots.hpp"
 #include "rotorsens/io/sweep_study.hpp"
@@ -255,7 +257,7 @@ bool trimSpecRotor(const Arguments& args, const rotorsens::io::RotorSpec& rotor,
   *trim = rotorsens::trim::trimRotor(rotor.parameters, rotor.trim);
   if (trim->converged) return true;
   Json result;
-  result["rotorsens"] = {{"version", "0.1.0"}, {"command", args.command}};
+  result["rotorsens"] = rotorsens::io::programJson(args.command);
   result["trim"] = rotorsens::io::trimResultJson(*trim, rotor.trim);
   writeResult(args, result);
   printTrimSummary(*trim, std::cerr);
@@ -278,7 +280,7 @@ int runTrim(const Arguments& args) {
   rotorsens::trim::TrimResult trim;
   if (!trimSpecRotor(args, *spec.rotor, &trim)) return kRunFailure;
   Json result;
-  result["rotorsens"] = {{"version", "0.1.0"}, {"command", "trim"}};
+  result["rotorsens"] = rotorsens::io::programJson("trim");
   result["trim"] = rotorsens::io::trimResultJson(trim, spec.rotor->trim);
   writeResult(args, result);
   if (!args.json_to_stdout) printTrimSummary(trim, std::cout);
@@ -353,7 +355,7 @@ int runAnalyze(const Arguments& args) {
     // The Floquet analysis itself failed (e.g. CVODES): what was computed before it, the trim, is
     // still written, with the failure as data.
     Json result;
-    result["rotorsens"] = {{"version", "0.1.0"}, {"command", "analyze"}};
+    result["rotorsens"] = rotorsens::io::programJson("analyze");
     Json parameters = Json::object();
     for (const auto& name : spec.system->parameterNames()) parameters[name] = spec.system->parameter(name);
     result["model"] = {{"type", spec.model_type}, {"parameters", parameters}, {"states", spec.system->stateNames()}};
@@ -402,37 +404,6 @@ rotorsens::io::OptimizeSpec readOptimizeSpec(const Arguments& args) {
   return rotorsens::io::parseOptimizeSpec(
       args.spec_path.empty() ? rotorsens::io::parseJsonText(rotorsens::io::defaultOptimizeSpec(), "the default spec")
                              : rotorsens::io::readJsonFile(args.spec_path));
-}
-
-// The full stability report at a design point: every condition analysed with the gradient method.
-Json designReport(rotorsens::io::OptimizeSpec& spec, const rotorsens::Vector& x) {
-  auto& problem = spec.problem;
-  Json conditions = Json::array();
-  std::vector<std::string> names;
-  for (const auto& v : problem.variables) names.push_back(v.name);
-  for (size_t c = 0; c < std::max<size_t>(1, problem.conditions.size()); ++c) {
-    std::vector<std::pair<std::string, double>> values;
-    std::string name = "nominal";
-    if (c < problem.conditions.size()) values = problem.conditions[c].values, name = problem.conditions[c].name;
-    for (size_t i = 0; i < names.size(); ++i) values.emplace_back(names[i], x(i));
-    std::string failure;
-    auto system = problem.model->build(values, static_cast<int>(c), &failure);
-    if (!system) {
-      conditions.push_back({{"name", name}, {"failure", failure}});
-      continue;
-    }
-    rotorsens::AnalysisRequest request = spec.base.request;
-    request.floquet = problem.floquet;
-    request.parameters = names;
-    request.methods = {problem.gradient};
-    const auto report = rotorsens::runAnalysis(*system, request);
-    Json entry = {{"name", name},
-                  {"analysis", rotorsens::io::analysisResultJson(spec.base.model_type, *system, report, request, false)}};
-    if (auto* trimmed = dynamic_cast<rotorsens::trim::TrimmedBladeSystem*>(system.get()))
-      entry["trim"] = rotorsens::io::trimResultJson(trimmed->trim(), spec.base.rotor->trim);
-    conditions.push_back(entry);
-  }
-  return conditions;
 }
 
 void plotConvergence(const std::filesystem::path& dir) {
@@ -524,46 +495,9 @@ int runOptimize(const Arguments& args) {
   plotConvergence(dir);
   const auto optimality = rotorsens::design::checkOptimality(spec.problem, result, spec.optimizer.constraint_tolerance);
   rotorsens::design::rejectUnconfirmedConvergence(optimality, result);  // not converged where the check says so
-  Json out;
-  out["rotorsens"] = {{"version", "0.1.0"}, {"command", "optimize"}};
-  out["optimizer"] = {{"algorithm", rotorsens::design::algorithmName(spec.optimizer.algorithm)},
-                      {"gradient", rotorsens::methodName(spec.problem.gradient)},
-                      {"success", result.success}, {"feasible", result.feasible}, {"status", result.status},
-                      {"message", result.message},
-                      {"evaluations", result.evaluations}, {"reused_evaluations", result.reused_evaluations},
-                      {"iterations", result.iterations},
-                      {"trims", result.trims}, {"floquet_analyses", result.floquet_analyses},
-                      {"wall_seconds", result.wall_seconds}};
-  if (args.resume)
-    out["optimizer"]["resumed"] = {{"replayed_evaluations", evaluator.replayed()},
-                                   {"left_the_record_early", evaluator.replayDiverged()}};
-  if (!result.history.empty()) {
-    out["initial"] = {{"design", designJson(spec.problem, result.history.front().x)},
-                      {"objective", std::isfinite(result.history.front().objective) ? Json(result.history.front().objective) : Json(nullptr)}};
-  }
-  if (result.x.size() > 0) {
-    out["optimum"] = {{"design", designJson(spec.problem, result.x)}, {"objective", result.objective},
-                      {"feasible", result.feasible}};
-    out["conditions"] = designReport(spec, result.x);
-  }
-  if (optimality.available) {
-    Json active = Json::array();
-    for (const auto& a : optimality.active) {
-      Json entry = Json::object();
-      entry["name"] = a.name;
-      entry["value"] = a.value;
-      entry["multiplier"] = a.multiplier;
-      active.push_back(entry);
-    }
-    Json check = Json::object();
-    check["first_order_optimal"] = optimality.first_order_optimal;
-    check["stationarity"] = optimality.stationarity;
-    check["active"] = active;
-    out["optimality"] = check;
-  } else {
-    out["optimality"] = Json::object();
-    out["optimality"]["unavailable"] = optimality.reason;
-  }
+  std::optional<rotorsens::io::ResumedRun> resumed;
+  if (args.resume) resumed = rotorsens::io::ResumedRun{evaluator.replayed(), evaluator.replayDiverged()};
+  const Json out = rotorsens::io::optimizationResultJson(spec, result, optimality, resumed);
   rotorsens::io::writeFileAtomically((dir / "result.json").string(), out.dump(2) + "\n");
   std::cout << "\n" << (result.success ? "converged" : "NOT converged") << ": " << result.message << " (" << result.status
             << ")\n" << result.evaluations << " evaluations, " << result.trims << " trims, " << result.floquet_analyses

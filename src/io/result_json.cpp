@@ -55,6 +55,8 @@ Json trimResultJson(const trim::TrimResult& trim, const trim::TrimOptions& optio
   return out;
 }
 
+Json programJson(const std::string& command) { return {{"version", ROTORSENS_VERSION}, {"command", command}}; }
+
 Json complexJson(Complex z) { return Json::array({finiteOrNull(z.real()), finiteOrNull(z.imag())}); }
 
 Json analysisResultJson(const std::string& model_type, const PeriodicSystem& system,
@@ -62,7 +64,7 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
                         bool include_eigenvectors) {
   const FloquetAnalysis& floquet = report.floquet;
   Json out;
-  out["rotorsens"] = {{"version", "0.1.0"}, {"command", "analyze"}};
+  out["rotorsens"] = programJson("analyze");
   Json parameters = Json::object();
   for (const auto& name : system.parameterNames()) parameters[name] = system.parameter(name);
   out["model"] = {{"type", model_type}, {"parameters", parameters}, {"states", system.stateNames()}};

@@ -270,7 +270,7 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
     regions.push_back({{"track", r.track}, {"label", tracks.labels[r.track]}, {"points", r.points},
                        {"lower", std::vector<double>(r.lower.data(), r.lower.data() + r.lower.size())},
                        {"upper", std::vector<double>(r.upper.data(), r.upper.data() + r.upper.size())}});
-  Json out = {{"rotorsens", {{"version", "0.1.0"}, {"command", "sweep"}}},
+  Json out = {{"rotorsens", programJson("sweep")},
               {"complete", complete},
               {"design", study::sweepDesignName(plan.design)},
               {"axes", axes},

@@ -11,6 +11,10 @@
 
 namespace rotorsens::io {
 
+/// {"version": the project's version, "command": command}: the "rotorsens" entry every result
+/// file starts with, so a script can tell which program and command wrote it.
+Json programJson(const std::string& command);
+
 /// [re, im]; a non-finite part becomes null (never printed as a number).
 Json complexJson(Complex z);
 
