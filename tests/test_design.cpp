@@ -128,6 +128,74 @@ TEST(Optimality, InteriorStartsFixedVariablesAndInactiveConstraints) {
 // NLopt's relative-change tests also pass when its steps stall: a run "converged" at a design the
 // first-order check rejects is not a success (here every step from the start was infeasible, so
 // the start itself is the reported design); a confirmed one, or a gradient-free one, is left alone.
+// Ipopt stops a little inside a weakly active bound: 7.7e-5 of b's range from its lower bound,
+// whose multiplier (6.4e-6) is far below a's (3e-2). The KKT conditions hold to within
+// complementarity ν·distance = 5e-10 (relative 1.6e-8); a window of 1e-6 of the range left the
+// bound out, and the check failed (2.1e-4) at the design every NLopt algorithm reached exactly.
+// A bound as near whose multiplier would be large is not excused: ∂f/∂b = −1e-2 at 7.5e-4 of the
+// range leaves complementarity 7.5e-6 (relative 2.5e-4), a design still moving; nor is a bound
+// outside the candidate window (1e-2 of the range away).
+TEST(Optimality, ABoundAnInteriorPointStopsJustInsideOfIsActiveWithinComplementarity) {
+  DesignProblem problem;
+  problem.variables = {{"a", 0.0, 2.0, 1.0, 1.0}, {"b", 2.5, 4.0, 3.0, 1.0}};
+  auto check = [&](double b_distance, double df_db) {
+    HistoryEntry h;
+    h.ok = h.has_gradients = true;
+    h.x = Vector(2);
+    h.x << 2.0, 2.5 + b_distance * 1.5;
+    h.objective = 0.0284;
+    h.measures = {h.objective};
+    Vector gradient(2);
+    gradient << 3e-2, df_db;
+    h.measure_gradients = {gradient};
+    h.constraint_gradients = Matrix(0, 2);
+    OptimizationResult result;
+    result.history = {h};
+    result.x = h.x;
+    return checkOptimality(problem, result, 1e-8);
+  };
+  const OptimalityCheck weak = check(7.7e-5 / 1.5, -6.4e-6);
+  ASSERT_TRUE(weak.available);
+  EXPECT_TRUE(weak.first_order_optimal) << weak.stationarity;
+  EXPECT_NEAR(weak.stationarity, 6.4e-6 * 7.7e-5 / 3e-2, 1e-10);
+  ASSERT_EQ(weak.active.size(), 2u);
+  EXPECT_EQ(weak.active[0].name, "a upper bound");
+  EXPECT_NEAR(weak.active[0].multiplier, 3e-2, 1e-12);
+  EXPECT_EQ(weak.active[1].name, "b lower bound");
+  EXPECT_NEAR(weak.active[1].multiplier, 6.4e-6, 1e-9);
+
+  const OptimalityCheck moving = check(5e-4, -1e-2);
+  EXPECT_FALSE(moving.first_order_optimal) << moving.stationarity;
+  EXPECT_GT(moving.stationarity, 1e-4);
+  const OptimalityCheck far = check(1e-2, -6.4e-6);
+  EXPECT_FALSE(far.first_order_optimal) << far.stationarity;
+  EXPECT_NEAR(far.stationarity, 6.4e-6 / 3e-2, 1e-9);
+}
+
+// NLopt's max_evaluations counts its objective requests, repeats included: at the budget's end the
+// distinct designs (history lines) and the requests served from an earlier result add up to it.
+// The hover blade's flap decay rate peaks in a cusp at critical damping (γ = 16√(1 + k_β) = 17.6),
+// where SLSQP asks for its last design again and again; those repeats were not counted (4 of 11
+// here), so 19 + 4 of the 30 requests were accounted for and the message blamed repeats for a
+// budget that was merely spent. The message now gives both counts.
+TEST(Budget, NloptsEvaluationBudgetIsTheDistinctDesignsPlusTheRepeatedRequests) {
+  const auto spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade",
+      "parameters": {"advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 32},
+      "design": {"variables": [{"name": "lock_number", "lower": 14, "upper": 20, "initial": 15}],
+                 "objective": {"maximize": "decay_rate", "mode": "flap"}},
+      "optimizer": {"algorithm": "nlopt_slsqp", "max_evaluations": 30, "relative_tolerance": 1e-12}})", "t"));
+  DesignEvaluator evaluator(spec.problem);
+  const OptimizationResult result = optimize(evaluator, spec.optimizer);
+  ASSERT_EQ(result.status, "NLOPT_MAXEVAL_REACHED") << result.message;
+  EXPECT_GT(result.reused_evaluations, 0);
+  EXPECT_EQ(result.evaluations + result.reused_evaluations, 30) << result.message;
+  EXPECT_NE(result.message.find(std::to_string(result.evaluations) + " distinct designs and " +
+                                std::to_string(result.reused_evaluations) + " requests"),
+            std::string::npos) << result.message;
+  // The cusp is where the optimizer ended: the pair coalesces at γ = 16√1.21 = 17.6.
+  EXPECT_NEAR(result.x(0), 17.6, 0.05);
+}
+
 TEST(Optimality, AConvergenceTheCheckContradictsIsNotASuccess) {
   const auto spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade",
       "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},

@@ -80,51 +80,73 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
   Vector g = Vector::Zero(n);
   if (several) g(P) = 1.0;
   else g.head(P) = at->measure_gradients[0].cwiseProduct(s);
+  // Candidates: every constraint, measure and bound within a scaled distance kCandidateWindow of
+  // its boundary. An interior-point optimizer (Ipopt) stops a little inside a weakly active bound
+  // (7.7e-5 of its range from a bound whose multiplier is 6e-6, the others' 1e-2), where a
+  // window of 1e-6 left the bound out and the fit failed at a design every other algorithm reached.
+  // A candidate that is not active must not carry a multiplier: complementarity, μ_j·slack_j
+  // (slack in the objective's units per multiplier), is fitted with the stationarity (rows below).
   std::vector<Vector> columns;
   std::vector<double> per_unit;  // multiplier factor: 1, or 1/scale for a bound (per unit of the variable)
-  auto activate = [&](Vector column, std::string name, double value, double factor) {
+  std::vector<double> slack;     // μ_j · slack_j is complementarity's residual, in the units of g
+  std::vector<bool> tight;       // within the narrow window: reported active whatever its multiplier
+  auto activate = [&](Vector column, std::string name, double value, double factor, double complementarity_slack,
+                      bool within_narrow) {
     columns.push_back(std::move(column));
     per_unit.push_back(factor);
+    slack.push_back(std::max(complementarity_slack, 0.0));
+    tight.push_back(within_narrow);
     out.active.push_back({std::move(name), value, 0.0});
   };
-  auto threshold = [&](const Vector& scaled_gradient) {
-    return std::max(10.0 * constraint_tolerance, 1e-6 * scaled_gradient.lpNorm<Eigen::Infinity>());
+  auto threshold = [&](const Vector& scaled_gradient, double window) {
+    return std::max(10.0 * constraint_tolerance, window * scaled_gradient.lpNorm<Eigen::Infinity>());
   };
   if (several) {
     const double least = *std::min_element(at->measures.begin(), at->measures.end());
     for (size_t c = 0; c < at->measures.size(); ++c) {
       const Vector scaled = at->measure_gradients[c].cwiseProduct(s);
-      if (at->measures[c] - least > threshold(scaled)) continue;
+      const double gap = at->measures[c] - least;
+      if (gap > threshold(scaled, kCandidateWindow)) continue;
       Vector column(n);
       column << scaled, -1.0;
       const std::string name = c < problem.conditions.size() ? problem.conditions[c].name : std::to_string(c);
-      activate(column, "condition " + name, at->measures[c] - least, 1.0);
+      activate(column, "condition " + name, gap, 1.0, gap, gap <= threshold(scaled, kActiveWindow));
     }
   }
   for (Eigen::Index k = 0; k < at->constraints.size(); ++k) {
     const Vector scaled = at->constraint_gradients.row(k).transpose().cwiseProduct(s);
-    if (at->constraints(k) > threshold(scaled)) continue;
+    const double value = at->constraints(k);
+    if (value > threshold(scaled, kCandidateWindow)) continue;
     Vector column = Vector::Zero(n);
     column.head(P) = scaled;
     activate(column, k < static_cast<Eigen::Index>(at->constraint_names.size()) ? at->constraint_names[k] : std::to_string(k),
-             at->constraints(k), 1.0);
+             value, 1.0, value, value <= threshold(scaled, kActiveWindow));
   }
   for (int i = 0; i < P; ++i) {
     // A fixed variable (lower == upper) has both bounds active: its multiplier may have either sign.
-    const double near = 1e-6 * (upper(i) - lower(i));
+    const double range = upper(i) - lower(i);
     Vector column = Vector::Zero(n);
-    if (at->x(i) - lower(i) <= near) {
+    const double below = at->x(i) - lower(i), above = upper(i) - at->x(i);
+    if (below <= kCandidateWindow * range) {
       column(i) = 1.0;
-      activate(column, problem.variables[i].name + " lower bound", at->x(i) - lower(i), 1.0 / s(i));
+      activate(column, problem.variables[i].name + " lower bound", below, 1.0 / s(i), below / s(i), below <= kActiveWindow * range);
     }
-    if (upper(i) - at->x(i) <= near) {
+    if (above <= kCandidateWindow * range) {
       column(i) = -1.0;
-      activate(column, problem.variables[i].name + " upper bound", upper(i) - at->x(i), 1.0 / s(i));
+      activate(column, problem.variables[i].name + " upper bound", above, 1.0 / s(i), above / s(i), above <= kActiveWindow * range);
     }
   }
-  Matrix B(n, static_cast<Eigen::Index>(columns.size()));
-  for (size_t j = 0; j < columns.size(); ++j) B.col(j) = columns[j];
-  const Vector mu = nonNegativeLeastSquares(B, g);
+  const int m = static_cast<int>(columns.size());
+  // [B; diag(slack)] μ ≈ [−g; 0]: stationarity and complementarity together.
+  Matrix B(n, m), augmented = Matrix::Zero(n + m, m);
+  for (int j = 0; j < m; ++j) {
+    B.col(j) = columns[j];
+    augmented.col(j).head(n) = columns[j];
+    augmented(n + j, j) = slack[j];
+  }
+  Vector augmented_g = Vector::Zero(n + m);
+  augmented_g.head(n) = g;
+  const Vector mu = nonNegativeLeastSquares(augmented, augmented_g);
   const Vector residual = columns.empty() ? g : Vector(g + B * mu);
   // The size the residual is relative to: the largest term of the sum in the design variables,
   // the objective's gradient at the first design, and the objective itself per scaled variable
@@ -134,9 +156,19 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
   if (first && hasGradients(*first))
     for (const auto& gradient : first->measure_gradients)
       size = std::max(size, gradient.cwiseProduct(s).lpNorm<Eigen::Infinity>());
-  out.stationarity = residual.head(P).lpNorm<Eigen::Infinity>() / std::max(size, 1e-300);
+  double complementarity = 0;
+  for (int j = 0; j < m; ++j) complementarity = std::max(complementarity, mu(j) * slack[j]);
+  out.stationarity = std::max(residual.head(P).lpNorm<Eigen::Infinity>(), complementarity) / std::max(size, 1e-300);
   if (several) out.stationarity = std::max(out.stationarity, std::abs(residual(P)));
-  for (size_t j = 0; j < columns.size(); ++j) out.active[j].multiplier = mu(j) * per_unit[j];
+  // Reported active: the tight ones, and the candidates the fit gave a multiplier (a term above
+  // 1e-8 of the sum, far above the fit's round-off).
+  std::vector<ActiveConstraint> active;
+  for (int j = 0; j < m; ++j) {
+    out.active[j].multiplier = mu(j) * per_unit[j];
+    if (tight[j] || mu(j) * B.col(j).head(P).lpNorm<Eigen::Infinity>() > 1e-8 * std::max(size, 1e-300))
+      active.push_back(out.active[j]);
+  }
+  out.active = std::move(active);
   out.available = true;
   out.first_order_optimal = out.stationarity <= kFirstOrderOptimalStationarity;
   return out;

@@ -40,8 +40,10 @@ class ScaledProblem {
   }
   double scale(int i) const { return scale_[i]; }
 
-  /// Evaluates at y; false if the design point failed (recorded in the history).
-  const PointEvaluation* evaluate(const double* y) {
+  /// Evaluates at y; false if the design point failed (recorded in the history). `request`: the
+  /// call is the optimizer's request for the design (NLopt's objective, which its max_evaluations
+  /// counts; Ipopt's eval_f), not a second function (constraints, gradients) at the same design.
+  const PointEvaluation* evaluate(const double* y, bool request = false) {
     const Vector x = designOf(y);
     const PointEvaluation* e = &evaluator_.evaluate(x, gradients_);
     if (e->ok && expected_constraints_ >= 0 && constraintCount(*e) != expected_constraints_) {
@@ -56,8 +58,18 @@ class ScaledProblem {
     // A design evaluated before is served from its result (DesignEvaluator::evaluate) and is not
     // a new evaluation: the history has each design once, and its numbering stays that of the
     // evaluations (a resumed run replays exactly these).
-    if (!evaluator_.lastWasReused()) record(*e);
-    else if (!(recorded_.size() == x.size() && recorded_ == x)) ++result_.reused_evaluations;
+    // Counted as reused: a request for an earlier design, or a second request for the last one
+    // (SLSQP asks for its last design again; only the objective and constraints of one request
+    // at the same design are one evaluation).
+    if (!evaluator_.lastWasReused()) {
+      record(*e);
+      requested_recorded_ = request;
+    } else if (!(recorded_.size() == x.size() && recorded_ == x)) {
+      ++result_.reused_evaluations;
+    } else if (request) {
+      if (requested_recorded_) ++result_.reused_evaluations;
+      requested_recorded_ = true;
+    }
     return e->ok ? e : nullptr;
   }
   void fixConstraintCount(int m) { expected_constraints_ = m; }
@@ -174,6 +186,7 @@ class ScaledProblem {
   Vector lower_, upper_;
   bool epigraph_ = false;
   Vector recorded_;
+  bool requested_recorded_ = false;  // the last recorded design has had its request (see evaluate)
   bool has_best_ = false;
   double least_violation_ = HUGE_VAL;
   int expected_constraints_ = -1;
@@ -191,7 +204,7 @@ struct NloptContext {
 
 double nloptObjective(unsigned n, const double* y, double* grad, void* data) {
   auto* context = static_cast<NloptContext*>(data);
-  const PointEvaluation* e = context->problem->evaluate(y);
+  const PointEvaluation* e = context->problem->evaluate(y, true);
   if (!e) {
     context->failure = context->problem->result().history.back().failure;
     throw nlopt::forced_stop();
@@ -291,12 +304,18 @@ void runNlopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
       result.success = r == nlopt::SUCCESS || r == nlopt::FTOL_REACHED || r == nlopt::XTOL_REACHED;
       result.message = result.success ? "converged" : "stopped: " + result.status;
       const int distinct = static_cast<int>(result.history.size());
-      if (r == nlopt::MAXEVAL_REACHED && distinct < options.max_evaluations)
-        // NLopt counts requests, and MMA/CCSAQ's inner iterations may request one design again and
-        // again (the cached result is served): the budget went on repeats, not on new designs.
-        result.message += " after " + std::to_string(distinct) +
-                          " distinct designs: the optimizer requested the same designs repeatedly (its inner "
-                          "iterations made no progress), so it did not confirm convergence";
+      if (r == nlopt::MAXEVAL_REACHED) {
+        // NLopt counts requests, repeats of a design included (served from its result): say how
+        // the budget went, and blame the repeats only where they took a large share of it.
+        result.message += " after " + std::to_string(distinct) + " distinct designs";
+        if (result.reused_evaluations > 0)
+          result.message += " and " + std::to_string(result.reused_evaluations) +
+                            " requests for designs evaluated before (served from their results)";
+        result.message += ": the evaluation budget (max_evaluations " + std::to_string(options.max_evaluations) +
+                          ") ran out before convergence was confirmed";
+        if (2 * result.reused_evaluations >= options.max_evaluations)
+          result.message += "; most of it went on repeated designs (the optimizer's steps made no progress)";
+      }
     } catch (const nlopt::forced_stop&) {
       failed_point = true;
       result.success = false;
@@ -409,7 +428,7 @@ class DesignTnlp final : public Ipopt::TNLP {
     return true;
   }
   bool eval_f(Ipopt::Index n, const Ipopt::Number* y, bool, Ipopt::Number& f) override {
-    const PointEvaluation* e = problem_.evaluate(y);
+    const PointEvaluation* e = problem_.evaluate(y, true);
     if (!e) return false;  // Ipopt cuts its step
     f = -problem_.objective(*e, problem_.epigraph() ? y[n - 1] : 0.0);
     return true;

@@ -9,7 +9,8 @@
 ///   ∇f + Σ μ_i ∇c_i + Σ ν_lower e_j − Σ ν_upper e_j = 0.
 /// Several flight conditions (maximize t ≤ measure_c) add the active measures with Σ μ_c = 1.
 /// The multipliers are found by bound-constrained least squares (NLopt), in the optimizer's scaled
-/// variables; the residual left, relative to the objective's gradient, is the stationarity. A
+/// variables, with complementarity μ_i·c_i ≈ 0 fitted alongside (approximate KKT); the residual
+/// left, relative to the objective's gradient, is the stationarity. A
 /// multiplier is a shadow price: how fast the objective would grow per unit the constraint or
 /// bound were relaxed (in the constraint's units; per unit of the variable for a bound).
 
@@ -43,12 +44,21 @@ struct OptimalityCheck {
 /// about that much, relative, on a smooth problem).
 constexpr double kFirstOrderOptimalStationarity = 1e-4;
 
-/// The check at the result's design (its evaluation in the history must carry gradients). A
-/// constraint counts as active when its value is below max(10 · constraint_tolerance, 1e-6 × its
-/// gradient's max-norm in the scaled variables), a bound when the design is within 1e-6 of the
-/// variable's range of it (a fixed variable has both). The residual is relative to the largest
-/// term of the sum, the objective's gradient at the first design, or the objective's value per
-/// scaled variable, whichever is largest (an interior optimum has ∇f → 0, and may be the start).
+/// A constraint is a candidate for the active set when its value is below
+/// max(10 · constraint_tolerance, kCandidateWindow × its gradient's max-norm in the scaled
+/// variables), a bound when the design is within kCandidateWindow of the variable's range of it;
+/// reported active when within kActiveWindow (a fixed variable has both bounds), or when the fit
+/// gives it a multiplier.
+constexpr double kCandidateWindow = 1e-3;
+constexpr double kActiveWindow = 1e-6;
+
+/// The check at the result's design (its evaluation in the history must carry gradients). The
+/// multipliers μ ≥ 0 of the candidates minimize the stationarity residual and the complementarity
+/// residuals μ_j·slack_j together (a candidate off its boundary cannot take a multiplier for free:
+/// an interior-point optimizer stops a little inside a weakly active bound). The stationarity is
+/// the larger of the two residuals, relative to the largest term of the sum, the objective's
+/// gradient at the first design, or the objective's value per scaled variable, whichever is
+/// largest (an interior optimum has ∇f → 0, and may be the start).
 OptimalityCheck checkOptimality(const DesignProblem& problem, const OptimizationResult& result,
                                 double constraint_tolerance);
 
