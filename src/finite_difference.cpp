@@ -59,19 +59,53 @@ std::vector<Complex> unfoldedExponents(const PeriodicSystem& system, const Floqu
   return out;
 }
 
-// `unfolded_base`: the base's unfolded exponents for a time-invariant system, else empty.
+// The weight of matching perturbed mode b to base mode a, q(a, b) = min(1, |w_a s'_b|): w_a row a
+// of the base's S⁻¹ (w_a s_a = 1), s'_b the perturbed unit eigenvector of Φ(T). Near 1 for the
+// root s_a continues to, O(step) for any other, however near its exponent. Capped at 1: a nearly
+// defective root's w_a is huge and its q says nothing (the exponents decide). For a repeated
+// multiplier, whose eigenvectors are any basis of its eigenspace, q is the norm of s'_b's
+// components on the whole cluster (‖W_c s'_b‖): within the cluster the exponents decide, as
+// before, and its sides are paired with each other afterwards (centralDifference).
+//
+// Matched by exponent alone, modulo i, the rotating hover rotor at ν_β = 1.878 swapped its cyclic
+// roots −0.1976 ± 1.50006i (conjugate multipliers 1.2e-4 apart modulo i, moved 1e-4 through each
+// other by the step; dλ/dν_β 0.33i for 1.20i). And by A's eigenvalues without folding, a step
+// across ν_β = 1 (from 1.00001, h = 1e-4) swapped the body pair λ ≈ (−2.80 ± 0.77i)(ν_β − 1),
+// which meets at 0 there: each root at ν_β − h is nearer its conjugate's base value than its own
+// (dλ/dν_β −2.800 ± 0.078i for ± 0.768i). The distance is divided by q.
+// `cluster_of[a]`: the base modes of a's repeated multiplier ({a} if none).
+template <class Distance>
+std::vector<int> matchWeighted(const FloquetAnalysis& base, const ComplexMatrix& base_left,
+                               const std::vector<std::vector<int>>& cluster_of, const FloquetAnalysis& other,
+                               Distance&& distance) {
+  const ComplexMatrix overlap = base_left * other.eigenvectors;
+  return matchNearest(base.dimension, [&](int a, int b) {
+    // A floor of round-off: roots that do not move (the free body's zeros) still rank by q.
+    const double floor = 1e-14 * (1.0 + std::abs(base.modes[a].exponent));
+    double component = 0;
+    for (int c : cluster_of[a]) component += std::norm(overlap(c, b));
+    const double q = std::min(1.0, std::sqrt(component));
+    return (distance(a, b) + floor) / std::max(q, 1e-300);
+  });
+}
+
+// `unfolded_base`: the base's unfolded exponents for a time-invariant system, else empty;
+// `base_left`: S⁻¹ of the base; `cluster_of`: as matchWeighted's.
 Perturbed perturbedAnalysis(const PeriodicSystem& system, const std::string& name, double value,
                             const FloquetAnalysis& base, const std::vector<Complex>& unfolded_base,
+                            const ComplexMatrix& base_left, const std::vector<std::vector<int>>& cluster_of,
                             const FloquetOptions& options) {
   auto copy = system.clone();
   copy->setParameter(name, value);
   Perturbed out{analyzeFloquet(*copy, options), {}, {}};
   if (unfolded_base.empty()) {
-    out.match = matchModes(base, out.analysis);
+    out.match = matchWeighted(base, base_left, cluster_of, out.analysis, [&](int a, int b) {
+      return distanceModuloHarmonics(out.analysis.modes[b].exponent, base.modes[a].exponent, base.period);
+    });
     for (const auto& mode : out.analysis.modes) out.exponent.push_back(mode.exponent);
   } else {
     out.exponent = unfoldedExponents(*copy, out.analysis);
-    out.match = matchNearest(base.dimension, [&](int a, int b) { return std::abs(out.exponent[b] - unfolded_base[a]); });
+    out.match = matchWeighted(base, base_left, cluster_of, out.analysis, [&](int a, int b) { return std::abs(out.exponent[b] - unfolded_base[a]); });
   }
   return out;
 }
@@ -142,14 +176,19 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
 
   const auto clusters = repeatedMultiplierClusters(base);
   const std::vector<Complex> unfolded_base = system.isTimeInvariant() ? unfoldedExponents(system, base) : std::vector<Complex>{};
+  const ComplexMatrix base_left = base.eigenvectors.inverse();
+  std::vector<std::vector<int>> cluster_of(n);
+  for (int k = 0; k < n; ++k) cluster_of[k] = {k};
+  for (const auto& cluster : clusters)
+    for (int k : cluster) cluster_of[k] = cluster;
   // Central difference of every mode (and eigenvector) at step h: D(h).
   auto centralDifference = [&](const std::string& name, double value, double h,
                                ComplexVector* d_exponent, std::vector<ComplexMatrix>* dU) {
-    const Perturbed plus = perturbedAnalysis(system, name, value + h, base, unfolded_base, perturbed_options);
+    const Perturbed plus = perturbedAnalysis(system, name, value + h, base, unfolded_base, base_left, cluster_of, perturbed_options);
     out.rhs_evaluations += plus.analysis.diagnostics.rhs_evaluations;
     Perturbed minus;
     if (central) {
-      minus = perturbedAnalysis(system, name, value - h, base, unfolded_base, perturbed_options);
+      minus = perturbedAnalysis(system, name, value - h, base, unfolded_base, base_left, cluster_of, perturbed_options);
       out.rhs_evaluations += minus.analysis.diagnostics.rhs_evaluations;
     }
     const double span = central ? 2.0 * h : h;
@@ -181,6 +220,15 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     }
   };
 
+  // A defective root (coinciding eigenvectors) is a square-root branch point unless the parameter's
+  // perturbation leaves its Jordan structure's coupling at zero: then the roots move linearly,
+  // like the free body's zero roots of the hover rotor at ν_β = 1 (two stay at 0, two leave at
+  // dλ/dν_β = −2.80 ± 0.77i on both sides; exactly 0 for the other parameters). A central
+  // difference of a √ root grows like h^(−1/2): D(h/2) = √2 D(h), where a linear root's agree.
+  // Its differences are kept for the parameters where D(h) and D(h/2) agree, null elsewhere.
+  const auto defective = defectiveClusters(base);
+  std::vector<std::vector<bool>> moves_linearly(defective.size(), std::vector<bool>(parameters.size(), false));
+  constexpr double kLinear = 1e-3;  // |D(h/2) − D(h)| relative: a √ root's differ by 0.41
   for (int i = 0; i < parameters.size(); ++i) {
     const std::string& name = parameters.names[i];
     const double value = system.parameter(name);
@@ -188,10 +236,21 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     ComplexVector d(n);
     std::vector<ComplexMatrix>* dU = eigenvectors ? &eigenvectors->dU[i] : nullptr;
     centralDifference(name, value, h, &d, dU);
-    if (fd.scheme == FiniteDifferenceOptions::Scheme::Richardson) {
-      ComplexVector d_half(n);
-      std::vector<ComplexMatrix> dU_half(N, ComplexMatrix(n, n));
-      centralDifference(name, value, 0.5 * h, &d_half, dU ? &dU_half : nullptr);
+    // Relative to the parameter's largest derivative, or, for a parameter whose derivatives
+    // vanish (by symmetry), to one that would move the exponents by 0.1% over its magnitude.
+    double exponent_size = 0;
+    for (int k = 0; k < n; ++k) exponent_size = std::max(exponent_size, std::abs(base.modes[k].exponent));
+    auto sizeOf = [&](const ComplexVector& derivatives) {
+      return std::max({derivatives.cwiseAbs().maxCoeff(),
+                       1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
+    };
+    const bool richardson = fd.scheme == FiniteDifferenceOptions::Scheme::Richardson;
+    ComplexVector d_half;
+    std::vector<ComplexMatrix> dU_half;
+    if (richardson || !defective.empty()) {
+      d_half.resize(n);
+      if (richardson && dU) dU_half.assign(N, ComplexMatrix(n, n));
+      centralDifference(name, value, 0.5 * h, &d_half, richardson && dU ? &dU_half : nullptr);
       // A cluster's split roots may reach its modes in another order at h/2: pair them with D(h)'s.
       for (const auto& cluster : clusters) {
         std::vector<int> half_of(n);
@@ -200,12 +259,16 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
         const ComplexVector unordered = d_half;
         for (int a : cluster) d_half(a) = unordered(half_of[a]);
       }
-      // Relative to the parameter's largest derivative, or, for a parameter whose derivatives
-      // vanish (by symmetry), to one that would move the exponents by 0.1% over its magnitude.
-      double exponent_size = 0;
-      for (int k = 0; k < n; ++k) exponent_size = std::max(exponent_size, std::abs(base.modes[k].exponent));
-      const double size = std::max({d_half.cwiseAbs().maxCoeff(),
-                                    1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
+      for (size_t c = 0; c < defective.size(); ++c) {
+        std::vector<int> half_of(n);
+        pairWithinCluster(defective[c], [&](int a, int b) { return std::abs(d(a) - d_half(b)); }, half_of);
+        double worst = 0;
+        for (int a : defective[c]) worst = std::max(worst, std::abs(d(a) - d_half(half_of[a])));
+        moves_linearly[c][i] = worst <= kLinear * sizeOf(d_half);
+      }
+    }
+    if (richardson) {
+      const double size = sizeOf(d_half);
       const double truncation = (d_half - d).cwiseAbs().maxCoeff() / 3.0 / size;
       out.truncation_error = i == 0 ? truncation : std::max(out.truncation_error, truncation);
       d = (4.0 * d_half - d) / 3.0;
@@ -214,7 +277,33 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     }
     out.d_exponent.col(i) = d;
   }
+  const ComplexMatrix differences = out.d_exponent;
   markDefectiveRoots(base, out);
+  for (size_t c = 0; c < defective.size(); ++c) {
+    bool any = false, all = true;
+    for (int i = 0; i < parameters.size(); ++i) {
+      if (!moves_linearly[c][i]) {
+        all = false;
+        continue;
+      }
+      any = true;
+      for (int k : defective[c]) out.d_exponent(k, i) = differences(k, i);
+    }
+    if (!any) continue;
+    std::ostringstream modes, moving;
+    for (int k : defective[c]) modes << ' ' << k;
+    for (int i = 0; i < parameters.size(); ++i)
+      if (moves_linearly[c][i]) moving << (moving.tellp() > 0 ? ", " : "") << parameters.names[i];
+    auto& undefined = out.undefined_modes;
+    if (all)
+      for (int k : defective[c]) undefined.erase(std::remove(undefined.begin(), undefined.end(), k), undefined.end());
+    const std::string prefix = "modes" + modes.str() + " are a defective repeated root";
+    for (auto& note : out.notes)
+      if (note.rfind(prefix, 0) == 0)
+        note = prefix + " (their eigenvectors coincide), but their roots move linearly with " + moving.str() +
+               " (central differences at h and h/2 agree): those derivatives exist and are written" +
+               (all ? "" : "; for the others they do not (a square-root branch point, or roots the integration does not resolve) and are null");
+  }
   markIllConditionedModes(base, out);
   if (eigenvectors) {
     // A repeated root's eigenvectors on either side are whichever basis of its eigenspace the

@@ -29,9 +29,14 @@ std::vector<std::string> PeriodicSystem::modeLabels(const std::vector<Vector>& p
                                                    const std::vector<int>& partner) const {
   std::vector<std::string> labels;
   for (size_t k = 0; k < participations.size(); ++k) {
-    // A pair is labelled by its members' combined participation.
-    const Vector both = partner[k] >= 0 ? Vector(participations[k] + participations[partner[k]]) : participations[k];
-    labels.push_back(modeLabel(both));
+    // A complex-conjugate pair has one participation (|ū| = |u|) and is labelled by both members'
+    // sum, so that round-off cannot split it between two near-equal shares (the cyclic cos and sin
+    // flap at ν_β = 1, 0.5 each). Any other mode, a real root in particular, by its own: the
+    // partner of a real root is merely the adjacent real root of its sign, and the hover rotor's
+    // −0.0256 (72% body pitch) was labelled "cyclic flap (cos)" by the −0.511 beside it.
+    const int other = partner[k];
+    const bool conjugate = other >= 0 && (participations[k] - participations[other]).lpNorm<Eigen::Infinity>() <= 1e-9;
+    labels.push_back(modeLabel(conjugate ? Vector(participations[k] + participations[other]) : participations[k]));
   }
   return labels;
 }

@@ -130,9 +130,12 @@ void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& se
       sensitivity.d_exponent.row(k).setConstant(Complex(NAN, NAN));
       sensitivity.undefined_modes.push_back(k);
     }
-    note << " are a defective repeated root (their eigenvectors coincide: critically damped, or at the "
-            "edge of a frequency lock): the roots move like the square root of a parameter change, "
-            "dλ/dp does not exist there and is written null";
+    // Not every defective root is a branch point: the hover rotor's free-body zeros at ν_β = 1 move
+    // linearly (finite differences find which, finiteDifferenceExponentSensitivity).
+    note << " are a defective repeated root (their eigenvectors coincide: critically damped, at the "
+            "edge of a frequency lock, or a free body without stiffness): at a square-root branch point "
+            "dλ/dp does not exist, and where the roots move linearly only finite differences give it; "
+            "written null";
     // Degenerate perturbation theory does not apply to them: its note goes.
     auto& notes = sensitivity.notes;
     notes.erase(std::remove(notes.begin(), notes.end(), degenerateClusterNote(cluster)), notes.end());

@@ -411,6 +411,65 @@ TEST(ModeLabels, PeriodicAndMultibladeHoverFormsLabelEveryRootAlike) {
   EXPECT_GT(body_modes, 0);  // coupled body modes, not only the free body's zero roots, are found
 }
 
+// A real root was labelled by the combined participation of itself and the adjacent real root of
+// its sign (pairPartners' real "pair"): at γ = 8.78, ν_β = 1.108, I_p = 1, I_q = 30 the root
+// −0.0256, 72% body pitch, was "cyclic flap (cos)" ("rotor flap" in the rotating form) beside the
+// −0.511 cyclic flap root. Its own participation, from the eigenvector of the multiblade form's A
+// (a constant system's u is its eigenvector), must decide: in both forms, for every real root.
+TEST(ModeLabels, ARealRootIsLabelledByItsOwnParticipation) {
+  const std::vector<std::array<double, 4>> cases = {{8.779232600891262, 1.108426488249982, 1.0, 30.0},
+                                                    {11.563518105983686, 1.2471561653193026, 1.0, 30.0},
+                                                    {18.195100317788043, 1.2592148136198245, 30.0, 0.5},
+                                                    {19.044889105823874, 1.526506623785866, 10.0, 30.0}};
+  const char* flap_names[] = {"collective flap", "cyclic flap (cos)", "cyclic flap (sin)"};
+  int real_roots = 0, body_beside_flap = 0;
+  for (const auto& c : cases) {
+    AutoDiffSystem<RotorBodyHover> periodic;
+    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+    for (PeriodicSystem* system : {static_cast<PeriodicSystem*>(&periodic), static_cast<PeriodicSystem*>(&constant)}) {
+      system->setParameter("lock_number", c[0]);
+      system->setParameter("nu_beta", c[1]);
+      system->setParameter("roll_inertia", c[2]);
+      system->setParameter("pitch_inertia", c[3]);
+    }
+    Matrix A(10, 10);
+    constant.systemMatrix(0.0, A);
+    const Eigen::EigenSolver<Matrix> eigen(A);
+    const FloquetAnalysis multiblade = analyzeFloquet(constant), rotating = analyzeFloquet(periodic);
+    const std::string where = "γ " + std::to_string(c[0]) + ", ν_β " + std::to_string(c[1]);
+    std::vector<std::string> real_labels;
+    for (const FloquetMode& mode : multiblade.modes) {
+      if (!mode.real_multiplier || std::abs(mode.exponent) < 1e-8) continue;  // not the free body's zeros
+      Eigen::Index j;
+      (eigen.eigenvalues().array() - mode.exponent).abs().minCoeff(&j);
+      ASSERT_LT(std::abs(eigen.eigenvalues()(j) - mode.exponent), 1e-9) << where;
+      const ComplexVector s = eigen.eigenvectors().col(j);
+      double share[5];  // β₀, β₁c, β₁s, α_x, α_y: displacement and rate
+      for (int d = 0; d < 5; ++d) share[d] = std::abs(s(d)) + std::abs(s(5 + d));
+      const double rotor = share[0] + share[1] + share[2];
+      std::string expected = share[3] >= share[4] ? "body roll" : "body pitch";
+      if (rotor >= share[3] && rotor >= share[4]) expected = flap_names[std::max_element(share, share + 3) - share];
+      EXPECT_EQ(mode.label, expected) << where << ", λ = " << mode.exponent;
+      real_labels.push_back(expected);
+      ++real_roots;
+      // The same root (equal modulo i) in the rotating form, whose labels say "rotor flap".
+      int found = 0;
+      for (const FloquetMode& other : rotating.modes)
+        if (distanceModuloHarmonics(other.exponent, mode.exponent, kTwoPi) < 1e-7) {
+          ++found;
+          EXPECT_EQ(other.label, expected.find("flap") != std::string::npos ? "rotor flap" : expected) << where;
+        }
+      EXPECT_EQ(found, 1) << where << ", λ = " << mode.exponent;
+    }
+    // The case that went wrong: a body root beside a flap root of the same sign.
+    const bool body = std::any_of(real_labels.begin(), real_labels.end(), [](const std::string& l) { return l.rfind("body", 0) == 0; });
+    const bool flap = std::any_of(real_labels.begin(), real_labels.end(), [](const std::string& l) { return l.find("flap") != std::string::npos; });
+    body_beside_flap += body && flap;
+  }
+  EXPECT_EQ(real_roots, 8);
+  EXPECT_GE(body_beside_flap, 1);
+}
+
 TEST(AdjointQuadrature, NestedLevelsStopEarlyOnlyWhereTheFullRuleAgrees) {
   // Eq. 24 by the plain periodic trapezoid rule over all N nodes, written out here, against the
   // library's nested levels, which stop when two agree: the hover integrand is smooth, so fewer

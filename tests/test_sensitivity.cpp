@@ -1,7 +1,9 @@
 // The three sensitivity methods against each other, against finite differences and against
 // closed-form results (ERRATA items 5, 10, 12).
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <random>
 #include <tuple>
 
@@ -178,6 +180,62 @@ TEST(DefectiveRoot, CriticallyDampedBladeHasNoDerivativeAndItsNeighbourTheClosed
       const double tolerance = outcome.method == SensitivityMethod::FiniteDifference ? 1e-4 : 1e-8;
       EXPECT_LE(std::abs(outcome.exponents.d_exponent(k, 1) - exact), tolerance * std::abs(exact))
           << methodName(outcome.method) << ", mode " << k;
+    }
+  }
+}
+
+TEST(DefectiveRoot, TheFreeBodysZeroRootsAtUnitFlapFrequencyMoveLinearly) {
+  // At ν_β = 1 the blades exert no moment on the body (a = b = 0): α̈_x = α̈_y = 0, two Jordan
+  // blocks at λ = 0, coinciding eigenvectors (defective). Yet the parameter does not split them
+  // like a square root: two roots stay at 0 and two leave linearly, λ ≈ d (ν_β − 1) on both sides
+  // (the other parameters keep all four at 0). Every method called them square-root branch points
+  // and wrote null. The reference d: eigenvalues of the multiblade A at ν_β = 1 ± δ, over ±δ.
+  const double delta = 1e-5;
+  Complex reference[2];
+  for (int side = 0; side < 2; ++side) {
+    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+    const double step = side == 0 ? delta : -delta;
+    constant.setParameter("nu_beta", 1.0 + step);
+    Matrix A(10, 10);
+    constant.systemMatrix(0.0, A);
+    const ComplexVector eigenvalues = Eigen::EigenSolver<Matrix>(A, false).eigenvalues();
+    int found = 0;
+    for (int j = 0; j < 10; ++j)
+      if (std::abs(eigenvalues(j)) > 0.5 * delta && std::abs(eigenvalues(j)) < 10 * delta && eigenvalues(j).imag() * step > 0)
+        reference[side] = eigenvalues(j) / step, ++found;
+    ASSERT_EQ(found, 1) << "ν_β = 1 + " << step;
+  }
+  // Linear, not √: the same slope from either side to O(δ) (a √ root's would differ by a factor
+  // i); their mean is the central difference, O(δ²).
+  ASSERT_LE(std::abs(reference[0] - reference[1]), 1e-3 * std::abs(reference[0]));
+  const Complex d = 0.5 * (reference[0] + reference[1]);  // −2.80 + 0.77i
+  ASSERT_GT(std::abs(d), 1.0);
+  std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
+                                             std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>()};
+  for (auto& system : forms) {
+    system->setParameter("nu_beta", 1.0);
+    const FloquetAnalysis analysis = analyzeFloquet(*system, tightOptions());
+    ASSERT_FALSE(defectiveClusters(analysis).empty()) << system->isTimeInvariant();
+    const auto nu = selectParameters(*system, {"nu_beta"});
+    for (const auto& fd : {FiniteDifferenceOptions{}, richardson()}) {
+      const auto differences = finiteDifferenceExponentSensitivity(*system, analysis, nu, tightOptions(), fd);
+      std::vector<Complex> zero_roots;
+      for (size_t k = 0; k < analysis.modes.size(); ++k)
+        if (std::abs(analysis.modes[k].exponent) < 1e-6) zero_roots.push_back(differences.d_exponent(k, 0));
+      ASSERT_EQ(zero_roots.size(), 4u);
+      // {0, 0, d, d̄} in some order.
+      std::vector<Complex> expected = {0.0, 0.0, d, std::conj(d)};
+      for (const Complex& want : expected) {
+        size_t nearest = 0;
+        double distance = INFINITY;
+        for (size_t j = 0; j < zero_roots.size(); ++j)
+          if (std::abs(zero_roots[j] - want) < distance) distance = std::abs(zero_roots[j] - want), nearest = j;  // NaN never
+        EXPECT_LE(distance, 1e-5 * std::abs(d)) << "want " << want << " (multiblade " << system->isTimeInvariant() << ")";
+        if (distance < INFINITY) zero_roots.erase(zero_roots.begin() + nearest);
+      }
+      bool noted = false;
+      for (const auto& note : differences.notes) noted |= note.find("move linearly with nu_beta") != std::string::npos;
+      EXPECT_TRUE(noted) << system->isTimeInvariant();
     }
   }
 }
@@ -554,6 +612,66 @@ TEST(FiniteDifferences, ATimeInvariantSystemsRootsNearlyCongruentModuloIAreNotSw
       }
     }
     EXPECT_EQ(watched, 2) << point.nu;  // the pair each point is about
+  }
+}
+
+TEST(FiniteDifferences, APeriodicSystemsRootsNearlyCongruentModuloIAreNotSwapped) {
+  // The rotating-frame hover rotor at the point above (ν_β = 1.878): its cyclic root is
+  // −0.1976 ± 2.50006i on the dominant branch, the conjugate multipliers near −0.289 only 1.2e-4
+  // apart modulo i, and the step moves them 1e-4 through the negative real axis (they cross, one
+  // root's multiplier passing the other's). Matched modulo i alone, the step at −h took the
+  // conjugate: dλ/dν_β 0.33i for 1.20i. Every mode against the chain rule (CVODES's dΦ(T)/dp),
+  // central and Richardson, at the test's and the CLI's tolerances.
+  AutoDiffSystem<RotorBodyHover> rotor;
+  rotor.setParameter("lock_number", 4.789348296088829);
+  rotor.setParameter("nu_beta", 1.8779713866012344);
+  rotor.setParameter("roll_inertia", 29.084058715884378);
+  rotor.setParameter("pitch_inertia", 1.8269596737223663);
+  const auto all = selectParameters(rotor, rotor.parameterNames());
+  for (double rtol : {1e-13, 1e-12}) {
+    FloquetOptions options = tightOptions();
+    options.integrator.relative_tolerance = rtol;
+    options.integrator.absolute_tolerance = rtol / 100;
+    const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
+    const auto chain = chainRuleExponentSensitivity(rotor, analysis, all, options.integrator);
+    int watched = 0;
+    for (const auto& mode : analysis.modes) watched += std::abs(std::abs(mode.exponent.imag()) - 2.50006) < 1e-4;
+    ASSERT_EQ(watched, 2);
+    for (const auto& fd : {FiniteDifferenceOptions{}, richardson()}) {
+      const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, all, options, fd);
+      for (size_t k = 0; k < analysis.modes.size(); ++k)
+        for (int i = 0; i < all.size(); ++i)
+          EXPECT_LE(std::abs(differences.d_exponent(k, i) - chain.d_exponent(k, i)),
+                    (rtol < 1e-12 ? 1e-6 : 1e-5) * std::max(1.0, std::abs(chain.d_exponent(k, i))))
+              << all.names[i] << " mode " << k << " " << analysis.modes[k].exponent << ": differences "
+              << differences.d_exponent(k, i) << ", chain rule " << chain.d_exponent(k, i) << ", rtol " << rtol;
+    }
+  }
+}
+
+TEST(FiniteDifferences, AStepAcrossUnitFlapFrequencyKeepsTheBodyPairApart) {
+  // At ν_β = 1.00001 the central step (h = 1e-4 at rtol 1e-12) passes ν_β = 1, where the body pair
+  // λ ≈ (−2.80 ± 0.77i)(ν_β − 1) meets at 0: at ν_β − h each root is where its conjugate was,
+  // −(ν_β − 1 − h)/(ν_β − 1) times further. Matched by exponent alone (A's eigenvalues in the
+  // multiblade form) the step took the conjugate: dλ/dν_β −2.800 ± 0.078i for −2.800 ± 0.768i.
+  // The eigenvectors tell them apart. Both forms, every mode, against the chain rule.
+  std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
+                                             std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>()};
+  FloquetOptions options;  // the CLI's rtol 1e-12: h = 1e-4 crosses ν_β = 1
+  for (auto& system : forms) {
+    system->setParameter("nu_beta", 1.00001);
+    const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+    const auto nu = selectParameters(*system, {"nu_beta"});
+    const auto chain = chainRuleExponentSensitivity(*system, analysis, nu, options.integrator);
+    const auto differences = finiteDifferenceExponentSensitivity(*system, analysis, nu, options, FiniteDifferenceOptions{});
+    int body_pair = 0;
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      body_pair += std::abs(analysis.modes[k].exponent) < 1e-4 && std::abs(chain.d_exponent(k, 0)) > 1.0;
+      EXPECT_LE(std::abs(differences.d_exponent(k, 0) - chain.d_exponent(k, 0)), 1e-5 * std::max(1.0, std::abs(chain.d_exponent(k, 0))))
+          << "mode " << k << " " << analysis.modes[k].exponent << ": differences " << differences.d_exponent(k, 0)
+          << ", chain rule " << chain.d_exponent(k, 0) << " (multiblade " << system->isTimeInvariant() << ")";
+    }
+    EXPECT_EQ(body_pair, 2) << system->isTimeInvariant();
   }
 }
 
