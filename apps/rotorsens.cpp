@@ -13,6 +13,7 @@
 #include <fstream>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -630,32 +631,82 @@ int runCheckGradients(const Arguments& args) {
   else for (auto& g : g_chain) g.setConstant(NAN);
   const auto f_analytic = values(analytic);
   const int F = static_cast<int>(g_analytic.size()), P = evaluator.dimension();
-  // central[s][i] = the central differences of every function at step s along variable i. A step
-  // whose design x ± h cannot be evaluated (e.g. the trim fails beyond the largest trimmable thrust)
-  // is recorded with its failure and left out of the best difference; the other steps still count.
+  // The designs x ± h are trimmed tighter than the spec's trim.tolerance (to what the trim's
+  // integration resolves, trim::differencingTrimOptions): a difference divides their residuals by
+  // h, and with a tolerance of 1e-3 that was the size of the derivatives, every check passing on
+  // a noise floor of that size.
+  spec.problem.model->buildForDifferencing();
+  // diff[s][i] = the differences of every function at step s along variable i. The steps stay in
+  // the design's bounds (the spec guarantees a valid rotor only there: a Lock number of −0.15 was
+  // evaluated): central where x ± h fit, else one-sided of second order, (∓3f(x) ± 4f(x ± h) ∓
+  // f(x ± 2h))/(2h), towards the side with room, with h halved to fit if x ± 2h does not. A step
+  // whose designs cannot be evaluated (e.g. the trim fails beyond the largest trimmable thrust) is
+  // recorded with its failure and left out of the best difference; the other steps still count.
   std::vector<std::vector<std::vector<double>>> central(spec.check_steps.size(), std::vector<std::vector<double>>(P));
   std::vector<std::vector<std::string>> step_failure(spec.check_steps.size(), std::vector<std::string>(P));
+  std::vector<std::vector<std::string>> step_scheme(spec.check_steps.size(), std::vector<std::string>(P, "central"));
+  std::vector<std::vector<double>> step_size(spec.check_steps.size(), std::vector<double>(P, NAN));
+  // f(x) for the one-sided differences, evaluated like the perturbed designs (polished trims).
+  std::optional<std::vector<double>> f_at_x0;
+  std::string f_at_x0_failure;
   for (size_t s = 0; s < spec.check_steps.size(); ++s)
     for (int i = 0; i < P; ++i) {
       const auto& v = spec.problem.variables[i];
-      const double h = spec.check_steps[s] * std::max(std::abs(x0(i)), v.scale);
-      rotorsens::Vector plus = x0, minus = x0;
-      plus(i) += h;
-      minus(i) -= h;
-      const auto up = evaluator.evaluateWith(plus, spec.problem.gradient, false);
-      const auto down = evaluator.evaluateWith(minus, spec.problem.gradient, false);
-      if (!up.ok || !down.ok || values(up).size() != static_cast<size_t>(F) || values(down).size() != static_cast<size_t>(F)) {
-        std::ostringstream why;
-        why << v.name << " = " << std::setprecision(10) << (up.ok ? minus(i) : plus(i)) << ": "
-            << (!up.ok ? up.failure : !down.ok ? down.failure : "the set of constraints changed");
-        step_failure[s][i] = why.str();
+      double h = spec.check_steps[s] * std::max(std::abs(x0(i)), v.scale);
+      const double room_up = v.upper - x0(i), room_down = x0(i) - v.lower;
+      int direction = 0;  // 0 central, +1 forward, −1 backward
+      if (h > room_up || h > room_down) {
+        if (2 * h <= room_up) direction = 1;
+        else if (2 * h <= room_down) direction = -1;
+        else if (room_up >= room_down) direction = 1, h = room_up / 2;
+        else direction = -1, h = room_down / 2;
+      }
+      step_scheme[s][i] = direction == 0 ? "central" : direction > 0 ? "forward" : "backward";
+      step_size[s][i] = h;
+      auto leaveOut = [&](const std::string& why) {
+        step_failure[s][i] = why;
         central[s][i].assign(F, NAN);
         std::cerr << "rotorsens: finite-difference step " << spec.check_steps[s] << " of " << v.name
-                  << " left out: the design " << why.str() << "\n";
+                  << " left out: " << why << "\n";
+      };
+      if (!(h > 0)) {
+        std::ostringstream why;
+        why << v.name << " has no room for a step within its bounds [" << v.lower << ", " << v.upper << "]";
+        leaveOut(why.str());
         continue;
       }
-      const auto a = values(up), b = values(down);
-      for (int f = 0; f < F; ++f) central[s][i].push_back((a[f] - b[f]) / (2 * h));
+      rotorsens::Vector first = x0, second = x0;
+      if (direction == 0) first(i) += h, second(i) -= h;
+      else first(i) += direction * h, second(i) += 2 * direction * h;
+      const auto a_eval = evaluator.evaluateWith(first, spec.problem.gradient, false);
+      const auto b_eval = evaluator.evaluateWith(second, spec.problem.gradient, false);
+      auto usable = [&](const rotorsens::design::PointEvaluation& e) {
+        return e.ok && values(e).size() == static_cast<size_t>(F);
+      };
+      if (!usable(a_eval) || !usable(b_eval)) {
+        const auto& bad = usable(a_eval) ? b_eval : a_eval;
+        std::ostringstream why;
+        why << "the design " << v.name << " = " << std::setprecision(10) << (usable(a_eval) ? second(i) : first(i)) << ": "
+            << (!bad.ok ? bad.failure : "the set of constraints changed");
+        leaveOut(why.str());
+        continue;
+      }
+      const auto a = values(a_eval), b = values(b_eval);
+      if (direction == 0) {
+        for (int f = 0; f < F; ++f) central[s][i].push_back((a[f] - b[f]) / (2 * h));
+        continue;
+      }
+      if (!f_at_x0 && f_at_x0_failure.empty()) {
+        const auto at = evaluator.evaluateWith(x0, spec.problem.gradient, false);
+        if (usable(at)) f_at_x0 = values(at);
+        else f_at_x0_failure = at.ok ? "the set of constraints changed" : at.failure;
+      }
+      if (!f_at_x0) {
+        leaveOut("the initial design, evaluated for a one-sided difference: " + f_at_x0_failure);
+        continue;
+      }
+      for (int f = 0; f < F; ++f)
+        central[s][i].push_back(direction * (-3 * (*f_at_x0)[f] + 4 * a[f] - b[f]) / (2 * h));
     }
   Json rows = Json::array();
   bool all_pass = true;
@@ -679,7 +730,12 @@ int runCheckGradients(const Arguments& args) {
     // at least 1: the exponents are per rev, of order one, and their noise is relative to |λ|,
     // not to a small decay rate or a constraint near its bound.
     double accuracy = spec.problem.floquet.integrator.relative_tolerance;
-    if (spec.base.rotor) accuracy = std::max(accuracy, spec.base.rotor->trim.tolerance);
+    if (spec.base.rotor) {
+      // The differenced designs' trims are polished (buildForDifferencing) to this, or met the
+      // spec's tolerance if that is tighter.
+      const auto trimmed = rotorsens::trim::differencingTrimOptions(spec.base.rotor->trim);
+      accuracy = std::max(accuracy, trimmed.polish_tolerance > 0 ? trimmed.polish_tolerance : trimmed.tolerance);
+    }
     const double largest_step = *std::max_element(spec.check_steps.begin(), spec.check_steps.end());
     const double noise = accuracy * std::max(std::abs(f_analytic[f]), 1.0) / largest_step;
     gradient_size = std::max(gradient_size, noise / spec.check_tolerance);
@@ -690,14 +746,19 @@ int runCheckGradients(const Arguments& args) {
       Json sweep = Json::array();
       double best = INFINITY, best_value = NAN;
       for (size_t s = 0; s < spec.check_steps.size(); ++s) {
+        Json entry = {{"relative_step", spec.check_steps[s]}, {"step", step_size[s][i]}, {"scheme", step_scheme[s][i]}};
         if (!step_failure[s][i].empty()) {
-          sweep.push_back({{"relative_step", spec.check_steps[s]}, {"finite_difference", nullptr},
-                           {"relative_error", nullptr}, {"failure", step_failure[s][i]}});
+          entry["finite_difference"] = nullptr;
+          entry["relative_error"] = nullptr;
+          entry["failure"] = step_failure[s][i];
+          sweep.push_back(entry);
           continue;
         }
         const double d = central[s][i][f];
         const double error = std::abs(d - a) / scale;
-        sweep.push_back({{"relative_step", spec.check_steps[s]}, {"finite_difference", d}, {"relative_error", error}});
+        entry["finite_difference"] = d;
+        entry["relative_error"] = error;
+        sweep.push_back(entry);
         if (error < best) best = error, best_value = d;
       }
       const double chain_error = std::abs(c - a) / scale;
@@ -712,8 +773,28 @@ int runCheckGradients(const Arguments& args) {
                 << std::setw(11) << chain_error << "  " << (pass ? "ok" : "FAIL") << "\n";
     }
   }
+  // Which difference each variable's steps took (one-sided near a bound: the row's sweep says per step).
+  Json schemes = Json::array();
+  for (int i = 0; i < P; ++i) {
+    Json per_step = Json::array();
+    std::ostringstream one_sided;
+    for (size_t s = 0; s < spec.check_steps.size(); ++s) {
+      per_step.push_back({{"relative_step", spec.check_steps[s]}, {"step", step_size[s][i]}, {"scheme", step_scheme[s][i]}});
+      if (step_scheme[s][i] != "central")
+        one_sided << (one_sided.tellp() > 0 ? ", " : "") << spec.check_steps[s] << " " << step_scheme[s][i]
+                  << (step_size[s][i] < spec.check_steps[s] * std::max(std::abs(x0(i)), spec.problem.variables[i].scale)
+                          ? " (h halved to fit)" : "");
+    }
+    schemes.push_back({{"variable", spec.problem.variables[i].name}, {"steps", per_step}});
+    if (one_sided.tellp() > 0)
+      std::cout << spec.problem.variables[i].name << " = " << std::setprecision(6) << std::defaultfloat << x0(i)
+                << " lies within a step of its bounds [" << spec.problem.variables[i].lower << ", "
+                << spec.problem.variables[i].upper << "]: one-sided second-order differences at relative steps "
+                << one_sided.str() << " (central at the others)\n";
+  }
   Json out = {{"rotorsens", {{"version", "0.1.0"}, {"command", "check-gradients"}}},
               {"method", rotorsens::methodName(spec.problem.gradient)},
+              {"schemes", schemes},
               {"tolerance", spec.check_tolerance},
               {"design", designJson(spec.problem, x0)},
               {"pass", all_pass},

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 #include <tuple>
 #include <utility>
@@ -28,6 +29,7 @@ struct Perturbed {
   FloquetAnalysis analysis;
   std::vector<int> match;         // base mode k -> perturbed mode match[k]
   std::vector<Complex> exponent;  // the perturbed modes' exponents (unfolded: time-invariant)
+  double definition = 0;          // the perturbed system's definitionAccuracy
 };
 
 // A time-invariant system's exponents are the eigenvalues of its A, which Φ(T) = e^{AT} folds
@@ -65,7 +67,7 @@ Perturbed perturbedAnalysis(const PeriodicSystem& system, const std::string& nam
                             const FloquetOptions& options) {
   auto copy = system.clone();
   copy->setParameter(name, value);
-  Perturbed out{analyzeFloquet(*copy, options), {}, {}};
+  Perturbed out{analyzeFloquet(*copy, options), {}, {}, copy->definitionAccuracy()};
   if (unfolded_base.empty()) {
     out.match = matchModes(base, out.analysis);
     for (const auto& mode : out.analysis.modes) out.exponent.push_back(mode.exponent);
@@ -142,9 +144,40 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
 
   const auto clusters = repeatedMultiplierClusters(base);
   const std::vector<Complex> unfolded_base = system.isTimeInvariant() ? unfoldedExponents(system, base) : std::vector<Complex>{};
-  // Central difference of every mode (and eigenvector) at step h: D(h).
-  auto centralDifference = [&](const std::string& name, double value, double h,
-                               ComplexVector* d_exponent, std::vector<ComplexMatrix>* dU) {
+  double exponent_size = 0;
+  for (int k = 0; k < n; ++k) exponent_size = std::max(exponent_size, std::abs(base.modes[k].exponent));
+  // Modes whose derivatives are written null anyway (markDefectiveRoots, markIllConditionedModes):
+  // not checked for smoothness below.
+  std::vector<bool> unchecked(n, false);
+  for (const auto& cluster : defectiveClusters(base))
+    for (int k : cluster) unchecked[k] = true;
+  for (int k : illConditionedModes(base)) unchecked[k] = true;
+  // Allowances for the absolute error of an exponent from the integration (a hundred times the
+  // relative tolerance of Φ, relative to |λ| or 1 per rev: CVODES's global error is some multiple
+  // of its local tolerance) and from the system's own definition (a trim's residual:
+  // definitionAccuracy, ten times its max-norm): generous, so that only a disagreement far above
+  // noise makes a mode rough.
+  const double eps = std::max(options.integrator.relative_tolerance, 1e-15);
+  auto exponentError = [&](int k, double definition) {
+    return kFiniteDifferenceIntegrationNoise * eps * std::max(std::abs(base.modes[k].exponent), 1.0) +
+           kFiniteDifferenceDefinitionNoise * definition;
+  };
+  const double base_definition = system.definitionAccuracy();
+
+  // One scheme's differences at step h: D, dU, and per mode how far the two one-sided differences
+  // (f(p+h) − f(p))/h and (f(p) − f(p−h))/h disagree beyond what a smooth root gives
+  // (`rough` > 1: not smooth within ±h), NaN for the forward scheme (no f(p−h) to compare).
+  struct Level {
+    ComplexVector d;
+    std::vector<ComplexMatrix> dU;
+    Eigen::VectorXd rough;    // the disagreement over its threshold, per mode
+    Eigen::VectorXd spread;   // |D+ − D−|, per mode
+    double step = 0;
+  };
+  // Central difference of every mode (and eigenvector) at step h: D(h), with the one-sided
+  // differences' disagreement |D+ − D−| (= h|λ''| + O(h³) for a smooth root).
+  auto centralDifference = [&](const std::string& name, double value, double h, ComplexVector* d_exponent,
+                               std::vector<ComplexMatrix>* dU, Eigen::VectorXd* spread, Eigen::VectorXd* rough) {
     const Perturbed plus = perturbedAnalysis(system, name, value + h, base, unfolded_base, perturbed_options);
     out.rhs_evaluations += plus.analysis.diagnostics.rhs_evaluations;
     Perturbed minus;
@@ -166,32 +199,53 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
           return std::abs(exponentOnBaseBranch(plus, base, a) - base.modes[a].exponent +
                           exponentOnBaseBranch(minus, base, b) - base.modes[b].exponent);
         }, minus_of);
+    spread->setConstant(n, NAN);
+    rough->setConstant(n, NAN);
     for (int k = 0; k < n; ++k) {
       const int j = minus_of[k];
-      const Complex low = central ? exponentOnBaseBranch(minus, base, j) - base.modes[j].exponent + base.modes[k].exponent
-                                  : base.modes[k].exponent;
-      (*d_exponent)(k) = (exponentOnBaseBranch(plus, base, k) - low) / span;
+      const Complex up = exponentOnBaseBranch(plus, base, k) - base.modes[k].exponent;  // h·D+
+      const Complex down = central ? base.modes[j].exponent - exponentOnBaseBranch(minus, base, j) : Complex(0);  // h·D−
+      (*d_exponent)(k) = central ? (up + down) / span : up / span;
+      if (central) (*spread)(k) = std::abs(up - down) / h;
       if (dU) {
-        const auto up = eigenvectorOnBaseBranch(plus, base, k);
-        std::vector<ComplexVector> down;
-        if (central) down = eigenvectorOnBaseBranch(minus, base, k);
-        for (int j = 0; j < N; ++j)
-          (*dU)[j].col(k) = (up[j] - (central ? down[j] : base.U[j].col(k))) / span;
+        const auto up_u = eigenvectorOnBaseBranch(plus, base, k);
+        std::vector<ComplexVector> down_u;
+        if (central) down_u = eigenvectorOnBaseBranch(minus, base, k);
+        for (int s = 0; s < N; ++s)
+          (*dU)[s].col(k) = (up_u[s] - (central ? down_u[s] : base.U[s].col(k))) / span;
       }
+    }
+    if (!central) return;
+    // A smooth root's one-sided differences differ by h|λ''|: at the step rule's h = δ·max(|p|, s)
+    // (δ = ∛ε, 1e-4 to 5e-3) a tenth of the parameter's derivatives would need a root that bends
+    // on 1/(10δ) of the parameter's scale, i.e. a branch point within a few h, where the central
+    // difference is off too ((h/d)²/8 at distance d). A step that crosses a point where the roots
+    // are not smooth (a frequency lock, the hover rotor's ν_β = 1) makes them differ by the jump of
+    // the derivative: dλ/dν_β at ν_β = 1.0001, h = 4.6e-4 was −25.2 for −11.2. Below: the
+    // integration's and the definition's error of f(p+h) + f(p−h) − 2f(p), over h.
+    const double definition = base_definition + plus.definition + minus.definition;
+    const double size = std::max({d_exponent->cwiseAbs().maxCoeff(),
+                                  1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
+    for (int k = 0; k < n; ++k) {
+      const double threshold = kFiniteDifferenceSmoothness * std::max(std::abs((*d_exponent)(k)), size) +
+                               (4.0 * exponentError(k, 0.0) + kFiniteDifferenceDefinitionNoise * definition) / h;
+      (*rough)(k) = (*spread)(k) / threshold;
     }
   };
 
-  for (int i = 0; i < parameters.size(); ++i) {
-    const std::string& name = parameters.names[i];
-    const double value = system.parameter(name);
-    const double h = finiteDifferenceStep(value, system.parameterScale(name), fd, options.integrator);
-    ComplexVector d(n);
-    std::vector<ComplexMatrix>* dU = eigenvectors ? &eigenvectors->dU[i] : nullptr;
-    centralDifference(name, value, h, &d, dU);
+  // The scheme's derivative at step h (central: D(h); Richardson: (4D(h/2) − D(h))/3; forward).
+  auto schemeDifference = [&](int i, const std::string& name, double value, double h) {
+    Level level;
+    level.step = h;
+    level.d.resize(n);
+    if (eigenvectors) level.dU.assign(N, ComplexMatrix(n, n));
+    centralDifference(name, value, h, &level.d, eigenvectors ? &level.dU : nullptr, &level.spread, &level.rough);
     if (fd.scheme == FiniteDifferenceOptions::Scheme::Richardson) {
       ComplexVector d_half(n);
       std::vector<ComplexMatrix> dU_half(N, ComplexMatrix(n, n));
-      centralDifference(name, value, 0.5 * h, &d_half, dU ? &dU_half : nullptr);
+      Eigen::VectorXd spread_half, rough_half;
+      centralDifference(name, value, 0.5 * h, &d_half, eigenvectors ? &dU_half : nullptr, &spread_half, &rough_half);
+      ComplexVector& d = level.d;
       // A cluster's split roots may reach its modes in another order at h/2: pair them with D(h)'s.
       for (const auto& cluster : clusters) {
         std::vector<int> half_of(n);
@@ -202,18 +256,139 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
       }
       // Relative to the parameter's largest derivative, or, for a parameter whose derivatives
       // vanish (by symmetry), to one that would move the exponents by 0.1% over its magnitude.
-      double exponent_size = 0;
-      for (int k = 0; k < n; ++k) exponent_size = std::max(exponent_size, std::abs(base.modes[k].exponent));
       const double size = std::max({d_half.cwiseAbs().maxCoeff(),
                                     1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
       const double truncation = (d_half - d).cwiseAbs().maxCoeff() / 3.0 / size;
       out.truncation_error = i == 0 ? truncation : std::max(out.truncation_error, truncation);
       d = (4.0 * d_half - d) / 3.0;
-      if (dU)
-        for (int j = 0; j < N; ++j) (*dU)[j] = (4.0 * dU_half[j] - (*dU)[j]) / 3.0;
+      if (eigenvectors)
+        for (int j = 0; j < N; ++j) level.dU[j] = (4.0 * dU_half[j] - level.dU[j]) / 3.0;
+      level.rough = level.rough.cwiseMax(rough_half);
     }
-    out.d_exponent.col(i) = d;
+    return level;
+  };
+
+  auto describeMode = [&](int k) {
+    std::ostringstream text;
+    const Complex lambda = base.modes[k].exponent;
+    text << "mode " << k << " (" << base.modes[k].label << ", λ = " << lambda.real() << (lambda.imag() < 0 ? " - " : " + ")
+         << std::abs(lambda.imag()) << "i)";
+    return text.str();
+  };
+  auto complexText = [](Complex z) {
+    std::ostringstream text;
+    text << std::setprecision(4) << z.real() << (z.imag() < 0 ? " - " : " + ") << std::abs(z.imag()) << "i";
+    return text.str();
+  };
+  std::vector<bool> unresolved(n, false);
+  // Another mode (not k's conjugate, nor in its repeated-multiplier cluster) nearer k, modulo i
+  // (time-invariant: unfolded), than twice what the level's step moves either; −1 if none.
+  std::vector<int> cluster_of(n, -1);
+  for (size_t c = 0; c < clusters.size(); ++c)
+    for (int k : clusters[c]) cluster_of[k] = static_cast<int>(c);
+  auto separation = [&](int k, int j) {
+    return unfolded_base.empty() ? distanceModuloHarmonics(base.modes[j].exponent, base.modes[k].exponent, base.period)
+                                 : std::abs(unfolded_base[j] - unfolded_base[k]);
+  };
+  auto nearerThanTheStepMoves = [&](const Level& level, int k) {
+    const Complex lambda = base.modes[k].exponent;
+    for (int j = 0; j < n; ++j) {
+      if (j == k || (cluster_of[k] >= 0 && cluster_of[j] == cluster_of[k])) continue;
+      const Complex other = base.modes[j].exponent;
+      if (std::abs(other - std::conj(lambda)) <= 1e-9 * std::max(1.0, std::abs(lambda))) continue;  // its conjugate
+      const double distance = separation(k, j);
+      const double motion = level.step * std::max(std::abs(level.d(k)), std::abs(level.d(j)));
+      if (2.0 * motion > distance) return j;
+    }
+    return -1;
+  };
+
+  for (int i = 0; i < parameters.size(); ++i) {
+    const std::string& name = parameters.names[i];
+    const double value = system.parameter(name);
+    const double h = finiteDifferenceStep(value, system.parameterScale(name), fd, options.integrator);
+    Level level = schemeDifference(i, name, value, h);
+    // Modes whose one-sided differences disagree, or that have another root (not their own
+    // conjugate or cluster) nearer than twice what the step moves either (the matching to the base
+    // is then a guess: the rotating hover rotor at ν_β = 1.0001 has two flap roots 7e-6 apart that
+    // h·|dλ/dν_β| = 5e-4 moves past each other), are differenced again at h/8, with their cluster
+    // (its roots are paired across the sides). That no longer crosses a point as near as h/8 to p;
+    // where the sides still disagree there is no number to give. Two (Richardson: four) more
+    // analyses of this parameter, none where every mode passes.
+    std::vector<int> rough;
+    std::vector<int> near_at_h(n, -1);
+    for (int k = 0; k < n; ++k) {
+      if (unchecked[k]) continue;
+      near_at_h[k] = nearerThanTheStepMoves(level, k);
+      if (level.rough(k) > 1.0 || near_at_h[k] >= 0) rough.push_back(k);
+    }
+    if (!rough.empty()) {
+      std::vector<bool> retry(n, false);
+      for (int k : rough) retry[k] = true;
+      for (const auto& cluster : clusters)
+        if (std::any_of(cluster.begin(), cluster.end(), [&](int k) { return retry[k]; }))
+          for (int k : cluster) retry[k] = true;
+      const Level fine = schemeDifference(i, name, value, h / 8.0);
+      for (int k = 0; k < n; ++k) {
+        if (!retry[k] || unchecked[k]) continue;
+        const bool smooth = !(fine.rough(k) > 1.0);
+        const int near_at_fine = nearerThanTheStepMoves(fine, k);
+        const bool rough_at_h = level.rough(k) > 1.0;
+        if (smooth && near_at_fine < 0) {
+          level.d(k) = fine.d(k);
+          if (eigenvectors)
+            for (int s = 0; s < N; ++s) level.dU[s].col(k) = fine.dU[s].col(k);
+          if (!rough_at_h && near_at_h[k] < 0) continue;  // a member of a retried cluster: its pairing moved
+        }
+        std::ostringstream note;
+        note << describeMode(k) << ", parameter " << name << ": " << std::setprecision(3);
+        if (rough_at_h)
+          note << "the one-sided differences at step h = " << h << " disagree by " << level.spread(k)
+               << " (central difference " << complexText(level.d(k)) << "): the root is not smooth within ±h (a "
+               << "frequency lock, a branch point or a crossing of roots nearby); ";
+        else
+          note << "mode " << near_at_h[k] << " is " << std::setprecision(3)
+               << separation(k, near_at_h[k]) << " away" << (unfolded_base.empty() ? " (modulo i)" : "") << ", within twice what the step h = " << h << " moves them; ";
+        if (!smooth) {
+          note << "at h/8 the one-sided differences disagree (by " << std::setprecision(3) << fine.spread(k)
+               << "): no finite difference resolves dλ/dp here, written null";
+          level.d(k) = Complex(NAN, NAN);
+          unresolved[k] = true;
+          if (eigenvectors)
+            for (int s = 0; s < N; ++s) level.dU[s].col(k).setConstant(Complex(NAN, NAN));
+        } else if (near_at_fine >= 0) {
+          note << "at h/8 mode " << near_at_fine << " is still that near: the differences, " << complexText(fine.d(k))
+               << " (at h/8, reported), may belong to the other root (compare the adjoint)";
+          level.d(k) = fine.d(k);
+          if (eigenvectors)
+            for (int s = 0; s < N; ++s) level.dU[s].col(k) = fine.dU[s].col(k);
+        } else {
+          note << "at h/8 that is resolved, and its central difference there, " << complexText(fine.d(k)) << ", is reported";
+        }
+        out.notes.push_back(note.str());
+      }
+    }
+    // The forward scheme differences against the base itself: a base system defined only to a
+    // trim's residual r (its tolerance, up to 1e-3) is off by about r/h in every derivative,
+    // where the perturbed trims are converged tighter (TrimmedBladeSystem::setParameter).
+    if (!central && base_definition > 0) {
+      const double size = std::max({level.d.cwiseAbs().maxCoeff(),
+                                    1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
+      const double error = kFiniteDifferenceDefinitionNoise * base_definition / h;
+      if (error > 1e-3 * size) {
+        std::ostringstream note;
+        note << "parameter " << name << ": forward differences against a base trimmed to a residual of "
+             << std::setprecision(3) << base_definition << " are uncertain by about " << error << " at h = " << h
+             << " (" << 100.0 * error / size << "% of its largest derivative): use the central scheme, or a tighter "
+             << "trim.tolerance";
+        out.notes.push_back(note.str());
+      }
+    }
+    out.d_exponent.col(i) = level.d;
+    if (eigenvectors) eigenvectors->dU[i] = std::move(level.dU);
   }
+  for (int k = 0; k < n; ++k)
+    if (unresolved[k]) out.undefined_modes.push_back(k);
   markDefectiveRoots(base, out);
   markIllConditionedModes(base, out);
   if (eigenvectors) {

@@ -288,6 +288,55 @@ c = d['checks'][0]; assert c['chain_rule'] is None and c['relative_error_chain_r
 # the finite-difference gradient against the check's own central differences (other steps)
 assert abs(c['best_finite_difference'] - c['analytic']) <= 1e-4 * abs(c['analytic']), c" ; check "its JSON keeps the finite-difference check and the chain rule's refusal" $?
 
+# check-gradients near a design variable's bounds: the steps stay within them (from Lock number
+# 0.01 in [0.01, 16], scale 16, the central step 1e-2 evaluated gamma = -0.15), one-sided of second
+# order towards the side with room, h halved where x +- 2h does not fit; the scheme is written
+printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},
+ "design": {"variables": [{"name": "lock_number", "lower": 0.01, "upper": 16, "initial": 0.01},
+  {"name": "k_beta", "lower": 0.2, "upper": 0.22, "initial": 0.215, "scale": 1}], "objective": {"maximize": "decay_rate", "mode": "flap"}},
+ "check_gradients": {"steps": [1e-2, 1e-3, 1e-4]}}' > "$work/cg_bound.json"
+"$bin" check-gradients "$work/cg_bound.json" -o "$work/cg_bound_result.json" > "$work/cg_bound.txt"; rc=$?
+check "check-gradients at a bound passes (got $rc)" $rc
+python3 -c "
+import json; d = json.load(open('$work/cg_bound_result.json'))
+lo = {'lock_number': 0.01, 'k_beta': 0.2}; hi = {'lock_number': 16.0, 'k_beta': 0.22}; x = {'lock_number': 0.01, 'k_beta': 0.215}
+expected = {'lock_number': ['forward'] * 3, 'k_beta': ['backward', 'central', 'central']}
+for c in d['checks']:
+  v = c['variable']
+  assert [s['scheme'] for s in c['sweep']] == expected[v], (v, c['sweep'])
+  for s in c['sweep']:
+    h = s['step']
+    reach = {'central': (x[v] - h, x[v] + h), 'forward': (x[v], x[v] + 2 * h), 'backward': (x[v] - 2 * h, x[v])}[s['scheme']]
+    assert lo[v] <= reach[0] + 1e-15 and reach[1] <= hi[v] + 1e-15, (v, s)
+  # the hovering blade's decay rate is gamma/16 (closed form): derivatives 1/16 and 0
+  exact = 1 / 16 if v == 'lock_number' else 0.0
+  assert all(abs(s['finite_difference'] - exact) < 1e-6 for s in c['sweep']), c
+assert [s['scheme'] for s in d['schemes'][1]['steps']] == expected['k_beta'], d['schemes']
+assert d['pass'], d" ; check "its steps stay within the bounds, one-sided there, and give the closed form" $?
+grep -q "lock_number = 0.01 lies within a step of its bounds" "$work/cg_bound.txt"; check "the console names the one-sided variable" $?
+
+# check-gradients of the trimmed rotor with a loose trim.tolerance (1e-3, the spec allows it): the
+# differenced designs are trimmed tighter, so their differences are those of the rotor trimmed to
+# 1e-10 (a warm-started trim met 1e-3 without a Newton step: an untrimmed rotor's differences), and
+# the noise floor is that of the tight trims (at 1e-3 / step every check passed)
+for tol in 1e-3 1e-10; do
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005, "hinge_sequence": "flap_lag_pitch"}},
+ "trim": {"tolerance": %s}, "floquet": {"azimuth_steps": 128},
+ "design": {"variables": [{"name": "precone", "lower": -0.03, "upper": 0.05, "initial": 0.0}],
+  "objective": {"maximize": "decay_rate", "mode": "lag"}},
+ "check_gradients": {"steps": [1e-3, 1e-4]}}' $tol > "$work/cg_trim_$tol.json"
+"$bin" check-gradients "$work/cg_trim_$tol.json" -o "$work/cg_trim_${tol}_result.json" > "$work/cg_trim_$tol.txt" 2>&1
+done
+python3 -c "
+import json
+loose = json.load(open('$work/cg_trim_1e-3_result.json'))['checks']
+tight = json.load(open('$work/cg_trim_1e-10_result.json'))['checks']
+for a, b in zip(loose, tight):
+  assert a['function'] == b['function'], (a, b)
+  for s in a['sweep']:  # every step's difference is the tightly trimmed rotor's derivative
+    assert abs(s['finite_difference'] - b['analytic']) <= 1e-5 * abs(b['analytic']) + 1e-9, (a['function'], s, b['analytic'])
+" ; check "check-gradients through a loose trim differences the trimmed rotor" $?
+
 # optimize with the (default) adjoint gradient there: the initial design fails with the refusal and
 # the way through (finite-difference gradients), exit 1
 sed 's/"gradient": "finite_difference"/"gradient": "adjoint"/' "$work/cg_ill.json" > "$work/opt_ill.json"

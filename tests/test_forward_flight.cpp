@@ -9,6 +9,7 @@
 
 #include "rotorsens/analysis.hpp"
 #include "rotorsens/chain_rule.hpp"
+#include "rotorsens/finite_difference.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/memoized_system.hpp"
@@ -396,6 +397,61 @@ TEST(Stability, TotalDerivativesThroughTheTrimAgreeByThreeMethods) {
       EXPECT_LE(std::abs(adjoint(k, i) - fd(k, i)), 1e-5 * scale + 1e-9) << request.parameters[i] << " mode " << k;
       EXPECT_LE(std::abs(chain(k, i) - fd(k, i)), 1e-5 * scale + 1e-9) << request.parameters[i] << " mode " << k;
     }
+}
+
+TEST(Stability, FiniteDifferencesThroughALooseTrimAreThoseOfTheTrimmedRotor) {
+  // trim.tolerance 1e-3 (the spec allows it): a perturbed trim warm-started from the base met that
+  // tolerance at once, without a Newton step, and the differences were those of an untrimmed
+  // rotor. Perturbed trims are polished to what the trim's integration resolves (two Newton
+  // steps, quadratic convergence): against the adjoint of the rotor trimmed to 1e-10.
+  TrimOptions loose;
+  loose.tolerance = 1e-3;
+  TrimmedBladeSystem rough(rotorAt(0.3), loose);
+  TrimmedBladeSystem tight(rotorAt(0.3), TrimOptions{});
+  FloquetOptions options;
+  options.azimuth_steps = 128;
+  options.modal_matrices = true;
+  const auto all = selectParameters(tight, {"precone", "lock_number", "thrust_coefficient"});
+  const FloquetAnalysis exact_analysis = analyzeFloquet(tight, options);
+  const auto adjoint = adjointExponentSensitivity(tight, exact_analysis, all);
+  options.modal_matrices = false;
+  const FloquetAnalysis analysis = analyzeFloquet(rough, options);
+  const auto fd = finiteDifferenceExponentSensitivity(rough, analysis, all, options);
+  const auto match = matchModes(exact_analysis, analysis);
+  const double size = adjoint.d_exponent.cwiseAbs().maxCoeff();
+  for (Eigen::Index k = 0; k < adjoint.d_exponent.rows(); ++k)
+    for (int i = 0; i < all.size(); ++i)
+      EXPECT_LE(std::abs(fd.d_exponent(match[k], i) - adjoint.d_exponent(k, i)), 1e-5 * size)
+          << all.names[i] << " mode " << k << ": adjoint " << adjoint.d_exponent(k, i) << ", differences "
+          << fd.d_exponent(match[k], i);
+}
+
+TEST(Stability, SmallAndZeroParametersAreDifferencedOnTheirScale) {
+  // Offsets of 0.002R or 0, precone and presweep 0: h = ∛ε·max(|p|, s) with s = 0.01 (offsets)
+  // or 0.1 (angles), never relative to a value of zero. Against the adjoint, every mode.
+  RotorParameters p = rotorAt(0.3);
+  p.cg_offset = 0.002;
+  p.torque_offset = 0.0;
+  p.ac_offset = 0.0;
+  p.precone = 0.0;
+  p.presweep = 0.0;
+  p.drag_alpha_coefficient = 0.0;
+  TrimmedBladeSystem system(p, TrimOptions{});
+  FloquetOptions options;
+  options.azimuth_steps = 128;
+  options.modal_matrices = true;
+  const auto all = selectParameters(system, {"cg_offset", "torque_offset", "ac_offset", "precone", "presweep",
+                                              "drag_alpha_coefficient", "radius_of_gyration"});
+  const FloquetAnalysis analysis = analyzeFloquet(system, options);
+  const auto adjoint = adjointExponentSensitivity(system, analysis, all);
+  const auto fd = finiteDifferenceExponentSensitivity(system, analysis, all, options);
+  EXPECT_TRUE(fd.notes.empty()) << fd.notes.front();
+  for (int i = 0; i < all.size(); ++i) {
+    const double size = adjoint.d_exponent.col(i).cwiseAbs().maxCoeff();
+    for (Eigen::Index k = 0; k < adjoint.d_exponent.rows(); ++k)
+      EXPECT_LE(std::abs(fd.d_exponent(k, i) - adjoint.d_exponent(k, i)), 1e-6 * size + 1e-9)
+          << all.names[i] << " mode " << k << ": adjoint " << adjoint.d_exponent(k, i);
+  }
 }
 
 // docs/models.md N-8: with a chord of 0.3R at μ = 0.3 the pitch root near −25.7/rev comes from an

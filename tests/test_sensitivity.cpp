@@ -1,6 +1,7 @@
 // The three sensitivity methods against each other, against finite differences and against
 // closed-form results (ERRATA items 5, 10, 12).
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <tuple>
@@ -554,6 +555,82 @@ TEST(FiniteDifferences, ATimeInvariantSystemsRootsNearlyCongruentModuloIAreNotSw
       }
     }
     EXPECT_EQ(watched, 2) << point.nu;  // the pair each point is about
+  }
+}
+
+TEST(FiniteDifferences, AStepAcrossAPointWhereTheRootsAreNotSmoothIsNotWrittenAsANumber) {
+  // The rotating-frame hover rotor at ν_β = 1.0001, rtol 1e-10: the central step h = 4.6e-4
+  // passes ν_β = 1, where the collective and cyclic roots λ, λ ± i are one repeated multiplier
+  // (ω_β² = ν_β² − 1 changes sign). dλ/dν_β was written silently as 1.667 + 0.504i for the flap
+  // root −0.3122 + 0.9499i (2.735 + 0.153i by the chain rule), −2.805 + 0.169i for the body roll
+  // root (−2.805 + 0.770i). The one-sided differences disagree there: those modes are differenced
+  // again at h/8 (which no longer crosses ν_β = 1), with a note naming them. Two flap roots 7e-6
+  // apart, which any step moves past each other, cannot be told apart: null, or a note that the
+  // value may be the other root's (it is then one of the cluster's true derivatives).
+  AutoDiffSystem<RotorBodyHover> rotor;
+  rotor.setParameter("nu_beta", 1.0001);
+  FloquetOptions options;
+  options.integrator.relative_tolerance = 1e-10;
+  options.integrator.absolute_tolerance = 1e-12;
+  const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
+  const auto nu = selectParameters(rotor, {"nu_beta", "lock_number"});
+  const auto chain = chainRuleExponentSensitivity(rotor, analysis, nu, options.integrator);
+  const auto fd = finiteDifferenceExponentSensitivity(rotor, analysis, nu, options);
+  EXPECT_DOUBLE_EQ(finiteDifferenceStep(1.0001, 1.0, {}, options.integrator), std::cbrt(1e-10) * 1.0001);
+  auto noted = [&](int k, const std::string& parameter, const std::string& what) {
+    const std::string mode = "mode " + std::to_string(k) + " (";
+    for (const auto& note : fd.notes)
+      if (note.rfind(mode, 0) == 0 && note.find("parameter " + parameter + ":") != std::string::npos &&
+          note.find(what) != std::string::npos)
+        return true;
+    return false;
+  };
+  int right = 0;
+  for (int i = 0; i < nu.size(); ++i)
+    for (int k = 0; k < static_cast<int>(analysis.modes.size()); ++k) {
+      const Complex exact = chain.d_exponent(k, i);
+      ASSERT_TRUE(std::isfinite(exact.real()));
+      const Complex given = fd.d_exponent(k, i);
+      const double tolerance = 1e-3 * std::max(1.0, std::abs(exact));
+      if (std::abs(given - exact) <= tolerance) {
+        ++right;
+        continue;
+      }
+      if (!std::isfinite(given.real())) {  // unresolved: says so, and is listed
+        EXPECT_TRUE(noted(k, nu.names[i], "written null")) << k;
+        EXPECT_NE(std::find(fd.undefined_modes.begin(), fd.undefined_modes.end(), k), fd.undefined_modes.end()) << k;
+        continue;
+      }
+      // Otherwise only a root that says it may be another's, and is another root's derivative.
+      EXPECT_TRUE(noted(k, nu.names[i], "may belong to the other root"))
+          << nu.names[i] << " mode " << k << " " << analysis.modes[k].exponent << ": " << given << " for " << exact;
+      double nearest = INFINITY;
+      for (int j = 0; j < static_cast<int>(analysis.modes.size()); ++j)
+        nearest = std::min(nearest, std::abs(given - chain.d_exponent(j, i)));
+      EXPECT_LE(nearest, tolerance) << nu.names[i] << " mode " << k;
+    }
+  // The flap root −0.3122 ± 0.9499i and the body roll root, wrong before, are right.
+  for (int k = 0; k < static_cast<int>(analysis.modes.size()); ++k)
+    if (std::abs(std::abs(analysis.modes[k].exponent.imag()) - 0.949933) < 1e-5 ||
+        (analysis.modes[k].label == "body roll" && std::abs(analysis.modes[k].exponent) > 1e-6))
+      EXPECT_LE(std::abs(fd.d_exponent(k, 0) - chain.d_exponent(k, 0)), 1e-3 * std::abs(chain.d_exponent(k, 0)))
+          << k << " " << analysis.modes[k].exponent;
+  EXPECT_GE(right, 12);
+}
+
+TEST(FiniteDifferences, SmoothRootsNeedNoSecondStep) {
+  // The smoothness check costs nothing where the roots are smooth: two analyses per parameter
+  // (central), no note, the values those of the plain central difference.
+  for (double nu : {1.1, 1.3}) {
+    AutoDiffSystem<RotorBodyHover> rotor;
+    rotor.setParameter("nu_beta", nu);
+    const FloquetOptions options = tightOptions();
+    const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
+    const auto all = selectParameters(rotor, rotor.parameterNames());
+    const auto fd = finiteDifferenceExponentSensitivity(rotor, analysis, all, options);
+    EXPECT_TRUE(fd.notes.empty()) << fd.notes.front();
+    const auto adjoint = adjointExponentSensitivity(rotor, analysis, all);
+    EXPECT_LE((adjoint.d_exponent - fd.d_exponent).cwiseAbs().maxCoeff(), 1e-6);
   }
 }
 

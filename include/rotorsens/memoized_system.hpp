@@ -32,6 +32,7 @@ class MemoizedSystem final : public PeriodicSystem {
   /// Throws std::logic_error: the view is read-only (a changed parameter would void the memory).
   void setParameter(const std::string& name, double value) override;
   double parameterScale(const std::string& name) const override { return system_.parameterScale(name); }
+  double definitionAccuracy() const override { return system_.definitionAccuracy(); }
   /// A copy of the underlying system (copies are perturbed, so they are not memoized).
   std::unique_ptr<PeriodicSystem> clone() const override { return system_.clone(); }
   void systemMatrix(double psi, Eigen::Ref<Matrix> A) const override { system_.systemMatrix(psi, A); }

@@ -41,6 +41,10 @@ class PeriodicSystem {
   virtual void setParameter(const std::string& name, double value) = 0;
   /// A typical magnitude of the parameter (finite-difference steps scale with max(|p|, this)).
   virtual double parameterScale(const std::string& name) const;
+  /// How accurately A(ψ) is defined at the current parameters beyond the integration of Φ: a
+  /// trimmed system's trim residual (max-norm), 0 for an explicit model. Finite differences count
+  /// it in their noise.
+  virtual double definitionAccuracy() const { return 0.0; }
 
   /// A deep copy (finite differences perturb copies, never the original).
   virtual std::unique_ptr<PeriodicSystem> clone() const = 0;

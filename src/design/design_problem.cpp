@@ -47,6 +47,7 @@ class RotorDesignModel final : public DesignModel {
     return std::make_unique<trim::TrimmedBladeSystem>(p, options_, std::move(result));
   }
   bool isTrimmed() const override { return true; }
+  void buildForDifferencing() override { options_ = trim::differencingTrimOptions(options_); }
   const trim::TrimResult* failedTrim() const override { return failed_trim_ ? &*failed_trim_ : nullptr; }
   Vector warmStart(int condition) const override {
     if (condition >= static_cast<int>(warm_.size()) || !warm_[condition]) return {};

@@ -281,6 +281,12 @@ double rotorParameterScale(const std::string& name) {
   return 1.0;
 }
 
+TrimOptions differencingTrimOptions(TrimOptions options) {
+  const double resolved = std::max(10.0 * options.integrator.relative_tolerance, 1e-14);
+  options.polish_tolerance = resolved < options.tolerance ? resolved : 0.0;
+  return options;
+}
+
 TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& options, const Vector9* warm_start) {
   TrimResult result;
   result.inflow_ratio =
@@ -310,7 +316,33 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
         return fail("non-finite residual (the blade response diverged)"), result;
       }
       if (record.residual_norm <= options.tolerance) {
+        // Converged. Polishing (finite differences): a full Newton step, kept if it gains tenfold.
+        const bool polish = options.polish_tolerance > 0 && record.residual_norm > options.polish_tolerance &&
+                            iteration < options.max_iterations;
+        bool polished = false;
+        if (polish) {
+          const Eigen::FullPivLU<Eigen::Matrix<double, kUnknowns, kUnknowns>> lu(result.jacobian);
+          if (lu.rank() == kUnknowns) {
+            const Vector9 step = -lu.solve(residual);
+            try {
+              Shooting attempt = shoot(parameters, z + step, result.inflow_ratio, none, options, true);
+              result.rhs_evaluations += attempt.rhs_evaluations;
+              const Vector9 polished_residual = residualOf(attempt, z + step, parameters.thrust_coefficient);
+              if (polished_residual.allFinite() &&
+                  polished_residual.lpNorm<Eigen::Infinity>() < 0.1 * record.residual_norm) {
+                z += step;
+                residual = polished_residual;
+                current = std::move(attempt);
+                record.step_norm = step.lpNorm<Eigen::Infinity>();
+                polished = true;
+              }
+            } catch (const IntegrationError& error) {
+              result.rhs_evaluations += error.rhs_evaluations;
+            }
+          }
+        }
         result.history.push_back(record);
+        if (polished) continue;
         result.converged = true;
         result.reason = "converged";
         break;

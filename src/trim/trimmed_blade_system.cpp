@@ -75,7 +75,7 @@ void nestedDerivatives(double psi, const RotorParameters& parameters, const std:
 
 TrimmedBladeSystem::TrimmedBladeSystem(const RotorParameters& parameters, const TrimOptions& options)
     : parameters_(parameters), options_(options) {
-  retrim(nullptr);
+  retrim(nullptr, options_);
 }
 
 TrimmedBladeSystem::TrimmedBladeSystem(const RotorParameters& parameters, const TrimOptions& options,
@@ -84,9 +84,9 @@ TrimmedBladeSystem::TrimmedBladeSystem(const RotorParameters& parameters, const 
   adopt(std::move(trim));
 }
 
-void TrimmedBladeSystem::retrim(const Eigen::Matrix<double, kUnknowns, 1>* warm_start) {
-  TrimResult trimmed = trimRotor(parameters_, options_, warm_start);
-  if (!trimmed.converged && warm_start) trimmed = trimRotor(parameters_, options_, nullptr);
+void TrimmedBladeSystem::retrim(const Eigen::Matrix<double, kUnknowns, 1>* warm_start, const TrimOptions& options) {
+  TrimResult trimmed = trimRotor(parameters_, options, warm_start);
+  if (!trimmed.converged && warm_start) trimmed = trimRotor(parameters_, options, nullptr);
   adopt(std::move(trimmed));
 }
 
@@ -99,6 +99,10 @@ void TrimmedBladeSystem::adopt(TrimResult trim) {
   sensitivities_.clear();
 }
 
+double TrimmedBladeSystem::definitionAccuracy() const {
+  return trim_.residual.allFinite() ? trim_.residual.lpNorm<Eigen::Infinity>() : options_.tolerance;
+}
+
 std::vector<std::string> TrimmedBladeSystem::stateNames() const {
   return {"beta_dot", "beta", "zeta_dot", "zeta", "theta_e_dot", "theta_e"};
 }
@@ -106,7 +110,10 @@ std::vector<std::string> TrimmedBladeSystem::stateNames() const {
 void TrimmedBladeSystem::setParameter(const std::string& name, double value) {
   setRotorParameter(parameters_, name, value);
   const auto warm = trim_.unknowns;
-  retrim(&warm);
+  // Setting a parameter is what finite differences do: their error includes the trims' residuals
+  // over the step (a tolerance of 1e-3 over h = 1e-4·0.1 is 1e+2), so this trim is polished to
+  // what its integration resolves (two more Newton steps at most from 1e-3, quadratically).
+  retrim(&warm, differencingTrimOptions(options_));
 }
 
 std::unique_ptr<PeriodicSystem> TrimmedBladeSystem::clone() const {

@@ -69,6 +69,9 @@ class DesignModel {
   /// setting them (a resumed optimization restores them). No-ops for untrimmed models.
   virtual Vector warmStart(int /*condition*/) const { return {}; }
   virtual void setWarmStart(int /*condition*/, const Vector& /*unknowns*/) {}
+  /// Builds from now on for finite differences of designs (check-gradients): the trim polished
+  /// beyond its tolerance (trim::differencingTrimOptions). A no-op for untrimmed models.
+  virtual void buildForDifferencing() {}
   virtual std::vector<std::string> parameterNames() const = 0;
   virtual double parameter(const std::string& name) const = 0;
   virtual std::unique_ptr<DesignModel> clone() const = 0;

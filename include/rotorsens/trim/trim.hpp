@@ -34,6 +34,12 @@ double rotorParameterScale(const std::string& name);
 
 struct TrimOptions {
   double tolerance = 1e-10;   ///< max-norm of the residual (rad for periodicity, coefficients for loads)
+  /// Below `tolerance` (0: off): once the residual meets `tolerance`, full Newton steps go on
+  /// towards this as long as each gains at least tenfold (the quadratic convergence; where one does
+  /// not, the residual is at its integration floor and the trim stops there, converged). Set by
+  /// what differences trims (differencingTrimOptions): a user's loose tolerance divided by a
+  /// finite-difference step was the derivative's error (1e-3 / 1e-4).
+  double polish_tolerance = 0;
   int max_iterations = 30;
   int samples = 64;           ///< response samples over one revolution (interpolation nodes)
   /// CVODES settings; fewer steps per output interval than for Φ, so a diverging trial point of
@@ -44,6 +50,10 @@ struct TrimOptions {
     return o;
   }();
 };
+
+/// `options` for a trim that finite differences divide by a step: polish_tolerance at what the
+/// trim's integration resolves, 10 × its relative tolerance (at least 1e-14), where below `tolerance`.
+TrimOptions differencingTrimOptions(TrimOptions options);
 
 struct TrimIteration {
   int iteration = 0;

@@ -30,8 +30,12 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   std::vector<std::string> stateNames() const override;
   std::vector<std::string> parameterNames() const override { return rotorParameterNames(); }
   double parameter(const std::string& name) const override { return rotorParameter(parameters_, name); }
-  /// Sets the parameter and re-trims from the current trim; throws TrimFailure if that fails.
+  /// Sets the parameter and re-trims from the current trim, converged to the trim tolerance and
+  /// then polished towards what the trim's integration resolves (differencingTrimOptions: finite
+  /// differences divide the trim's residual by their step); throws TrimFailure if that fails.
   void setParameter(const std::string& name, double value) override;
+  /// The residual max-norm of the trim.
+  double definitionAccuracy() const override;
   double parameterScale(const std::string& name) const override { return rotorParameterScale(name); }
   std::unique_ptr<PeriodicSystem> clone() const override;
 
@@ -57,7 +61,7 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   const TrimSensitivity& trimSensitivityFor(const std::vector<int>& selected) const;
 
  private:
-  void retrim(const Eigen::Matrix<double, kUnknowns, 1>* warm_start);
+  void retrim(const Eigen::Matrix<double, kUnknowns, 1>* warm_start, const TrimOptions& options);
   void adopt(TrimResult trim);
 
   RotorParameters parameters_;
