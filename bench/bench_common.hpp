@@ -172,6 +172,7 @@ class FrozenTrimSystem final : public PeriodicSystem {
                                       const std::vector<int>& partner) const override {
     return system_->modeLabels(participations, partner);
   }
+  std::vector<int> labelStates(const std::string& label) const override { return system_->labelStates(label); }
 
  private:
   void rebuild() {

@@ -20,12 +20,13 @@ const Complex kI(0.0, 1.0);
 // The samples of one periodic eigenvector: column j is u(ψ_j) (n × samples).
 using Samples = ComplexMatrix;
 
-// The states in which the dominant branch measures a mode's harmonics. A rate carries harmonic m
-// of its displacement with weight |λ + i m ω|, which favours the sidebands forward flight gives
-// every mode (a lag mode at 2.80/rev that continues from hover at 0.80): a periodic system
-// measures its displacements, the states not named `<q>_dot` (the models name their rates so).
-// A time-invariant system keeps every state: each of its modes carries one harmonic, and a
-// repeated multiplier's aligned basis (alignRepeatedEigenvectors) may be concentrated on a rate.
+// The states in which the dominant branch measures the harmonics of a mode without labelStates. A
+// rate carries harmonic m of its displacement with weight |λ + i m ω|, which favours the sidebands
+// forward flight gives every mode (a lag mode at 2.80/rev that continues from hover at 0.80): a
+// periodic system measures its displacements, the states not named `<q>_dot` (the models name
+// their rates so). A time-invariant system keeps every state: each of its modes carries one
+// harmonic, and a repeated multiplier's aligned basis (alignRepeatedEigenvectors) may be
+// concentrated on a rate.
 std::vector<int> harmonicStates(const PeriodicSystem& system) {
   const std::vector<std::string> names = system.stateNames();
   const int n = static_cast<int>(names.size());
@@ -39,10 +40,8 @@ std::vector<int> harmonicStates(const PeriodicSystem& system) {
   return displacements.empty() ? all : displacements;
 }
 
-// Harmonic m (of the N-point DFT) with the largest vector magnitude in u(ψ_j), j < N, over
-// `states` (harmonicStates): the dominant frequency of x(t) = u(t)e^{λt} = Σ u_m e^{(λ + i m ω)t}
-// (Table 4 discussion).
-int dominantHarmonic(const Samples& u, const std::vector<int>& states, int N, double* fraction) {
+// Σ over `states` of |u_m|² per harmonic (the N-point DFT of u(ψ_j), j < N), in DFT order.
+std::vector<double> harmonicPower(const Samples& u, const std::vector<int>& states, int N) {
   Eigen::FFT<double> fft;
   std::vector<double> power(N, 0.0);
   std::vector<Complex> series(N), spectrum(N);
@@ -51,6 +50,34 @@ int dominantHarmonic(const Samples& u, const std::vector<int>& states, int N, do
     fft.fwd(spectrum, series);
     for (int k = 0; k < N; ++k) power[k] += std::norm(spectrum[k]);
   }
+  return power;
+}
+
+// Below this share of the amplitude of the default states (harmonicStates), a mode's content in
+// the states its label names is round-off (a label given to a mode that barely moves them) and
+// says nothing about its frequency: the default states measure it.
+constexpr double kLabelStateContent = 1e-8;
+
+// The states whose harmonics give the dominant branch of a mode labelled `label`: those the label
+// names (PeriodicSystem::labelStates) where the mode moves them, else `fallback` (harmonicStates).
+// Measuring a strongly coupled mode over every displacement put a forward-flight mode labelled
+// lag, whose largest displacement is the soft pitch, at the pitch motion's harmonic (3.95/rev
+// where its lag motion and the continuation from hover give 0.95): the label and the frequency
+// then describe different motions.
+std::vector<int> branchStates(const PeriodicSystem& system, const std::string& label, const Samples& u, int N,
+                              const std::vector<int>& fallback) {
+  const std::vector<int> named = system.labelStates(label);
+  if (named.empty()) return fallback;
+  const auto total = [](const std::vector<double>& power) { return std::accumulate(power.begin(), power.end(), 0.0); };
+  const double content = total(harmonicPower(u, named, N)), reference = total(harmonicPower(u, fallback, N));
+  return content > kLabelStateContent * kLabelStateContent * reference ? named : fallback;
+}
+
+// Harmonic m (of the N-point DFT) with the largest vector magnitude in u(ψ_j), j < N, over
+// `states` (branchStates): the dominant frequency of x(t) = u(t)e^{λt} = Σ u_m e^{(λ + i m ω)t}
+// (Table 4 discussion).
+int dominantHarmonic(const Samples& u, const std::vector<int>& states, int N, double* fraction) {
+  const std::vector<double> power = harmonicPower(u, states, N);
   int best = 0;
   double total = 0.0;
   for (int k = 0; k < N; ++k) {
@@ -429,24 +456,37 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     return u;
   };
 
-  // Exponents on the principal branch, then the chosen branch (Eq. 11).
-  const std::vector<int> harmonic_states = harmonicStates(system);
+  // Exponents on the principal branch and the labels (from the participations, which do not depend
+  // on the branch), then the chosen branch (Eq. 11), measured in the states the label names.
   std::vector<FloquetMode> modes(n);
+  std::vector<Samples> principal(n);
   std::vector<double> quadrature_error(n, 0.0);
   for (int k = 0; k < n; ++k) {
     FloquetMode& mode = modes[k];
     mode.multiplier = multipliers(k);
     mode.principal_exponent = spectrum.principal_exponents(k);
     mode.real_multiplier = std::abs(mode.multiplier.imag()) <= 1e-14 * std::abs(mode.multiplier);
-    const Samples principal = eigenvectorSamples(k, mode.principal_exponent, N);
-    mode.participation = meanParticipation(system, principal, history.azimuths);
-    if (options.branch == BranchRule::Dominant)
-      mode.branch_shift = dominantHarmonic(principal, harmonic_states, N, &mode.dominant_harmonic_fraction);
-    mode.exponent = mode.principal_exponent + kI * (mode.branch_shift * omega);
+    principal[k] = eigenvectorSamples(k, mode.principal_exponent, N);
+    mode.participation = meanParticipation(system, principal[k], history.azimuths);
     // The half rule needs equally spaced nodes over the period: N even (else no estimate, NaN).
-    const Complex full = meanSquare(principal, N, 1);
-    quadrature_error[k] = N % 2 == 0 ? std::abs(full - meanSquare(principal, N, 2)) / std::max(std::abs(full), 1e-300) : NAN;
+    const Complex full = meanSquare(principal[k], N, 1);
+    quadrature_error[k] = N % 2 == 0 ? std::abs(full - meanSquare(principal[k], N, 2)) / std::max(std::abs(full), 1e-300) : NAN;
   }
+  {
+    std::vector<Vector> participations;
+    for (const auto& mode : modes) participations.push_back(mode.participation);
+    const auto labels = system.modeLabels(participations, pairPartners(modes, S));
+    for (int k = 0; k < n; ++k) modes[k].label = labels[k];
+  }
+  const std::vector<int> harmonic_states = harmonicStates(system);
+  for (int k = 0; k < n; ++k) {
+    FloquetMode& mode = modes[k];
+    if (options.branch == BranchRule::Dominant)
+      mode.branch_shift = dominantHarmonic(principal[k], branchStates(system, mode.label, principal[k], N, harmonic_states),
+                                           N, &mode.dominant_harmonic_fraction);
+    mode.exponent = mode.principal_exponent + kI * (mode.branch_shift * omega);
+  }
+  principal.clear();
 
   // Sort: |Im λ| descending, +Im before −Im, then Re descending.
   std::vector<int> order(n);
@@ -562,11 +602,6 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     }
     if (!options.modal_matrices) result.U.clear(), result.V.clear();
   }
-  std::vector<Vector> participations;
-  for (const auto& mode : result.modes) participations.push_back(mode.participation);
-  const auto labels = system.modeLabels(participations, pairPartners(result.modes, result.eigenvectors));
-  for (int k = 0; k < n; ++k) result.modes[k].label = labels[k];
-
   result.phi = std::move(history.phi);
   result.diagnostics.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -36,6 +36,8 @@ std::vector<std::string> PeriodicSystem::modeLabels(const std::vector<Vector>& p
   return labels;
 }
 
+std::vector<int> PeriodicSystem::labelStates(const std::string&) const { return {}; }
+
 void requireDerivativeCapacity(int count, const char* what) {
   if (count > kMaxDerivativeDirections)
     throw std::invalid_argument(std::string(what) + ": " + std::to_string(count) +

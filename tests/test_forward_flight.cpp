@@ -378,6 +378,77 @@ TEST(Stability, DominantBranchFrequenciesAreThoseContinuedFromHover) {
   EXPECT_EQ(lag, 2);
 }
 
+// The dominant branch of a labelled mode is measured in the coordinate its label names
+// (PeriodicSystem::labelStates; docs/models.md, Floquet). A random two-bladed rotor with a soft
+// torsion (ω_θ = 2.36, e_cg = 0.0138) at μ = 0.445: its lag-labelled pair moves the pitch more than
+// the lag, and measured over every displacement it was reported at the pitch motion's harmonic,
+// ±3.95/rev, where the continuation from hover (the exponents are the eigenvalues of the
+// time-invariant linearization there, followed in small steps of μ keeping the integer shift that
+// moves each root least) and its lag motion give ±0.95. The flap and lag pairs must be reported on
+// the continued branch (the heavily damped pitch pair, whose harmonics are spread with none above
+// ~0.2 of the sum, has no branch to check).
+TEST(Stability, ALagModeWhosePitchMovesMostIsAtItsLagFrequency) {
+  RotorParameters p;
+  p.advance_ratio = 0.0;
+  p.number_of_blades = 2;
+  p.lock_number = 5.600053;
+  p.thrust_coefficient = 0.007350058;
+  p.shaft_angle = 0.078209;
+  p.cg_offset = 0.0138071;
+  p.ac_offset = -0.0031339;
+  p.torque_offset = -0.0039932;
+  p.pitch_frequency = 2.359097;
+  p.lag_frequency = 0.860930;
+  p.flap_frequency = 0.725578;
+  p.precone = 0.0129568;
+  p.presweep = -0.0056881;
+  p.pretwist = -0.0665478;
+  p.radius_of_gyration = 0.0176690;
+  TrimmedBladeSystem system(p, TrimOptions{});
+  Matrix D(6, 6);
+  system.systemMatrix(0.0, D);
+  const ComplexVector hover = Eigen::EigenSolver<Matrix>(D).eigenvalues();
+  std::vector<Complex> followed(hover.data(), hover.data() + hover.size());
+  std::vector<int> at(followed.size(), -1);
+  const double target = 0.445434;
+  const int steps = 16;
+  FloquetAnalysis analysis;
+  for (int step = 1; step <= steps; ++step) {
+    system.setParameter("advance_ratio", target * step / steps);
+    analysis = analyzeFloquet(system);
+    std::vector<bool> used(analysis.modes.size(), false);
+    for (size_t r = 0; r < followed.size(); ++r) {
+      Complex& root = followed[r];
+      double best = INFINITY;
+      Complex best_value;
+      for (size_t k = 0; k < analysis.modes.size(); ++k) {
+        if (used[k]) continue;
+        const Complex lambda = analysis.modes[k].exponent;
+        const Complex shifted = lambda + Complex(0.0, std::round(root.imag() - lambda.imag()));
+        if (std::abs(shifted - root) < best) best = std::abs(shifted - root), at[r] = int(k), best_value = shifted;
+      }
+      ASSERT_LT(best, 0.2) << "step " << step << ": a root moved too far to be followed";
+      used[at[r]] = true;
+      root = best_value;
+    }
+  }
+  int lag = 0, flap = 0;
+  for (size_t r = 0; r < followed.size(); ++r) {
+    const FloquetMode& mode = analysis.modes[at[r]];
+    if (mode.label == "pitch") continue;
+    EXPECT_LE(std::abs(mode.exponent - followed[r]), 1e-9)
+        << mode.label << ": the root continued from hover to " << followed[r] << " is reported at " << mode.exponent;
+    if (mode.label == "lag") {
+      ++lag;
+      EXPECT_GT(mode.participation(5), 2 * mode.participation(3));  // the pitch moves most
+      EXPECT_NEAR(std::abs(mode.exponent.imag()), 0.953, 0.01);
+    }
+    flap += mode.label == "flap";
+  }
+  EXPECT_EQ(lag, 2);
+  EXPECT_EQ(flap, 2);
+}
+
 TEST(Stability, TotalDerivativesThroughTheTrimAgreeByThreeMethods) {
   TrimmedBladeSystem system(rotorAt(0.3), TrimOptions{});
   AnalysisRequest request;

@@ -16,7 +16,10 @@ namespace rotorsens {
 /// Which integer multiple of 2πi/T is added to the principal exponent (Eq. 11).
 enum class BranchRule {
   Principal,  ///< Im λ in (−π/T, π/T]
-  Dominant,   ///< the harmonic of largest magnitude in the principal eigenvector (Table 4 text)
+  /// The harmonic of largest magnitude in the principal eigenvector (Table 4 text), measured in the
+  /// states the mode's label names (PeriodicSystem::labelStates), else in every displacement of a
+  /// periodic system and every state of a time-invariant one.
+  Dominant,
 };
 
 /// How a periodic eigenvector u_k is scaled.
@@ -70,7 +73,7 @@ struct FloquetMode {
   /// periodic_condition_number / max_ψ ‖u_k(ψ)‖‖v_k(ψ)‖: the part of it due to the variation over
   /// the period alone (a near-defective root is ill-conditioned at every ψ instead, ~1 here).
   double eigenvector_range = 1;
-  double dominant_harmonic_fraction = 1;  ///< |u_m*| / Σ|u_m| of the principal eigenvector
+  double dominant_harmonic_fraction = 1;  ///< |u_m*| / Σ|u_m| of the principal eigenvector, in the states the branch is measured in
   bool real_multiplier = false;  ///< Λ real: exponent locked to a multiple of 1/2 per rev
   EigenvectorNormalization normalization;  ///< how the columns of U were scaled
   std::string label;             ///< from PeriodicSystem::modeLabel

@@ -46,6 +46,7 @@ class MemoizedSystem final : public PeriodicSystem {
                                       const std::vector<int>& partner) const override {
     return system_.modeLabels(participations, partner);
   }
+  std::vector<int> labelStates(const std::string& label) const override { return system_.labelStates(label); }
 
   long evaluations() const { return evaluations_; }  ///< calls passed on to the underlying system
   long recalled() const { return recalled_; }        ///< calls answered from memory

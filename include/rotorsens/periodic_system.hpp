@@ -67,6 +67,12 @@ class PeriodicSystem {
   /// multipliers the adjacent real mode of the same sign), −1 if none: a pair shares its label.
   virtual std::vector<std::string> modeLabels(const std::vector<Vector>& participations,
                                               const std::vector<int>& partner) const;
+  /// The states a label names (the coordinates whose participation gives it), in which the dominant
+  /// branch (BranchRule::Dominant) measures the frequency of a mode with that label, so that a
+  /// strongly coupled mode is reported at the frequency of the motion it is labelled by. Empty
+  /// (the default, and for a label the model does not map): every displacement of a periodic
+  /// system, every state of a time-invariant one (docs/models.md, "Floquet").
+  virtual std::vector<int> labelStates(const std::string& label) const;
 };
 
 /// A resolved set of parameters to differentiate with respect to.

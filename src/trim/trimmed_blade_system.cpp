@@ -6,6 +6,11 @@
 namespace rotorsens::trim {
 namespace {
 
+// The labels and the displacement each names (stateNames: β, ζ, θ_e at 1, 3, 5).
+constexpr int kLabels = 3;
+const char* const kLabelNames[kLabels] = {"flap", "lag", "pitch"};
+constexpr int kLabelState[kLabels] = {1, 3, 5};
+
 // dD/dp at ψ by nested AD: the outer level differentiates f by x (D), the inner level carries the
 // P directions (dx₀/dp, du/dp, dp/dp). The inner scalar is a template argument: a fixed-size
 // gradient just large enough for P (withFixedAutoDiff), as an outer scalar holds 1 + kStates
@@ -178,7 +183,7 @@ void TrimmedBladeSystem::systemMatrixDerivatives(double psi, const std::vector<i
 }
 
 std::string TrimmedBladeSystem::modeLabel(const Vector& participation) const {
-  const double flap = participation(1), lag = participation(3), pitch = participation(5);
+  const double flap = participation(kLabelState[0]), lag = participation(kLabelState[1]), pitch = participation(kLabelState[2]);
   if (flap >= lag && flap >= pitch) return "flap";
   return lag >= pitch ? "lag" : "pitch";
 }
@@ -186,13 +191,11 @@ std::string TrimmedBladeSystem::modeLabel(const Vector& participation) const {
 std::vector<std::string> TrimmedBladeSystem::modeLabels(const std::vector<Vector>& participations,
                                                        const std::vector<int>& partner) const {
   const int n = static_cast<int>(participations.size());
-  const char* names[3] = {"flap", "lag", "pitch"};
-  const int dof_state[3] = {1, 3, 5};  // β, ζ, θ_e displacements
-  Matrix share(n, 3);
-  for (int d = 0; d < 3; ++d) {
+  Matrix share(n, kLabels);
+  for (int d = 0; d < kLabels; ++d) {
     double total = 0;
-    for (int k = 0; k < n; ++k) total += participations[k](dof_state[d]);
-    for (int k = 0; k < n; ++k) share(k, d) = total > 0 ? participations[k](dof_state[d]) / total : 0.0;
+    for (int k = 0; k < n; ++k) total += participations[k](kLabelState[d]);
+    for (int k = 0; k < n; ++k) share(k, d) = total > 0 ? participations[k](kLabelState[d]) / total : 0.0;
   }
   // Groups: pairs (or single modes without a partner), each to receive one label.
   std::vector<std::vector<int>> groups;
@@ -209,13 +212,13 @@ std::vector<std::string> TrimmedBladeSystem::modeLabels(const std::vector<Vector
   const int capacity = (G + 2) / 3;
   std::vector<int> best(G, 0), current(G, 0);
   double best_score = -1;
-  int used[3] = {0, 0, 0};
+  int used[kLabels] = {0, 0, 0};
   std::function<void(int, double)> search = [&](int g, double score) {
     if (g == G) {
       if (score > best_score) best_score = score, best = current;
       return;
     }
-    for (int d = 0; d < 3; ++d)
+    for (int d = 0; d < kLabels; ++d)
       if (used[d] < capacity) {
         double gain = 0;
         for (int k : groups[g]) gain += share(k, d);
@@ -228,8 +231,14 @@ std::vector<std::string> TrimmedBladeSystem::modeLabels(const std::vector<Vector
   search(0, 0.0);
   std::vector<std::string> labels(n);
   for (int g = 0; g < G; ++g)
-    for (int k : groups[g]) labels[k] = names[best[g]];
+    for (int k : groups[g]) labels[k] = kLabelNames[best[g]];
   return labels;
+}
+
+std::vector<int> TrimmedBladeSystem::labelStates(const std::string& label) const {
+  for (int d = 0; d < kLabels; ++d)
+    if (label == kLabelNames[d]) return {kLabelState[d]};
+  return {};
 }
 
 }  // namespace rotorsens::trim

@@ -45,6 +45,9 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   /// the lag mode), then the assignment of pairs with the largest total share wins.
   std::vector<std::string> modeLabels(const std::vector<Vector>& participations,
                                       const std::vector<int>& partner) const override;
+  /// The displacement the label names: β for "flap", ζ for "lag", θ_e for "pitch". A lag-labelled
+  /// mode whose largest displacement is the soft pitch is then at its lag motion's frequency.
+  std::vector<int> labelStates(const std::string& label) const override;
 
   /// Total derivatives through the trim (default) or partial ones at a frozen trim (controls,
   /// periodic response and inflow held at the trim's values).
