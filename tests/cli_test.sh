@@ -119,6 +119,25 @@ for design in '"parameters": [{"name": "advance_ratio", "values": [0.1, 0.2]}, {
   "$bin" plot "$work/flat" -o "$work/flat_plots" > /dev/null 2>&1; rc=$?
   check "plot of a flat map exits 0 (got $rc)" $rc
 done
+# a map through the flapping blade's lock at 1/2 per rev (γ = 6, μ = 0.3): where the pair has
+# split into two real roots the map shows the least damped of them (the stability margin, as the
+# optimizer measures it), whichever of them the mapped track holds
+printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.3}}, "floquet": {"azimuth_steps": 64},
+ "sweep": {"parameters": [{"name": "k_beta", "from": -0.8, "to": -0.4, "count": 9}, {"name": "lock_number", "from": 4, "to": 8, "count": 5}]}}' > "$work/sw_lock_map.json"
+"$bin" sweep "$work/sw_lock_map.json" -o "$work/sw_lock_map" --mode flap > /dev/null 2>&1; check "a map through a lock runs" $?
+python3 -c "
+import json
+s = json.load(open('$work/sw_lock_map/sweep.json'))
+pts = [json.loads(l) for l in open('$work/sw_lock_map/points.jsonl')]
+rows = [l.split() for l in open('$work/sw_lock_map/plots/contour.dat') if l.strip()]
+mapped = [t for t in s['tracks'] if t['label'] == 'flap'][0]
+locked = hidden = 0
+for i, r in enumerate(rows):
+    margin = max(m['exponent'][0] for m in pts[i]['modes'] if m['real_multiplier']) if mapped['locked'][i] else mapped['exponent'][i][0]
+    assert abs(float(r[2]) + margin) < 1e-9, (i, r, margin)
+    locked += mapped['locked'][i]; hidden += mapped['locked'][i] and mapped['exponent'][i][0] < margin - 1e-6
+assert locked >= 5 and hidden >= 1, (locked, hidden)
+"; check "the map of a split pair shows its least damped root" $?
 "$bin" sweep "$work/sw_fail.json" -o "$work/sw_fail" 2> "$work/sw_again.err"; rc=$?
 [ $rc = 2 ]; check "a second sweep into a study's directory exits 2 (got $rc)" $?
 grep -q -- "--resume" "$work/sw_fail.err" "$work/sw_again.err"; check "the message points to --resume" $?

@@ -254,6 +254,239 @@ TEST(ModeTracking, ThePapersAdvanceRatioSweepKeepsItsLabelsContinuous) {
     }
 }
 
+// The flapping blade of problems/flapping_blade.json (γ = 6, k_β = 0.21, μ = 0.3), adjoint
+// derivatives, swept as given.
+Json flappingBladeSweep(const Json& sweep, double advance_ratio = 0.3) {
+  Json json = io::readJsonFile(std::string(ROTORSENS_PROBLEMS_DIR) + "/flapping_blade.json");
+  json["model"]["parameters"]["advance_ratio"] = advance_ratio;
+  json["sensitivity"] = {{"parameters", {"lock_number", "k_beta", "advance_ratio"}}, {"methods", {"adjoint"}}};
+  json["sweep"] = sweep;
+  return json;
+}
+
+// The mode of a point with Im λ > 0 (the flapping blade's upper root on its dominant branch).
+int upperMode(const study::SweepPointResult& point) {
+  for (size_t k = 0; k < point.modes.size(); ++k)
+    if (point.modes[k].exponent.imag() > 0) return static_cast<int>(k);
+  return -1;
+}
+
+// The largest mismatch of the trapezoidal rule z_j − z_i = (ż_i + ż_j)(p_j − p_i)/2 along a track
+// of a one-parameter study, relative to the step |z_j − z_i|, between neighbouring unlocked points
+// with derivatives (across at most one point that has neither, such as a defective root), both
+// away from the edge of a lock (next to one Im λ behaves as a square root of the distance, which
+// no polynomial rule follows). The tracked exponents must be the integral of the derivatives
+// reported with them: a track that jumps to another root, or to the mirror root conj λ + i m
+// (whose derivative is the conjugate), misses by the gap between them.
+double worstTrapezoidMismatch(const TrackedStudy& s, int track) {
+  std::vector<int> order(s.points.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return s.points[a].values(0) < s.points[b].values(0); });
+  const int column = indexOf(s.spec.request.analysis.parameters, s.spec.request.plan.axes[0].name);
+  auto derivative = [&](int i) {
+    const auto& tm = s.tracks.at[i][track];
+    return tm.locked ? Complex(NAN, NAN) : s.points[i].methods.front().d_exponent(tm.mode, column);
+  };
+  auto nextToALock = [&](size_t a) {
+    return (a > 0 && s.tracks.at[order[a - 1]][track].locked) ||
+           (a + 1 < order.size() && s.tracks.at[order[a + 1]][track].locked);
+  };
+  double worst = 0;
+  for (size_t a = 0; a + 1 < order.size(); ++a) {
+    const int i = order[a];
+    if (!std::isfinite(std::abs(derivative(i)))) continue;
+    for (size_t b = a + 1; b < order.size() && b <= a + 2; ++b) {
+      const int j = order[b];
+      if (!std::isfinite(std::abs(derivative(j)))) continue;
+      if ((nextToALock(a) && b == a + 1) || (nextToALock(b) && b == a + 1)) break;
+      const Complex dz = s.tracks.at[j][track].exponent - s.tracks.at[i][track].exponent;
+      const Complex trapezoid = 0.5 * (derivative(i) + derivative(j)) * (s.points[j].values(0) - s.points[i].values(0));
+      worst = std::max(worst, std::abs(dz - trapezoid) / std::max(std::abs(dz), 1e-12));
+      break;
+    }
+  }
+  return worst;
+}
+
+TEST(ModeTracking, AFlapTrackLeavesAFrequencyLockOnTheRootItsFrequencyGoesOnTo) {
+  // γ = 6, μ = 0.3: as k_β rises from −0.8 the flap frequency rises from 0.27/rev, locks at 1/2 per
+  // rev (k_β ≈ −0.69 … −0.52), rises on, locks at 1 per rev (≈ 0.10 … 0.19) and rises on to
+  // 1.2/rev (analyze at every point; fbref.py's RK4 Floquet of the blade gives 0.079678 at k_β = 0
+  // on the principal branch, 0.920322 = 1 − 0.079678 on the dominant one). Leaving a lock the
+  // two members of the emerging pair, 1/2 ± δ, were equally near the prediction and the track
+  // took the mirror root: its frequency fell again (0.0797 at k_β = 0), a triangle wave.
+  const TrackedStudy s = runTracked(flappingBladeSweep(
+      {{"design", "grid"}, {"parameters", {{{"name", "k_beta"}, {"from", -0.8}, {"to", 0.6}, {"count", 71}}}}}));
+  const int t = upperTrack(s, "flap");
+  ASSERT_GE(t, 0);
+  int locked_half = 0, locked_one = 0;
+  for (size_t i = 0; i < s.points.size(); ++i) {
+    const auto& tm = s.tracks.at[i][t];
+    if (tm.locked) {
+      locked_half += std::abs(tm.exponent.imag() - 0.5) < 1e-9;
+      locked_one += std::abs(tm.exponent.imag() - 1.0) < 1e-9;
+      continue;
+    }
+    const int k = upperMode(s.points[i]);
+    ASSERT_GE(k, 0);
+    EXPECT_EQ(tm.mode, k) << "k_beta " << s.points[i].values(0);
+    EXPECT_LE(std::abs(tm.exponent - s.points[i].modes[k].exponent), 1e-12) << "k_beta " << s.points[i].values(0);
+    if (i > 0) EXPECT_GE(tm.exponent.imag(), s.tracks.at[i - 1][t].exponent.imag() - 1e-12) << "k_beta " << s.points[i].values(0);
+  }
+  EXPECT_GE(locked_half, 3) << "the study passes through the lock at 1/2 per rev";
+  EXPECT_GE(locked_one, 2) << "and through the lock at 1 per rev";
+  // analyze at k_β = 0 (grid point 40)
+  auto blade = makePeriodicModel("flapping_blade");
+  for (auto [name, value] : {std::pair{"lock_number", 6.0}, {"advance_ratio", 0.3}, {"k_beta", s.points[40].values(0)}})
+    blade->setParameter(name, value);
+  const AnalysisReport single = runAnalysis(*blade, s.spec.request.analysis);
+  double analyzed = 0;
+  for (const auto& mode : single.floquet.modes) analyzed = std::max(analyzed, mode.exponent.imag());
+  EXPECT_NEAR(analyzed, 0.920322, 1e-6);
+  EXPECT_NEAR(s.tracks.at[40][t].exponent.imag(), analyzed, 1e-12);
+  EXPECT_LT(worstTrapezoidMismatch(s, t), 0.1);
+}
+
+TEST(ModeTracking, AStudyStartingInsideALockEndsAtTheHoverFlapRoots) {
+  // μ from 0.4 down to hover: at μ = 0.4 the flap pair is locked at 1 per rev (two real
+  // multipliers). Tracked from there both flap tracks ended on the upper half plane at hover,
+  // 0.9659 and 1.0341 per rev; the blade in hover is time-invariant with the closed-form roots
+  // −γ/16 ± i √(1 + k_β − (γ/16)²) = −0.375 ± 1.034106i. The tracking starts at an unlocked point.
+  std::vector<double> mu;
+  for (int i = 0; i <= 20; ++i) mu.push_back(0.4 - 0.02 * i);
+  mu.back() = 0.0;
+  const TrackedStudy s = runTracked(flappingBladeSweep({{"design", "grid"}, {"parameters", {{{"name", "advance_ratio"}, {"values", mu}}}}}));
+  ASSERT_TRUE(s.points.front().modes.front().locked) << "the first point is inside the lock";
+  ASSERT_GE(s.tracks.root, 0);
+  for (const auto& mode : s.points[s.tracks.root].modes) EXPECT_FALSE(mode.locked);
+  const double gamma = 6, k_beta = 0.21;
+  const Complex hover(-gamma / 16, std::sqrt(1 + k_beta - gamma * gamma / 256));
+  std::vector<Complex> ends;
+  for (size_t t = 0; t < s.tracks.labels.size(); ++t) {
+    EXPECT_EQ(s.tracks.labels[t], "flap");
+    ends.push_back(s.tracks.at.back()[t].exponent);
+  }
+  ASSERT_EQ(ends.size(), 2u);
+  std::sort(ends.begin(), ends.end(), [](Complex a, Complex b) { return a.imag() < b.imag(); });
+  EXPECT_LE(std::abs(ends[0] - std::conj(hover)), 1e-9) << ends[0];
+  EXPECT_LE(std::abs(ends[1] - hover), 1e-9) << ends[1];
+  for (size_t t = 0; t < 2; ++t) EXPECT_LT(worstTrapezoidMismatch(s, static_cast<int>(t)), 0.1) << "track " << t;
+}
+
+TEST(ModeTracking, AnUnlockedIntegerCrossingKeepsTheRootWhoseDerivativeContinuesTheTrack) {
+  // The forward-flight rotor's pitch root crosses 5 per rev near cg_offset = 0.009 (5.000087/rev,
+  // ∂Im λ/∂cg = +548): from there the first-order prediction at 0.008 is nearer the mirror root
+  // conj λ + 10i (0.029) than the root (0.066), and the track took it, its derivative the
+  // conjugate: at cg = 0 it was at 6.866/rev where analyze gives 3.1338. The tracked exponents
+  // must be the integral of their own derivatives (trapezoidal rule, which also chooses the root).
+  Json json = io::readJsonFile(std::string(ROTORSENS_PROBLEMS_DIR) + "/forward_flight_rotor.json");
+  json["sensitivity"] = {{"parameters", {"cg_offset"}}, {"methods", {"adjoint"}}};
+  json["sweep"] = {{"design", "grid"}, {"threads", 2}, {"parameters", {{{"name", "cg_offset"}, {"values", {0.009, 0.008}}}}}};
+  const TrackedStudy s = runTracked(json);
+  ASSERT_TRUE(s.points[0].ok && s.points[1].ok);
+  bool near_five = false;
+  for (const auto& mode : s.points[0].modes) near_five = near_five || (mode.label == "pitch" && std::abs(std::abs(mode.exponent.imag()) - 5) < 1e-3);
+  ASSERT_TRUE(near_five) << "the pitch root is at 5 per rev at cg = 0.009";
+  for (size_t t = 0; t < s.tracks.labels.size(); ++t)
+    EXPECT_LT(worstTrapezoidMismatch(s, static_cast<int>(t)), 0.1) << "track " << t << " " << s.tracks.labels[t];
+}
+
+TEST(ModeTracking, TheLabelsDoNotDependOnTheOrderOfThePoints) {
+  // The veering of FollowsTheSmoothCurvesThroughAVeering over 0.3 … 0.8: the lower root is
+  // oscillator 1 below ω₁ = 0.6 (12 points), oscillator 2 above (8). Labelled from the first
+  // point, the same track was "oscillator 1" swept upwards and "oscillator 2" downwards.
+  auto study = [](bool descending) {
+    std::vector<double> omega;
+    for (int i = 0; i <= 20; ++i) omega.push_back(0.3 + 0.025 * (descending ? 20 - i : i));
+    return runTracked({{"model", {{"type", "constant_oscillators"},
+                                  {"parameters", {{"frequency_2", 0.6}, {"damping_1", 0.02}, {"damping_2", 0.02}, {"coupling", 0.08}}}}},
+                       {"floquet", {{"azimuth_steps", 16}}},
+                       {"sweep", {{"parameters", {{{"name", "frequency_1"}, {"values", omega}}}}}}});
+  };
+  const TrackedStudy up = study(false), down = study(true);
+  const size_t n = up.points.size();
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(up.points[i].values(0), down.points[n - 1 - i].values(0));
+    for (size_t t = 0; t < up.tracks.labels.size(); ++t) {  // the track of `down` on the same root has the same label
+      const Complex z = up.tracks.at[i][t].exponent;
+      int same = -1;
+      for (size_t u = 0; u < down.tracks.labels.size(); ++u)
+        if (std::abs(down.tracks.at[n - 1 - i][u].exponent - z) < 1e-12) same = static_cast<int>(u);
+      ASSERT_GE(same, 0);
+      EXPECT_EQ(up.tracks.labels[t], down.tracks.labels[same]) << "omega_1 " << up.points[i].values(0);
+    }
+  }
+  // The lower root's tracks are oscillator 1 (most of their points) and record the exchange once.
+  const int lower = upperTrack(up, "oscillator 1");
+  ASSERT_GE(lower, 0);
+  EXPECT_LT(up.tracks.at[0][lower].exponent.imag(), 0.45);
+  int changes = 0;
+  for (const auto& c : up.tracks.label_changes)
+    if (c.track == lower) {
+      ++changes;  // from the side of the tracking root to the other
+      EXPECT_EQ(std::set<std::string>({c.from, c.to}), (std::set<std::string>{"oscillator 1", "oscillator 2"}));
+      EXPECT_NEAR(up.points[c.point].values(0), 0.6, 0.03);
+    }
+  EXPECT_EQ(changes, 1);
+}
+
+TEST(ModeTracking, WhereAPairHasSplitTheMarginIsTheLeastDampedRootOfTheLabel) {
+  // Locked at 1/2 per rev the flap pair is two real roots (fbref.py at γ = 6, k_β = −0.6:
+  // −0.285281 and −0.464719); whichever a track holds, its stability margin (what the decay-rate
+  // plots and maps draw) is the least damped, as the optimizer measures it: analyze's largest
+  // Re λ of the locked flap roots. The maps showed the more damped one, hiding an instability.
+  const TrackedStudy s = runTracked(flappingBladeSweep({{"design", "grid"}, {"parameters",
+      {{{"name", "k_beta"}, {"from", -0.8}, {"to", -0.4}, {"count", 9}}, {{"name", "lock_number"}, {"from", 4}, {"to", 8}, {"count", 5}}}}}));
+  int locked = 0, held_the_damped_one = 0;
+  for (size_t i = 0; i < s.points.size(); ++i)
+    for (size_t t = 0; t < s.tracks.labels.size(); ++t) {
+      const auto& tm = s.tracks.at[i][t];
+      if (!tm.locked) {
+        EXPECT_EQ(tm.least_damped, tm.exponent);
+        continue;
+      }
+      auto blade = makePeriodicModel("flapping_blade");
+      for (auto [name, value] : {std::pair{"advance_ratio", 0.3}, {"k_beta", s.points[i].values(0)}, {"lock_number", s.points[i].values(1)}})
+        blade->setParameter(name, value);
+      const AnalysisReport single = runAnalysis(*blade, s.spec.request.analysis);
+      double margin = -INFINITY;
+      for (const auto& mode : single.floquet.modes)
+        if (mode.real_multiplier) margin = std::max(margin, mode.exponent.real());
+      ++locked;
+      held_the_damped_one += tm.exponent.real() < margin - 1e-6;
+      EXPECT_NEAR(tm.least_damped.real(), margin, 1e-12) << "point " << i;
+      EXPECT_EQ(tm.least_damped.imag(), tm.exponent.imag());
+    }
+  EXPECT_GE(locked, 10);
+  EXPECT_GE(held_the_damped_one, 5) << "half the locked track points hold the more damped root";
+  // In sweep.json, which the plots read.
+  const Json summary = io::sweepSummaryJson(Json::object(), s.spec.request, s.points, s.tracks, true);
+  for (size_t t = 0; t < s.tracks.labels.size(); ++t)
+    for (size_t i = 0; i < s.points.size(); ++i)
+      EXPECT_EQ(summary["tracks"][t]["least_damped_exponent"][i][0].get<double>(), s.tracks.at[i][t].least_damped.real());
+}
+
+TEST(ModeTracking, TheBodyRootsPassThroughTheQuadrupleZeroRootOfTheHoverRotorBody) {
+  // ν_β = 1: the body roots are all zero (derivatives null there). The unstable body pair
+  // 0.0014 ± 0.0004i at ν_β = 0.9995 goes through the origin to −0.0014 ∓ 0.0004i; without a
+  // prediction out of ν_β = 1 the tracks took the nearest roots there, the zero ones, and the
+  // stable pair passed to the tracks of the zero roots.
+  Json json = io::readJsonFile(std::string(ROTORSENS_PROBLEMS_DIR) + "/rotor_body_hover.json");
+  json["sensitivity"] = {{"parameters", {"lock_number"}}, {"methods", {"adjoint"}}};
+  json["sweep"] = {{"design", "grid"}, {"parameters", {{{"name", "nu_beta"}, {"from", 0.995}, {"to", 1.005}, {"count", 21}}}}};
+  const TrackedStudy s = runTracked(json);
+  ASSERT_LE(std::abs(s.points[10].values(0) - 1.0), 1e-12);
+  for (const auto& mode : s.points[10].modes)
+    if (mode.label.rfind("body", 0) == 0) EXPECT_LE(std::abs(mode.exponent), 1e-8);
+  for (size_t t = 0; t < s.tracks.labels.size(); ++t) {
+    EXPECT_LT(worstTrapezoidMismatch(s, static_cast<int>(t)), 0.05) << "track " << t << " " << s.tracks.labels[t];
+    // a track on a zero root below ν_β = 1 is on one above, and the unstable pair becomes stable
+    const bool zero_before = std::abs(s.tracks.at[0][t].exponent) < 1e-8, zero_after = std::abs(s.tracks.at[20][t].exponent) < 1e-8;
+    EXPECT_EQ(zero_before, zero_after) << "track " << t;
+    if (s.tracks.at[0][t].exponent.real() > 1e-6) EXPECT_LT(s.tracks.at[20][t].exponent.real(), -1e-6) << "track " << t;
+  }
+}
+
 Json bladeStudy() {
   return {{"model", {{"type", "flapping_blade"}, {"parameters", {{"advance_ratio", 0.3}}}}},
           {"floquet", {{"azimuth_steps", 64}}},

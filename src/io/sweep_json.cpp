@@ -81,6 +81,7 @@ Json sweepPointJson(const SweepPointResult& point, const SweepRequest& request) 
                      {"real_multiplier", mode.real_multiplier}, {"locked", mode.locked},
                      {"periodic_condition_number", finiteOrNull(mode.periodic_condition_number)},
                      {"eigenvector_range", finiteOrNull(mode.eigenvector_range)},
+                     {"dominant_harmonic_fraction", finiteOrNull(mode.dominant_harmonic_fraction)},
                      {"d_exponent", d}, {"shape", shape}});
   }
   out["modes"] = modes;
@@ -145,6 +146,7 @@ SweepPointResult sweepPointFromJson(const Json& line, const SweepRequest& reques
     mode.locked = m.at("locked").get<bool>();
     if (m.contains("periodic_condition_number")) mode.periodic_condition_number = numberOrNaN(m.at("periodic_condition_number"));
     if (m.contains("eigenvector_range")) mode.eigenvector_range = numberOrNaN(m.at("eigenvector_range"));
+    if (m.contains("dominant_harmonic_fraction")) mode.dominant_harmonic_fraction = numberOrNaN(m.at("dominant_harmonic_fraction"));
     const Json& shape = m.at("shape");
     mode.shape.resize(shape.size());
     for (size_t i = 0; i < shape.size(); ++i) mode.shape(i) = complexFrom(shape[i]);
@@ -193,7 +195,7 @@ std::string tracksCsv(const SweepRequest& request, const std::vector<SweepPointR
                       const study::ModeTracks& tracks) {
   std::string out = "point";
   for (const auto& a : request.plan.axes) out += "," + a.name;
-  out += ",track,label,label_at_point,mode,exponent_re,exponent_im,frequency_per_rev,decay_rate,damping_ratio,locked,branch_shift";
+  out += ",track,label,label_at_point,mode,exponent_re,exponent_im,frequency_per_rev,decay_rate,damping_ratio,locked,branch_shift,least_damped_decay_rate";
   const char* method = request.analysis.methods.empty() ? "" : methodName(request.analysis.methods.front());
   for (const auto& p : request.analysis.parameters)
     out += std::string(",d_") + method + "_" + p + "_re,d_" + method + "_" + p + "_im";
@@ -213,7 +215,7 @@ std::string tracksCsv(const SweepRequest& request, const std::vector<SweepPointR
                         csvNumber(z.real()) + "," + csvNumber(z.imag()) + "," +
                         csvNumber(frequencyPerRev(z, request.period)) + "," + csvNumber(-z.real()) + "," +
                         csvNumber(-z.real() / std::abs(z)) + "," + (tm.locked ? "1" : "0") + "," +
-                        std::to_string(tm.branch_shift);
+                        std::to_string(tm.branch_shift) + "," + csvNumber(-tm.least_damped.real());
       for (size_t p = 0; p < request.analysis.parameters.size(); ++p)
         row += first ? "," + csvNumber(first->d_exponent(tm.mode, p).real()) + "," + csvNumber(first->d_exponent(tm.mode, p).imag())
                      : std::string(",,");
@@ -247,22 +249,28 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
   Json track_list = Json::array();
   for (size_t t = 0; t < tracks.labels.size(); ++t) {
     Json exponent = Json::array(), locked = Json::array(), label_at_point = Json::array();
-    Json condition = Json::array(), range = Json::array();
+    Json condition = Json::array(), range = Json::array(), least_damped = Json::array();
     for (size_t i = 0; i < plan.points.size(); ++i) {
       if (tracks.at[i].empty()) {
         exponent.push_back(nullptr), locked.push_back(nullptr), label_at_point.push_back(nullptr);
-        condition.push_back(nullptr), range.push_back(nullptr);
+        condition.push_back(nullptr), range.push_back(nullptr), least_damped.push_back(nullptr);
         continue;
       }
       const auto& tm = tracks.at[i][t];
       exponent.push_back(complexJson(tm.exponent));
+      least_damped.push_back(complexJson(tm.least_damped));
       locked.push_back(tm.locked);
       label_at_point.push_back(points[i].modes[tm.mode].label);
       condition.push_back(finiteOrNull(points[i].modes[tm.mode].periodic_condition_number));
       range.push_back(finiteOrNull(points[i].modes[tm.mode].eigenvector_range));
     }
+    Json changes = Json::array();
+    for (const auto& c : tracks.label_changes)
+      if (c.track == static_cast<int>(t))
+        changes.push_back({{"point", c.point}, {"from_point", c.from_point}, {"from", c.from}, {"to", c.to}});
     track_list.push_back({{"track", t}, {"label", tracks.labels[t]}, {"exponent", exponent}, {"locked", locked},
-                          {"label_at_point", label_at_point}, {"periodic_condition_number", condition},
+                          {"least_damped_exponent", least_damped}, {"label_at_point", label_at_point},
+                          {"label_changes", changes}, {"periodic_condition_number", condition},
                           {"eigenvector_range", range}});
   }
   Json regions = Json::array();
@@ -281,6 +289,7 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
               {"failed", failed},
               {"notes", notes},
               {"point_values", values},
+              {"tracking_root", tracks.root},
               {"tracking_parent", tracks.parent},
               {"tracks", track_list},
               {"locked_regions", regions},

@@ -54,10 +54,21 @@ void runGnuplot(const fs::path& script) {
   }
 }
 
-// The tracks drawn: the upper half-plane member of each pair at the root; the lower member only
-// where it is frequency-locked (there the pair has two real multipliers and two decay rates).
+// The decay rate that limits stability at point i of a track: where its pair has split into two
+// real roots (locked), the least damped root of its label there (`least_damped_exponent`, as the
+// optimizer measures it), else its own. A study written before that was recorded: its own.
+double marginDecayRate(const Json& track, size_t i) {
+  if (track.contains("least_damped_exponent") && !track.at("least_damped_exponent")[i].is_null())
+    return -re(track.at("least_damped_exponent")[i]);
+  return -re(track.at("exponent")[i]);
+}
+
+// The tracks drawn: the upper half-plane member of each pair at the tracking root; the lower
+// member only where it is frequency-locked (there the pair has two real multipliers and two decay
+// rates).
 std::vector<TrackSeries> drawnTracks(const Json& summary) {
   std::vector<TrackSeries> out;
+  const int tracking_root = summary.contains("tracking_root") ? summary.at("tracking_root").get<int>() : -1;
   for (const auto& t : summary.at("tracks")) {
     TrackSeries series{t.at("track").get<int>(), t.at("label").get<std::string>(), {}};
     int root = -1;
@@ -68,6 +79,8 @@ std::vector<TrackSeries> drawnTracks(const Json& summary) {
         if (root < 0) root = static_cast<int>(i);
       }
     if (root < 0) continue;
+    if (tracking_root >= 0 && tracking_root < static_cast<int>(exponent.size()) && !exponent[tracking_root].is_null())
+      root = tracking_root;
     const bool upper = im(exponent[root]) >= -1e-12;
     bool locked = false;
     for (int i : series.points) locked = locked || t.at("locked")[i].get<bool>();
@@ -110,7 +123,8 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
   }
   fs::create_directories(dir);
 
-  // One data file per drawn track: axis values, Re λ, Im λ (per rev), decay rate, locked.
+  // One data file per drawn track: axis values, Re λ, Im λ (per rev), decay rate, locked, and the
+  // decay rate of the least damped root of the label where the pair has split (marginDecayRate).
   for (const auto& t : tracks) {
     std::vector<int> order = t.points;
     if (names.size() == 1)
@@ -121,8 +135,8 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
       const Json& z = track.at("exponent")[i];
       for (size_t a = 0; a < names.size(); ++a) data += number(values[i][a].get<double>()) + " ";
       char line[160];
-      std::snprintf(line, sizeof line, "%.10g %.10g %.10g %d\n", re(z), im(z) * period / (2 * M_PI), -re(z),
-                    track.at("locked")[i].get<bool>() ? 1 : 0);
+      std::snprintf(line, sizeof line, "%.10g %.10g %.10g %d %.10g\n", re(z), im(z) * period / (2 * M_PI), -re(z),
+                    track.at("locked")[i].get<bool>() ? 1 : 0, marginDecayRate(track, i));
       data += line;
     }
     writeFileAtomically((dir / ("track_" + std::to_string(t.track) + ".dat")).string(), data);
@@ -162,16 +176,18 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
     std::string gp = "set terminal pngcairo size 900,900 enhanced font 'DejaVu Sans,11'\nset grid\nset key outside right top noenhanced\n"
                      "set output " + gnuplotString(png) + "\nset multiplot layout 2,1\n";
     for (int panel = 0; panel < 2; ++panel) {
-      gp += std::string("set title ") + gnuplotString(panel == 0 ? "Decay rate −Re λ of the tracked modes (open: frequency-locked)"
+      gp += std::string("set title ") + gnuplotString(panel == 0 ? "Decay rate −Re λ of the tracked modes (lines: where locked, the least damped root of the label; open: each locked root)"
                                                           : "Frequency Im λ on the tracked (continuous) branch") + " noenhanced\n" +
             "set xlabel " + gnuplotString(names[0]) + " noenhanced\nset ylabel " +
             gnuplotString(panel == 0 ? "−Re λ (per rev)" : "Im λ (per rev)") + "\nplot ";
-      const std::string y = column(panel == 0 ? 3 : 2);
+      // The line of the decay rate is the stability margin (the least damped root of a split pair);
+      // the open circles are each locked root's own, so both roots of a split pair are seen.
+      const std::string y = column(panel == 0 ? 3 : 2), line_y = column(panel == 0 ? 5 : 2);
       for (size_t k = 0; k < tracks.size(); ++k) {
         const std::string file = gnuplotString((dir / ("track_" + std::to_string(tracks[k].track) + ".dat")).string());
         const std::string c = colour(k);
         if (!tracks[k].locked_only)
-          gp += std::string(k ? ", " : "") + file + " using 1:" + y + " with lines lw 2 lc " + c + " title " +
+          gp += std::string(k ? ", " : "") + file + " using 1:" + line_y + " with lines lw 2 lc " + c + " title " +
                 gnuplotString(tracks[k].label + " (track " + std::to_string(tracks[k].track) + ")");
         gp += std::string(k || !tracks[k].locked_only ? ", " : "") + file +
               " using 1:($" + column(4) + " == 1 ? $" + y + " : 1/0) with points pt 6 ps 1.3 lc " + c + " notitle";
@@ -199,7 +215,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
           const Json& z = track.at("exponent")[i];
           char line[160];
           std::snprintf(line, sizeof line, "%.10g %.10g %s\n", values[i][0].get<double>(), values[i][1].get<double>(),
-                        z.is_null() || !z[0].is_number() ? "NaN" : number(-re(z)).c_str());
+                        z.is_null() || !z[0].is_number() ? "NaN" : number(marginDecayRate(track, i)).c_str());
           data += line;
         }
         data += "\n";
@@ -208,7 +224,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
       for (int i : mapped->points) {
         char line[160];
         std::snprintf(line, sizeof line, "%.10g %.10g %.10g\n", values[i][0].get<double>(), values[i][1].get<double>(),
-                      -re(track.at("exponent")[i]));
+                      marginDecayRate(track, i));
         data += line;
       }
     }
@@ -230,7 +246,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
     const fs::path script = dir / "contour.gp";
     double low = INFINITY, high = -INFINITY;
     for (int i : mapped->points) {
-      const double decay = -re(track.at("exponent")[i]);
+      const double decay = marginDecayRate(track, i);
       if (std::isfinite(decay)) low = std::min(low, decay), high = std::max(high, decay);
     }
     // A decay rate constant over the map (the flapping blade's −γ/16 wherever its pair is complex,
@@ -247,7 +263,7 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
     const std::string surface = gnuplotString(grid ? map_file : gridded_file);
     std::string gp = "set terminal pngcairo size 900,650 enhanced font 'DejaVu Sans,11'\nset key at screen 0.45,0.1 center horizontal maxrows 1 noenhanced\n" +
                      ("set output " + gnuplotString(png)) + "\n" +
-                     "set title " + gnuplotString("Decay rate −Re λ of the " + options.contour_mode + " mode (per rev); x: frequency-locked") + " noenhanced\n" +
+                     "set title " + gnuplotString("Decay rate −Re λ of the " + options.contour_mode + " mode (per rev); x: frequency-locked, there its least damped root") + " noenhanced\n" +
                      "set xlabel " + gnuplotString(names[0]) + " noenhanced\nset ylabel " + gnuplotString(names[1]) + " noenhanced\n" +
                      "set view map\nset contour base\nset cntrparam levels 12\nunset clabel\nset bmargin 6\nset pm3d interpolate 4,4\n" +
                      "set palette rgbformulae 33,13,10\nset cbrange " + range + "\nset zrange " + range + "\n" +

@@ -35,7 +35,9 @@ SweepPointResult analyzeSweepPoint(const SweepRequest& request, int index) {
     for (size_t k = 0; k < floquet.modes.size(); ++k) {
       const FloquetMode& m = floquet.modes[k];
       SweepMode mode{m.exponent, m.multiplier, m.label, m.real_multiplier, m.real_multiplier,
-                     floquet.eigenvectors.col(k).normalized(), m.periodic_condition_number, m.eigenvector_range};
+                     floquet.eigenvectors.col(k).normalized(), m.periodic_condition_number, m.eigenvector_range,
+                     // only the dominant branch rule measures it (the principal one leaves the default)
+                     request.analysis.floquet.branch == BranchRule::Dominant ? m.dominant_harmonic_fraction : NAN};
       for (const auto& pair : floquet.locked_pairs)
         if (pair.first == static_cast<int>(k) || pair.second == static_cast<int>(k)) mode.locked = true;
       if (!std::isfinite(m.exponent.real()) || !std::isfinite(m.exponent.imag())) {

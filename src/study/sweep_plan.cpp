@@ -79,33 +79,42 @@ const char* sweepDesignName(SweepDesign design) {
 
 namespace {
 
-// A complete grid: each point hangs on its predecessor along the last axis, the first point of a
-// line on the first point of the previous line (along the axis before). Linear in the points.
-std::vector<int> gridTree(const SweepPlan& plan, std::vector<int>* order) {
+// A complete grid: each point hangs on its neighbour one step towards the root along the last
+// axis where their grid indices differ (from the first point: its predecessor along the last
+// axis, the first point of a line on the first point of the previous line). Linear in the points.
+std::vector<int> gridTree(const SweepPlan& plan, int root, std::vector<int>* order) {
   const int n = static_cast<int>(plan.points.size());
+  const int dims = static_cast<int>(plan.axes.size());
   std::vector<int> parent(n, -1);
-  std::vector<int> stride(plan.axes.size(), 1);
-  for (int a = static_cast<int>(plan.axes.size()) - 2; a >= 0; --a)
-    stride[a] = stride[a + 1] * static_cast<int>(plan.axes[a + 1].values.size());
-  for (int i = 1; i < n; ++i)
-    for (int a = static_cast<int>(plan.axes.size()) - 1; a >= 0; --a)
-      if ((i / stride[a]) % static_cast<int>(plan.axes[a].values.size()) != 0) {
-        parent[i] = i - stride[a];
+  std::vector<int> stride(dims, 1);
+  for (int a = dims - 2; a >= 0; --a) stride[a] = stride[a + 1] * static_cast<int>(plan.axes[a + 1].values.size());
+  auto index = [&](int i, int a) { return (i / stride[a]) % static_cast<int>(plan.axes[a].values.size()); };
+  std::vector<std::vector<int>> children(n);
+  for (int i = 0; i < n; ++i)
+    for (int a = dims - 1; a >= 0; --a) {
+      const int here = index(i, a), there = index(root, a);
+      if (here != there) {
+        parent[i] = i + (here > there ? -stride[a] : stride[a]);
+        children[parent[i]].push_back(i);
         break;
       }
-  if (order) {
-    order->resize(n);
-    for (int i = 0; i < n; ++i) (*order)[i] = i;
+    }
+  if (order) {  // breadth first from the root: a parent before its children
+    order->assign(1, root);
+    for (size_t k = 0; k < order->size(); ++k)
+      for (int child : children[(*order)[k]]) order->push_back(child);
   }
   return parent;
 }
 
 }  // namespace
 
-std::vector<int> trackingTree(const SweepPlan& plan, const std::vector<bool>& usable, std::vector<int>* order) {
+std::vector<int> trackingTree(const SweepPlan& plan, const std::vector<bool>& usable, std::vector<int>* order,
+                              int root) {
   const int n = static_cast<int>(plan.points.size());
+  if (root >= n || (root >= 0 && !usable[root])) root = -1;
   if (plan.design == SweepDesign::Grid && std::all_of(usable.begin(), usable.end(), [](bool u) { return u; }) && n > 0)
-    return gridTree(plan, order);
+    return gridTree(plan, root < 0 ? 0 : root, order);
   std::vector<int> parent(n, -1);
   std::vector<double> best(n, std::numeric_limits<double>::infinity());
   std::vector<bool> joined(n, false);
@@ -116,7 +125,7 @@ std::vector<int> trackingTree(const SweepPlan& plan, const std::vector<bool>& us
   }
   auto distance = [&](int i, int j) { return ((plan.points[i] - plan.points[j]).array() / unit.array()).matrix().norm(); };
   if (order) order->clear();
-  int next = -1;
+  int next = root;
   for (int i = 0; i < n && next < 0; ++i)
     if (usable[i]) next = i;
   while (next >= 0) {

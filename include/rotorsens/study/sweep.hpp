@@ -33,6 +33,11 @@ struct SweepMode {
   /// methods are refused and finite differences write this mode's derivatives null.
   double periodic_condition_number = NAN;
   double eigenvector_range = NAN;
+  /// |u_m*| / Σ|u_m| of the principal eigenvector (FloquetMode::dominant_harmonic_fraction): above
+  /// 1/2 one harmonic outweighs all the others and the dominant branch of the point is unambiguous
+  /// (the tracking prefers it between otherwise equal candidates). NaN when not known (a journal
+  /// written before it was recorded).
+  double dominant_harmonic_fraction = NAN;
 };
 
 /// One method's exponent derivatives at a point: d_exponent(mode, parameter), or why not.

@@ -49,10 +49,13 @@ SweepPlan latinHypercubePlan(std::vector<SweepAxis> axes, int samples, std::uint
 
 /// The tree along which modes are tracked: parent[i] = the nearest earlier-connected point
 /// (Prim's minimum spanning tree over `usable` points, distances in axis-range units, rooted at
-/// the first usable point; parent of the root and of unusable points = −1; O(n²)). A complete grid
-/// (every point usable) links grid neighbours directly instead, in O(n): each point to its
-/// predecessor along the last axis, a line's first point to the previous line's. `order`
-/// receives the points in the order they join the tree, so a parent always precedes its children.
-std::vector<int> trackingTree(const SweepPlan& plan, const std::vector<bool>& usable, std::vector<int>* order);
+/// `root`, or at the first usable point when `root` < 0; parent of the root and of unusable points
+/// = −1; O(n²)). A complete grid (every point usable) links grid neighbours directly instead, in
+/// O(n): each point to its neighbour one step towards the root along the last axis where their
+/// grid indices differ (so from a root at the first point: to its predecessor along the last
+/// axis, a line's first point to the previous line's). `order` receives the points in the order
+/// they join the tree, so a parent always precedes its children.
+std::vector<int> trackingTree(const SweepPlan& plan, const std::vector<bool>& usable, std::vector<int>* order,
+                              int root = -1);
 
 }  // namespace rotorsens::study
