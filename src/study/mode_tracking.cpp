@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <set>
 #include <tuple>
 
 #include "rotorsens/floquet.hpp"
@@ -211,22 +212,63 @@ ModeTracks trackModes(const SweepPlan& plan, const std::vector<SweepPointResult>
   }
 
   // Labels: the label most of the track's unlocked points give it (all its points if it is locked
-  // everywhere); a tie goes to the root's, then to the first in alphabetical order. Changes of the
-  // point's label between unlocked points along the tree are listed.
+  // everywhere), the tracks together taking the labels the root point has (each as many times):
+  // greedily, the most votes first. Only points that give the root's labels vote: at a veering's
+  // centre two pairs of equal participation get the same label (oscillator 1 twice), and its votes
+  // made every track "oscillator 1". A tie goes to the label the track has at the point of the
+  // smallest parameter values (independent of the order of the points), then to the root's, then
+  // to the first in alphabetical order.
+  auto labelsAt = [&](int i) {
+    std::multiset<std::string> labels;
+    for (const auto& mode : points[i].modes) labels.insert(mode.label);
+    return labels;
+  };
+  const std::multiset<std::string> root_labels = labelsAt(order.front());
+  int first = order.front();
+  for (int i : order) {
+    const Vector& a = points[i].values;
+    const Vector& b = points[first].values;
+    if (std::lexicographical_compare(a.data(), a.data() + a.size(), b.data(), b.data() + b.size())) first = i;
+  }
+  std::vector<std::map<std::string, int>> ballots(tracks);
   for (size_t t = 0; t < tracks; ++t) {
-    std::map<std::string, int> unlocked_votes, votes;
+    std::map<std::string, int> unlocked_votes, votes, consistent_votes;
     for (int i : order) {
       const std::string& label = points[i].modes[out.at[i][t].mode].label;
       ++votes[label];
-      if (!out.at[i][t].locked) ++unlocked_votes[label];
+      if (out.at[i][t].locked) continue;
+      ++unlocked_votes[label];
+      if (labelsAt(i) == root_labels) ++consistent_votes[label];
     }
-    const auto& ballot = unlocked_votes.empty() ? votes : unlocked_votes;
-    const std::string& root_label = root.modes[t].label;
-    std::string label = root_label;
-    int most = ballot.count(root_label) ? ballot.at(root_label) : 0;
-    for (const auto& [name, count] : ballot)
-      if (count > most) label = name, most = count;
-    out.labels.push_back(label);
+    ballots[t] = !consistent_votes.empty() ? consistent_votes : !unlocked_votes.empty() ? unlocked_votes : votes;
+  }
+  std::map<std::string, int> capacity;
+  for (const auto& label : root_labels) ++capacity[label];
+  out.labels.assign(tracks, "");
+  std::vector<bool> assigned(tracks, false);
+  for (size_t done = 0; done < tracks; ++done) {
+    // The (track, label) with the most votes among the labels left, ties as above.
+    int best_track = -1, best_votes = -1;
+    std::tuple<bool, bool> best_rank{false, false};
+    std::string best_label;
+    for (size_t t = 0; t < tracks; ++t) {
+      if (assigned[t]) continue;
+      const std::string& at_first = points[first].modes[out.at[first][t].mode].label;
+      const std::string& at_root = root.modes[t].label;
+      for (const auto& [label, left] : capacity) {
+        if (left == 0) continue;
+        const auto found = ballots[t].find(label);
+        const int count = found == ballots[t].end() ? 0 : found->second;
+        const std::tuple<bool, bool> rank{label == at_first, label == at_root};
+        if (count > best_votes || (count == best_votes && rank > best_rank)) {
+          best_track = static_cast<int>(t), best_votes = count, best_rank = rank, best_label = label;
+        }
+      }
+    }
+    if (best_track < 0) break;  // no label left (a track more than the root's modes: not expected)
+    assigned[best_track] = true;
+    out.labels[best_track] = best_label;
+    --capacity[best_label];
   }
   for (size_t t = 0; t < tracks; ++t) {
     std::vector<int> last_unlocked(n, -1);  // the nearest unlocked point towards the root, itself included

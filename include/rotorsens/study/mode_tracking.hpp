@@ -55,7 +55,7 @@ struct LabelChange {
 };
 
 struct ModeTracks {
-  std::vector<std::string> labels;         ///< per track: the label of most of its unlocked points
+  std::vector<std::string> labels;         ///< per track: the label of most of its unlocked points, the tracks together taking the root point's labels (trackModes)
   int root = -1;                           ///< the point the tracking starts from
   std::vector<int> parent;                 ///< tracking tree (−1: root or failed point)
   std::vector<std::vector<TrackedMode>> at;  ///< at[point][track]; empty for a failed point
