@@ -1,7 +1,7 @@
 set terminal pngcairo size 900,650 enhanced font 'DejaVu Sans,11'
 set key at screen 0.45,0.1 center horizontal maxrows 1 noenhanced
 set output 'results/sweep_precone_torque_offset/plots/contour_lag_decay_rate.png'
-set title 'Decay rate −Re λ of the lag mode (per rev); x: frequency-locked' noenhanced
+set title 'Decay rate −Re λ of the lag mode (per rev); x: frequency-locked, there its least damped root' noenhanced
 set xlabel 'precone' noenhanced
 set ylabel 'torque_offset' noenhanced
 set view map
