@@ -305,6 +305,51 @@ TEST(Stability, HoverExponentsAreTheEigenvaluesOfTheTimeInvariantLinearization) 
   EXPECT_EQ(pitch, 2);
 }
 
+// The exponents continued from hover, where they are the eigenvalues of the time-invariant
+// linearization D(0), to advance ratio `target` in `steps` equal steps of μ: each root is followed
+// to the nearest unused root of the next analysis, keeping the integer shift of Im λ that moves it
+// least. `mode[r]`: the final analysis's mode root r reached; `failure`: a root that moved more
+// than 0.2 in a step (the steps too coarse to follow it).
+struct ContinuedFromHover {
+  FloquetAnalysis analysis;
+  std::vector<Complex> followed;
+  std::vector<int> mode;
+  std::string failure;
+};
+
+ContinuedFromHover continueFromHover(TrimmedBladeSystem& system, double target, int steps) {
+  ContinuedFromHover out;
+  system.setParameter("advance_ratio", 0.0);
+  Matrix D(6, 6);
+  system.systemMatrix(0.0, D);
+  const ComplexVector hover = Eigen::EigenSolver<Matrix>(D).eigenvalues();
+  out.followed.assign(hover.data(), hover.data() + hover.size());
+  out.mode.assign(out.followed.size(), -1);
+  for (int step = 1; step <= steps; ++step) {
+    system.setParameter("advance_ratio", target * step / steps);
+    out.analysis = analyzeFloquet(system);
+    std::vector<bool> used(out.analysis.modes.size(), false);
+    for (size_t r = 0; r < out.followed.size(); ++r) {
+      Complex& root = out.followed[r];
+      double best = INFINITY;
+      Complex best_value;
+      for (size_t k = 0; k < out.analysis.modes.size(); ++k) {
+        if (used[k]) continue;
+        const Complex lambda = out.analysis.modes[k].exponent;
+        const Complex shifted = lambda + Complex(0.0, std::round(root.imag() - lambda.imag()));
+        if (std::abs(shifted - root) < best) best = std::abs(shifted - root), out.mode[r] = int(k), best_value = shifted;
+      }
+      if (!(best < 0.2)) {
+        out.failure = "step " + std::to_string(step) + ": a root moved too far to be followed";
+        return out;
+      }
+      used[out.mode[r]] = true;
+      root = best_value;
+    }
+  }
+  return out;
+}
+
 // The dominant branch measures a periodic system's harmonics in its displacements (docs/models.md,
 // Floquet). The frequencies it reports must be those continued from hover, where the exponents are
 // the eigenvalues of the time-invariant linearization: each root is followed in small steps of μ,
@@ -338,34 +383,10 @@ TEST(Stability, DominantBranchFrequenciesAreThoseContinuedFromHover) {
   p.pitch_frequency = 4.717880;
   p.noncirculatory_pitch_damping = 0.497076;
   TrimmedBladeSystem system(p, TrimOptions{});
-  Matrix D(6, 6);
-  system.systemMatrix(0.0, D);
-  const ComplexVector hover = Eigen::EigenSolver<Matrix>(D).eigenvalues();
-  std::vector<Complex> followed(hover.data(), hover.data() + hover.size());
-  const double target = 0.456712;
-  const int steps = 12;
-  FloquetAnalysis analysis;
-  for (int step = 1; step <= steps; ++step) {
-    system.setParameter("advance_ratio", target * step / steps);
-    analysis = analyzeFloquet(system);
-    std::vector<bool> used(analysis.modes.size(), false);
-    for (Complex& root : followed) {
-      double best = INFINITY;
-      int best_mode = -1;
-      Complex best_value;
-      for (size_t k = 0; k < analysis.modes.size(); ++k) {
-        if (used[k]) continue;
-        const Complex lambda = analysis.modes[k].exponent;
-        const Complex shifted = lambda + Complex(0.0, std::round(root.imag() - lambda.imag()));
-        if (std::abs(shifted - root) < best) best = std::abs(shifted - root), best_mode = int(k), best_value = shifted;
-      }
-      ASSERT_GE(best_mode, 0);
-      ASSERT_LT(best, 0.2) << "step " << step << ": a root moved too far to be followed";
-      used[best_mode] = true;
-      root = best_value;
-    }
-  }
-  for (const Complex& root : followed) {
+  const ContinuedFromHover continued = continueFromHover(system, 0.456712, 12);
+  ASSERT_TRUE(continued.failure.empty()) << continued.failure;
+  const FloquetAnalysis& analysis = continued.analysis;
+  for (const Complex& root : continued.followed) {
     double nearest = INFINITY;
     for (const auto& mode : analysis.modes) nearest = std::min(nearest, std::abs(mode.exponent - root));
     EXPECT_LE(nearest, 1e-9) << "the root continued from hover to " << root << " is reported on another branch";
@@ -406,33 +427,11 @@ TEST(Stability, ALagModeWhosePitchMovesMostIsAtItsLagFrequency) {
   p.pretwist = -0.0665478;
   p.radius_of_gyration = 0.0176690;
   TrimmedBladeSystem system(p, TrimOptions{});
-  Matrix D(6, 6);
-  system.systemMatrix(0.0, D);
-  const ComplexVector hover = Eigen::EigenSolver<Matrix>(D).eigenvalues();
-  std::vector<Complex> followed(hover.data(), hover.data() + hover.size());
-  std::vector<int> at(followed.size(), -1);
-  const double target = 0.445434;
-  const int steps = 16;
-  FloquetAnalysis analysis;
-  for (int step = 1; step <= steps; ++step) {
-    system.setParameter("advance_ratio", target * step / steps);
-    analysis = analyzeFloquet(system);
-    std::vector<bool> used(analysis.modes.size(), false);
-    for (size_t r = 0; r < followed.size(); ++r) {
-      Complex& root = followed[r];
-      double best = INFINITY;
-      Complex best_value;
-      for (size_t k = 0; k < analysis.modes.size(); ++k) {
-        if (used[k]) continue;
-        const Complex lambda = analysis.modes[k].exponent;
-        const Complex shifted = lambda + Complex(0.0, std::round(root.imag() - lambda.imag()));
-        if (std::abs(shifted - root) < best) best = std::abs(shifted - root), at[r] = int(k), best_value = shifted;
-      }
-      ASSERT_LT(best, 0.2) << "step " << step << ": a root moved too far to be followed";
-      used[at[r]] = true;
-      root = best_value;
-    }
-  }
+  const ContinuedFromHover continued = continueFromHover(system, 0.445434, 16);
+  ASSERT_TRUE(continued.failure.empty()) << continued.failure;
+  const FloquetAnalysis& analysis = continued.analysis;
+  const std::vector<Complex>& followed = continued.followed;
+  const std::vector<int>& at = continued.mode;
   int lag = 0, flap = 0;
   for (size_t r = 0; r < followed.size(); ++r) {
     const FloquetMode& mode = analysis.modes[at[r]];
