@@ -185,6 +185,13 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     for (int k : cluster) cluster_members[k] = cluster;
   double exponent_size = 0;
   for (int k = 0; k < n; ++k) exponent_size = std::max(exponent_size, std::abs(base.modes[k].exponent));
+  // The size a parameter's differences are judged against: its largest derivative, or, for a
+  // parameter whose derivatives vanish (by symmetry), one that would move the exponents by 0.1%
+  // over its magnitude.
+  auto derivativeSize = [&](const ComplexVector& d, const std::string& name, double value) {
+    return std::max({d.cwiseAbs().maxCoeff(), 1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)),
+                     1e-300});
+  };
   // Modes whose derivatives are written null anyway (markDefectiveRoots, markIllConditionedModes):
   // not checked for smoothness below.
   std::vector<bool> unchecked(n, false);
@@ -263,8 +270,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     // the derivative: dλ/dν_β at ν_β = 1.0001, h = 4.6e-4 was −25.2 for −11.2. Below: the
     // integration's and the definition's error of f(p+h) + f(p−h) − 2f(p), over h.
     const double definition = base_definition + plus.definition + minus.definition;
-    const double size = std::max({d_exponent->cwiseAbs().maxCoeff(),
-                                  1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
+    const double size = derivativeSize(*d_exponent, name, value);
     for (int k = 0; k < n; ++k) {
       const double threshold = kFiniteDifferenceSmoothness * std::max(std::abs((*d_exponent)(k)), size) +
                                (4.0 * exponentError(k, 0.0) + kFiniteDifferenceDefinitionNoise * definition) / h;
@@ -293,10 +299,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
         const ComplexVector unordered = d_half;
         for (int a : cluster) d_half(a) = unordered(half_of[a]);
       }
-      // Relative to the parameter's largest derivative, or, for a parameter whose derivatives
-      // vanish (by symmetry), to one that would move the exponents by 0.1% over its magnitude.
-      const double size = std::max({d_half.cwiseAbs().maxCoeff(),
-                                    1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
+      const double size = derivativeSize(d_half, name, value);
       const double truncation = (d_half - d).cwiseAbs().maxCoeff() / 3.0 / size;
       out.truncation_error = i == 0 ? truncation : std::max(out.truncation_error, truncation);
       d = (4.0 * d_half - d) / 3.0;
@@ -359,10 +362,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     Level level = schemeDifference(i, name, value, h);
     if (!defective.empty()) {
       const Level half = schemeDifference(i, name, value, 0.5 * h);
-      // Relative to the parameter's largest derivative, or, for a parameter whose derivatives
-      // vanish (by symmetry), to one that would move the exponents by 0.1% over its magnitude.
-      const double size = std::max({half.d.cwiseAbs().maxCoeff(),
-                                    1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
+      const double size = derivativeSize(half.d, name, value);
       for (size_t c = 0; c < defective.size(); ++c) {
         std::vector<int> half_of(n);
         pairWithinCluster(defective[c], [&](int a, int b) { return std::abs(level.d(a) - half.d(b)); }, half_of);
@@ -435,8 +435,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     // trim's residual r (its tolerance, up to 1e-3) is off by about r/h in every derivative,
     // where the perturbed trims are converged tighter (TrimmedBladeSystem::setParameter).
     if (!central && base_definition > 0) {
-      const double size = std::max({level.d.cwiseAbs().maxCoeff(),
-                                    1e-3 * exponent_size / std::max(std::abs(value), system.parameterScale(name)), 1e-300});
+      const double size = derivativeSize(level.d, name, value);
       const double error = kFiniteDifferenceDefinitionNoise * base_definition / h;
       if (error > 1e-3 * size) {
         std::ostringstream note;

@@ -359,6 +359,14 @@ TEST(RepeatedRoot, FreeBodyRollAndPitchAreSeparateModesWithTheirOwnLabels) {
   }
 }
 
+// The hover rotor-body case c = {γ, ν_β, I_p, I_q}, in either form.
+void setHoverCase(PeriodicSystem& system, const std::array<double, 4>& c) {
+  system.setParameter("lock_number", c[0]);
+  system.setParameter("nu_beta", c[1]);
+  system.setParameter("roll_inertia", c[2]);
+  system.setParameter("pitch_inertia", c[3]);
+}
+
 // A hover mode in blade coordinates is the multiblade mode seen from the rotating frame. Every
 // blade carries a body mode's whirl, so a participation summed over the three blades made body
 // modes "rotor flap" (the body roll pair at -0.0882/rev at γ = 2.88, ν_β = 1.22, I_p = 7.76,
@@ -376,12 +384,8 @@ TEST(ModeLabels, PeriodicAndMultibladeHoverFormsLabelEveryRootAlike) {
   for (const auto& c : cases) {
     AutoDiffSystem<RotorBodyHover> periodic;
     AutoDiffSystem<RotorBodyHoverMultiblade> constant;
-    for (PeriodicSystem* system : {static_cast<PeriodicSystem*>(&periodic), static_cast<PeriodicSystem*>(&constant)}) {
-      system->setParameter("lock_number", c[0]);
-      system->setParameter("nu_beta", c[1]);
-      system->setParameter("roll_inertia", c[2]);
-      system->setParameter("pitch_inertia", c[3]);
-    }
+    setHoverCase(periodic, c);
+    setHoverCase(constant, c);
     FloquetOptions plain;
     plain.modal_matrices = false;
     const FloquetAnalysis rotating = analyzeFloquet(periodic), rotating_plain = analyzeFloquet(periodic, plain);
@@ -426,12 +430,8 @@ TEST(ModeLabels, ARealRootIsLabelledByItsOwnParticipation) {
   for (const auto& c : cases) {
     AutoDiffSystem<RotorBodyHover> periodic;
     AutoDiffSystem<RotorBodyHoverMultiblade> constant;
-    for (PeriodicSystem* system : {static_cast<PeriodicSystem*>(&periodic), static_cast<PeriodicSystem*>(&constant)}) {
-      system->setParameter("lock_number", c[0]);
-      system->setParameter("nu_beta", c[1]);
-      system->setParameter("roll_inertia", c[2]);
-      system->setParameter("pitch_inertia", c[3]);
-    }
+    setHoverCase(periodic, c);
+    setHoverCase(constant, c);
     Matrix A(10, 10);
     constant.systemMatrix(0.0, A);
     const Eigen::EigenSolver<Matrix> eigen(A);
