@@ -61,6 +61,37 @@ std::vector<Complex> unfoldedExponents(const PeriodicSystem& system, const Floqu
   return out;
 }
 
+// Within a repeated multiplier's cluster the perturbed roots matched to it go each to the base
+// mode it has most of, |w_a s'_b| / ‖W_c s'_b‖ (largest first): as the step shrinks s'_b tends to
+// Σ_a y(a) s_a, y an eigenvector of the cluster's perturbation block, and applyDegenerateBlock
+// assigns the block's eigenvalues by |y(a)|, so all three methods put a split root on one mode.
+// By the exponents, which both start from the same root, the free body's pitch-stiffness split
+// −3.9948 went to body roll here and to body pitch in the adjoint and the chain rule.
+// Not for a cluster with a defective member (`semisimple` false), whose base eigenvectors
+// coincide and tell nothing apart.
+template <class Offset>
+void assignWithinClusters(const std::vector<std::vector<int>>& cluster_of, const std::vector<bool>& semisimple,
+                          const ComplexMatrix& overlap, Offset&& offset, std::vector<int>& match) {
+  for (size_t a = 0; a < cluster_of.size(); ++a) {
+    const std::vector<int>& cluster = cluster_of[a];
+    if (cluster.size() < 2 || cluster.front() != static_cast<int>(a)) continue;  // each cluster once
+    if (std::any_of(cluster.begin(), cluster.end(), [&](int k) { return !semisimple[k]; })) continue;
+    const int m = static_cast<int>(cluster.size());
+    std::vector<int> roots(m);
+    for (int i = 0; i < m; ++i) roots[i] = match[cluster[i]];
+    Matrix share(m, m);  // base mode cluster[i] in perturbed root roots[j]
+    ComplexVector split(m);
+    for (int j = 0; j < m; ++j) {
+      double total = 0;
+      for (int c : cluster) total += std::norm(overlap(c, roots[j]));
+      for (int i = 0; i < m; ++i) share(i, j) = std::abs(overlap(cluster[i], roots[j])) / std::max(std::sqrt(total), 1e-300);
+      split(j) = offset(cluster.front(), roots[j]);
+    }
+    const auto within = assignSplitRoots(share, split);
+    for (int i = 0; i < m; ++i) match[cluster[i]] = roots[within[i]];
+  }
+}
+
 // The weight of matching perturbed mode b to base mode a, q(a, b) = min(1, |w_a s'_b|): w_a row a
 // of the base's S⁻¹ (w_a s_a = 1), s'_b the perturbed unit eigenvector of Φ(T). Near 1 for the
 // root s_a continues to, O(step) for any other, however near its exponent. Capped at 1: a nearly
@@ -75,39 +106,45 @@ std::vector<Complex> unfoldedExponents(const PeriodicSystem& system, const Floqu
 // across ν_β = 1 (from 1.00001, h = 1e-4) swapped the body pair λ ≈ (−2.80 ± 0.77i)(ν_β − 1),
 // which meets at 0 there: each root at ν_β − h is nearer its conjugate's base value than its own
 // (dλ/dν_β −2.800 ± 0.078i for ± 0.768i). The distance is divided by q.
-// `cluster_of[a]`: the base modes of a's repeated multiplier ({a} if none).
-template <class Distance>
+// `cluster_of[a]`: the base modes of a's repeated multiplier ({a} if none); `semisimple[a]`: a is
+// not a member of a defective cluster.
+// `offset(a, b)`: perturbed root b less base root a (modulo i, or unfolded).
+template <class Offset>
 std::vector<int> matchWeighted(const FloquetAnalysis& base, const ComplexMatrix& base_left,
-                               const std::vector<std::vector<int>>& cluster_of, const FloquetAnalysis& other,
-                               Distance&& distance) {
+                               const std::vector<std::vector<int>>& cluster_of, const std::vector<bool>& semisimple,
+                               const FloquetAnalysis& other, Offset&& offset) {
   const ComplexMatrix overlap = base_left * other.eigenvectors;
-  return matchNearest(base.dimension, [&](int a, int b) {
+  auto match = matchNearest(base.dimension, [&](int a, int b) {
     // A floor of round-off: roots that do not move (the free body's zeros) still rank by q.
     const double floor = 1e-14 * (1.0 + std::abs(base.modes[a].exponent));
     double component = 0;
     for (int c : cluster_of[a]) component += std::norm(overlap(c, b));
     const double q = std::min(1.0, std::sqrt(component));
-    return (distance(a, b) + floor) / std::max(q, 1e-300);
+    return (std::abs(offset(a, b)) + floor) / std::max(q, 1e-300);
   });
+  assignWithinClusters(cluster_of, semisimple, overlap, offset, match);
+  return match;
 }
 
 // `unfolded_base`: the base's unfolded exponents for a time-invariant system, else empty;
-// `base_left`: S⁻¹ of the base; `cluster_of`: as matchWeighted's.
+// `base_left`: S⁻¹ of the base; `cluster_of`, `semisimple`: as matchWeighted's.
 Perturbed perturbedAnalysis(const PeriodicSystem& system, const std::string& name, double value,
                             const FloquetAnalysis& base, const std::vector<Complex>& unfolded_base,
                             const ComplexMatrix& base_left, const std::vector<std::vector<int>>& cluster_of,
-                            const FloquetOptions& options) {
+                            const std::vector<bool>& semisimple, const FloquetOptions& options) {
   auto copy = system.clone();
   copy->setParameter(name, value);
   Perturbed out{analyzeFloquet(*copy, options), {}, {}, copy->definitionAccuracy()};
   if (unfolded_base.empty()) {
-    out.match = matchWeighted(base, base_left, cluster_of, out.analysis, [&](int a, int b) {
-      return distanceModuloHarmonics(out.analysis.modes[b].exponent, base.modes[a].exponent, base.period);
+    out.match = matchWeighted(base, base_left, cluster_of, semisimple, out.analysis, [&](int a, int b) {
+      int harmonic = 0;
+      distanceModuloHarmonics(out.analysis.modes[b].exponent, base.modes[a].exponent, base.period, &harmonic);
+      return out.analysis.modes[b].exponent - kI * (harmonic * kTwoPi / base.period) - base.modes[a].exponent;
     });
     for (const auto& mode : out.analysis.modes) out.exponent.push_back(mode.exponent);
   } else {
     out.exponent = unfoldedExponents(*copy, out.analysis);
-    out.match = matchWeighted(base, base_left, cluster_of, out.analysis, [&](int a, int b) { return std::abs(out.exponent[b] - unfolded_base[a]); });
+    out.match = matchWeighted(base, base_left, cluster_of, semisimple, out.analysis, [&](int a, int b) { return out.exponent[b] - unfolded_base[a]; });
   }
   return out;
 }
@@ -183,6 +220,9 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
   for (int k = 0; k < n; ++k) cluster_members[k] = {k};
   for (const auto& cluster : clusters)
     for (int k : cluster) cluster_members[k] = cluster;
+  std::vector<bool> semisimple(n, true);
+  for (const auto& cluster : defectiveClusters(base))
+    for (int k : cluster) semisimple[k] = false;
   double exponent_size = 0;
   for (int k = 0; k < n; ++k) exponent_size = std::max(exponent_size, std::abs(base.modes[k].exponent));
   // The size a parameter's differences are judged against: its largest derivative, or, for a
@@ -224,11 +264,11 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
   // differences' disagreement |D+ − D−| (= h|λ''| + O(h³) for a smooth root).
   auto centralDifference = [&](const std::string& name, double value, double h, ComplexVector* d_exponent,
                                std::vector<ComplexMatrix>* dU, Eigen::VectorXd* spread, Eigen::VectorXd* rough) {
-    const Perturbed plus = perturbedAnalysis(system, name, value + h, base, unfolded_base, base_left, cluster_members, perturbed_options);
+    const Perturbed plus = perturbedAnalysis(system, name, value + h, base, unfolded_base, base_left, cluster_members, semisimple, perturbed_options);
     out.rhs_evaluations += plus.analysis.diagnostics.rhs_evaluations;
     Perturbed minus;
     if (central) {
-      minus = perturbedAnalysis(system, name, value - h, base, unfolded_base, base_left, cluster_members, perturbed_options);
+      minus = perturbedAnalysis(system, name, value - h, base, unfolded_base, base_left, cluster_members, semisimple, perturbed_options);
       out.rhs_evaluations += minus.analysis.diagnostics.rhs_evaluations;
     }
     const double span = central ? 2.0 * h : h;
@@ -237,14 +277,27 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     // rotor's triple blade root at ν_β = 1 (multiblade form) gave the mean of two split roots'
     // derivatives, 1.40 + 0.59i, for 0.07 + 1.03i and 2.73 + 0.15i. Pair the sides with each
     // other instead: a root at λ + d h has its partner at λ − d h.
+    // The split roots of a semi-simple cluster leave along the same directions on both sides (to
+    // first order the eigenvectors of the perturbation block, the same for ±h): paired by their
+    // eigenvectors' overlap. By λ(p+h) − λ ≈ −(λ(p−h) − λ), as a defective cluster's still are,
+    // a split even in the parameter (two oscillators locked modulo i, λ even in their coupling κ)
+    // paired a root with the other's mirror: dλ/dκ ±2.1e-5i, O(h), for 0.
     std::vector<int> minus_of(n);
     for (int k = 0; k < n; ++k) minus_of[k] = k;
     if (central)
-      for (const auto& cluster : clusters)
+      for (const auto& cluster : clusters) {
+        if (std::all_of(cluster.begin(), cluster.end(), [&](int k) { return semisimple[k]; })) {
+          pairWithinCluster(cluster, [&](int a, int b) {
+            return -std::abs(plus.analysis.eigenvectors.col(plus.match[a]).normalized().dot(
+                minus.analysis.eigenvectors.col(minus.match[b]).normalized()));
+          }, minus_of);
+          continue;
+        }
         pairWithinCluster(cluster, [&](int a, int b) {
           return std::abs(exponentOnBaseBranch(plus, base, a) - base.modes[a].exponent +
                           exponentOnBaseBranch(minus, base, b) - base.modes[b].exponent);
         }, minus_of);
+      }
     spread->setConstant(n, NAN);
     rough->setConstant(n, NAN);
     for (int k = 0; k < n; ++k) {

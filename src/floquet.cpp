@@ -380,8 +380,14 @@ std::vector<ComplexVector> normalizedPeriodicEigenvector(const FloquetAnalysis& 
 }
 
 std::vector<int> matchModes(const FloquetAnalysis& reference, const FloquetAnalysis& other) {
+  // Exponent distance (modulo i) divided by the overlap of the unit eigenvectors of Φ(T): roots
+  // of a repeated multiplier are equally near in exponent, and only their eigenvectors tell
+  // which is which (the free body's pitch and roll zeros).
   return matchNearest(static_cast<int>(reference.modes.size()), [&](int a, int b) {
-    return distanceModuloHarmonics(other.modes[b].exponent, reference.modes[a].exponent, reference.period);
+    const double overlap = std::abs(reference.eigenvectors.col(a).normalized().dot(other.eigenvectors.col(b).normalized()));
+    const double floor = 1e-14 * (1.0 + std::abs(reference.modes[a].exponent));
+    return (distanceModuloHarmonics(other.modes[b].exponent, reference.modes[a].exponent, reference.period) + floor) /
+           std::max(overlap, 1e-300);
   });
 }
 
@@ -488,7 +494,13 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   }
   principal.clear();
 
-  // Sort: |Im λ| descending, +Im before −Im, then Re descending.
+  // Sort: |Im λ| descending, +Im before −Im, then Re descending; equal exponents (a repeated
+  // root, e.g. the free body's pitch and roll zeros) by the state their eigenvector is
+  // concentrated on (alignRepeatedEigenvectors), so that the order does not depend on the
+  // eigensolver's: compared on round-off (0 against −3.5e-17) the hover rotor-body's body pitch
+  // and roll modes came in one order at N = 16 azimuth samples and in the other at N = 32.
+  std::vector<int> dominant_state(n);
+  for (int k = 0; k < n; ++k) S.col(k).cwiseAbs().maxCoeff(&dominant_state[k]);
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
@@ -497,7 +509,8 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     if (std::abs(std::abs(la.imag()) - std::abs(lb.imag())) > tol)
       return std::abs(la.imag()) > std::abs(lb.imag());
     if (std::abs(la.imag() - lb.imag()) > tol) return la.imag() > lb.imag();
-    return la.real() > lb.real();
+    if (std::abs(la.real() - lb.real()) > tol) return la.real() > lb.real();
+    return dominant_state[a] < dominant_state[b];
   });
   result.eigenvectors.resize(n, n);
   result.segment_starts = history.segment_starts;

@@ -1,5 +1,7 @@
 #include "rotorsens/sensitivity.hpp"
 
+#include "rotorsens/nearest_matching.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
@@ -77,18 +79,38 @@ void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& 
   // it: on NaN its deflation tests fail and it reads outside the matrix (valgrind), besides
   // leaving the eigenvalues uninitialised.
   if (!block.allFinite()) return undefined();
-  const Eigen::ComplexEigenSolver<ComplexMatrix> solver(block, false);
+  const Eigen::ComplexEigenSolver<ComplexMatrix> solver(block, true);
   if (solver.info() != Eigen::Success) return undefined();  // uninitialised eigenvalues: no derivative
   const ComplexVector split = solver.eigenvalues();
-  std::vector<bool> used(m, false);
-  for (int a = 0; a < m; ++a) {
-    const Complex guess = block(a, a);
-    int best = -1;
-    for (int b = 0; b < m; ++b)
-      if (!used[b] && (best < 0 || std::abs(split(b) - guess) < std::abs(split(best) - guess))) best = b;
-    used[best] = true;
-    d_exponent(cluster[a], parameter) = split(best);
+  // Split root b leaves along Σ_a y_b(a) s_a (y_b: the block's unit eigenvector, in the cluster's
+  // basis): it continues the mode it has most of, |y_b(a)|, the rule finite differences follow
+  // with the perturbed eigenvectors (assignWithinClusters). Nearest the diagonal entry instead,
+  // the free body's pitch-stiffness split went to body pitch here and to body roll in finite
+  // differences, whose split roots both start at 0.
+  const auto match = assignSplitRoots(solver.eigenvectors().cwiseAbs(), split);
+  for (int a = 0; a < m; ++a) d_exponent(cluster[a], parameter) = split(match[a]);
+}
+
+std::vector<int> assignSplitRoots(const Matrix& share, const ComplexVector& split) {
+  const int m = static_cast<int>(split.size());
+  std::vector<int> rank(m);
+  {
+    std::vector<int> order(m);
+    for (int j = 0; j < m; ++j) order[j] = j;
+    const double scale = split.cwiseAbs().maxCoeff();
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      const Complex x = split(a), y = split(b);
+      const double tol = 1e-6 * scale;  // the split values' own accuracy (finite differences')
+      if (std::abs(std::abs(x.imag()) - std::abs(y.imag())) > tol) return std::abs(x.imag()) > std::abs(y.imag());
+      if (std::abs(x.imag() - y.imag()) > tol) return x.imag() > y.imag();
+      return x.real() > y.real() + tol;
+    });
+    for (int r = 0; r < m; ++r) rank[order[r]] = r;
   }
+  constexpr double kShareResolution = 0.01;
+  return matchNearest(m, [&](int i, int j) {
+    return std::make_pair(-std::round(share(i, j) / kShareResolution), std::abs(rank[j] - i));
+  });
 }
 
 std::string degenerateClusterNote(const std::vector<int>& cluster) {
@@ -107,17 +129,34 @@ std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis)
   // (the critically damped blade at γ = 17.6: roots 1.1e-6 apart, more than lock_tolerance, with
   // "derivatives" of 1.2e5 in place of ∞). Above it a near-coalescing pair keeps its large but
   // genuine derivatives.
+  // Capped at 1e-2 (a multiplier condition number of about 100): at a loose tolerance (rtol 2e-3,
+  // allowed) 10√rtol is 0.45, and the flapping blade's flap pair −0.375 ± 1.017i, 2.0 apart with
+  // condition number 2.1, was called one defective root and written null by every method.
   const double rtol = std::max(analysis.integrator.relative_tolerance, 1e-16);
-  const double independent = std::max(1e-6, 10 * std::sqrt(rtol));
+  const double independent = std::clamp(10 * std::sqrt(rtol), 1e-6, 1e-2);
   const int n = analysis.dimension;
-  std::vector<std::pair<int, int>> links;
+  auto smallestSingularValue = [&](const std::vector<int>& modes) {
+    ComplexMatrix unit(n, modes.size());
+    for (size_t c = 0; c < modes.size(); ++c) unit.col(c) = analysis.eigenvectors.col(modes[c]).normalized();
+    const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(unit).singularValues();
+    return sigma(sigma.size() - 1);
+  };
+  std::vector<std::pair<int, int>> links, near;
   for (int a = 0; a < n; ++a)
     for (int b = a + 1; b < n; ++b) {
-      ComplexMatrix unit(n, 2);
-      unit << analysis.eigenvectors.col(a).normalized(), analysis.eigenvectors.col(b).normalized();
-      const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(unit).singularValues();
-      if (sigma(1) < independent) links.emplace_back(a, b);
+      if (smallestSingularValue({a, b}) < independent) links.emplace_back(a, b);
+      const Complex lambda = analysis.modes[a].exponent;
+      if (distanceModuloHarmonics(analysis.modes[b].exponent, lambda, analysis.period) <= independent * (1.0 + std::abs(lambda)))
+        near.emplace_back(a, b);
     }
+  // Roots that coincide to that accuracy and whose eigenvectors together span fewer dimensions
+  // than there are of them, though no two coincide: the multiblade hover rotor at ν_β = 1 with
+  // I_p = 6, I_q = 2 has four zero roots of which one pair's eigenvectors coincide and the other's
+  // overlap 0.9997 (condition numbers 5.7e16): that pair got adjoint derivatives 0 and −1.5 where
+  // the roots move at −2.5 and −1.5.
+  for (const auto& group : linkedGroups(n, near))
+    if (group.size() > 2 && smallestSingularValue(group) < independent)
+      for (size_t c = 1; c < group.size(); ++c) links.emplace_back(group[0], group[c]);
   return linkedGroups(n, links);
 }
 

@@ -240,6 +240,81 @@ TEST(DefectiveRoot, TheFreeBodysZeroRootsAtUnitFlapFrequencyMoveLinearly) {
   }
 }
 
+// At a loose tolerance (rtol 2e-3, allowed) "eigenvectors within 10√rtol" is 0.45: the flapping
+// blade's flap pair −0.375 ± 1.017i (condition number 2.1) was called one defective root and every
+// method wrote null. Its derivatives are those of two distinct roots: the adjoint's at this
+// tolerance within the tolerance's error of the chain rule's at a tight one.
+TEST(DefectiveRoot, ALooseToleranceDoesNotMakeDistinctRootsDefective) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", 6.0);
+  blade.setParameter("k_beta", 0.21);
+  blade.setParameter("advance_ratio", 0.3);
+  FloquetOptions loose;
+  loose.integrator.relative_tolerance = 2e-3;
+  loose.integrator.absolute_tolerance = 2e-5;
+  const FloquetAnalysis analysis = analyzeFloquet(blade, loose);
+  EXPECT_TRUE(defectiveClusters(analysis).empty());
+  const auto lock = selectParameters(blade, {"lock_number"});
+  const auto adjoint = adjointExponentSensitivity(blade, analysis, lock);
+  const FloquetAnalysis tight = analyzeFloquet(blade, tightOptions());
+  const auto reference = chainRuleExponentSensitivity(blade, tight, lock, tightOptions().integrator);
+  const auto match = matchModes(tight, analysis);
+  for (size_t k = 0; k < tight.modes.size(); ++k)
+    EXPECT_LE(std::abs(adjoint.d_exponent(match[k], 0) - reference.d_exponent(k, 0)), 0.02 * std::abs(reference.d_exponent(k, 0)))
+        << "mode " << k << ": " << adjoint.d_exponent(match[k], 0) << " for " << reference.d_exponent(k, 0);
+}
+
+// The multiblade hover rotor at ν_β = 1 with I_p = 6, I_q = 2: four zero roots, of which one
+// pair's eigenvectors coincide and the other's overlap 0.9997 (no two within 10√rtol, but together
+// they span fewer dimensions than four; condition numbers 5.7e16). Only the first pair was called
+// defective: the adjoint and the chain rule wrote 0 and −1.5 on the other, where the roots move at
+// {0, 0, −2.5, −1.5} (the eigenvalues of A at ν_β = 1 ± δ, over ±δ). All four are one defective
+// cluster: null there, and the finite differences' linear values.
+TEST(DefectiveRoot, ZeroRootsWhoseEigenvectorsSpanTooFewDimensionsAreOneDefectiveCluster) {
+  const double delta = 1e-6;
+  std::vector<double> reference;
+  {
+    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+    constant.setParameter("lock_number", 8.0);
+    constant.setParameter("roll_inertia", 2.0);
+    constant.setParameter("pitch_inertia", 6.0);
+    constant.setParameter("nu_beta", 1.0 + delta);
+    Matrix A(10, 10);
+    constant.systemMatrix(0.0, A);
+    const ComplexVector eigenvalues = Eigen::EigenSolver<Matrix>(A, false).eigenvalues();
+    for (int j = 0; j < 10; ++j)
+      if (std::abs(eigenvalues(j)) < 100 * delta) reference.push_back(eigenvalues(j).real() / delta);
+    ASSERT_EQ(reference.size(), 4u);
+  }
+  AutoDiffSystem<RotorBodyHoverMultiblade> rotor;
+  rotor.setParameter("lock_number", 8.0);
+  rotor.setParameter("roll_inertia", 2.0);
+  rotor.setParameter("pitch_inertia", 6.0);
+  rotor.setParameter("nu_beta", 1.0);
+  const FloquetAnalysis analysis = analyzeFloquet(rotor, tightOptions());
+  std::vector<int> zero_roots;
+  for (size_t k = 0; k < analysis.modes.size(); ++k)
+    if (std::abs(analysis.modes[k].exponent) < 1e-6) zero_roots.push_back(static_cast<int>(k));
+  ASSERT_EQ(zero_roots.size(), 4u);
+  const auto clusters = defectiveClusters(analysis);
+  ASSERT_EQ(clusters.size(), 1u);
+  EXPECT_EQ(clusters[0], zero_roots);
+  const auto nu = selectParameters(rotor, {"nu_beta"});
+  const auto adjoint = adjointExponentSensitivity(rotor, analysis, nu);
+  const auto chain = chainRuleExponentSensitivity(rotor, analysis, nu, tightOptions().integrator);
+  const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, nu, tightOptions());
+  std::vector<double> found;
+  for (int k : zero_roots) {
+    EXPECT_TRUE(std::isnan(adjoint.d_exponent(k, 0).real())) << "mode " << k << ": " << adjoint.d_exponent(k, 0);
+    EXPECT_TRUE(std::isnan(chain.d_exponent(k, 0).real())) << "mode " << k << ": " << chain.d_exponent(k, 0);
+    EXPECT_LE(std::abs(differences.d_exponent(k, 0).imag()), 1e-6);
+    found.push_back(differences.d_exponent(k, 0).real());
+  }
+  std::sort(found.begin(), found.end());
+  std::sort(reference.begin(), reference.end());
+  for (size_t j = 0; j < 4; ++j) EXPECT_NEAR(found[j], reference[j], 1e-4) << j;
+}
+
 TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {
   // Undamped oscillators at 0.7 and 1.7/rev: λ₂ − λ₁ = i, one repeated multiplier whose exponents
   // lie on different branches. Its cluster block carries e^{(λ_b−λ_a)ψ} (the block is
@@ -344,6 +419,103 @@ TEST(FrequencyLock, FiniteDifferencesOfARepeatedRootPairTheSplitRootsAcrossTheSt
         }
     }
     EXPECT_EQ(checked, 12);  // two clusters (the conjugate triples), three modes, two parameters
+  }
+}
+
+// Two identical oscillators (ω = 0.8, ζ = 0.05): each root pair is a repeated multiplier with a
+// two-dimensional eigenspace, whose basis the analysis takes concentrated on oscillator 1 and on
+// oscillator 2 (alignRepeatedEigenvectors). A parameter of oscillator 1 splits it: the root it
+// moves is oscillator 1's, at the closed form dλ/dω₁ = −ζ ± i√(1−ζ²), dλ/dζ₁ = −ω ∓ iωζ/√(1−ζ²),
+// and oscillator 2's stays. Every method must put the moving root on the mode labelled
+// oscillator 1. Finite differences, whose two split roots start at the same λ, decided between
+// them by their exponents, i.e. at random: in the bench's rotor-body the free body's pitch
+// stiffness moved body roll by −3.9948 in finite differences and body pitch in the adjoint.
+TEST(RepeatedRoot, EveryMethodPutsASplitRootOnTheModeItContinues) {
+  AutoDiffSystem<ConstantOscillators> system;
+  const double omega = 0.8, zeta = 0.05;
+  for (const char* name : {"frequency_1", "frequency_2"}) system.setParameter(name, omega);
+  for (const char* name : {"damping_1", "damping_2"}) system.setParameter(name, zeta);
+  const FloquetOptions options = tightOptions();
+  const FloquetAnalysis analysis = analyzeFloquet(system, options);
+  ASSERT_EQ(repeatedMultiplierClusters(analysis).size(), 2u);
+  const auto all = selectParameters(system, {"frequency_1", "damping_1", "frequency_2", "damping_2"});
+  std::vector<std::pair<std::string, ExponentSensitivity>> methods;
+  methods.emplace_back("adjoint", adjointExponentSensitivity(system, analysis, all));
+  methods.emplace_back("chain rule", chainRuleExponentSensitivity(system, analysis, all, options.integrator));
+  methods.emplace_back("central differences", finiteDifferenceExponentSensitivity(system, analysis, all, options));
+  methods.emplace_back("Richardson", finiteDifferenceExponentSensitivity(system, analysis, all, options, richardson()));
+  int labelled[2] = {0, 0};
+  for (size_t k = 0; k < analysis.modes.size(); ++k) {
+    const int oscillator = analysis.modes[k].label == "oscillator 1" ? 0 : 1;
+    ++labelled[oscillator];
+    const double side = analysis.modes[k].exponent.imag() > 0 ? 1.0 : -1.0;
+    const double root = std::sqrt(1 - zeta * zeta);
+    for (int i = 0; i < all.size(); ++i) {
+      const bool own = all.names[i].back() == (oscillator == 0 ? '1' : '2');
+      const bool frequency = all.names[i].rfind("frequency", 0) == 0;
+      const Complex exact = !own ? Complex(0.0)
+                            : frequency ? Complex(-zeta, side * root)
+                                        : Complex(-omega, -side * omega * zeta / root);
+      for (const auto& [method, sensitivity] : methods)
+        EXPECT_LE(std::abs(sensitivity.d_exponent(k, i) - exact), 1e-6)
+            << method << ", mode " << k << " (" << analysis.modes[k].label << "), " << all.names[i] << ": "
+            << sensitivity.d_exponent(k, i) << " for " << exact;
+    }
+  }
+  EXPECT_EQ(labelled[0], 2);
+  EXPECT_EQ(labelled[1], 2);
+}
+
+// The rotating-frame hover rotor at ν_β = 1: the blades' triple root is one multiplier, whose
+// eigenspace basis is the single blades (each 1/√3 of every split root), so no mode is nearer one
+// split root than another. The methods must still agree mode by mode (the tie goes by the split
+// values' order, assignSplitRoots), on the derivatives the multiblade form's split gives.
+TEST(RepeatedRoot, ASymmetricRotorsSplitRootsGoToTheSameModesInEveryMethod) {
+  AutoDiffSystem<RotorBodyHover> rotor;
+  rotor.setParameter("nu_beta", 1.0);
+  const FloquetOptions options = tightOptions();
+  const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
+  const auto all = selectParameters(rotor, {"nu_beta", "lock_number"});
+  const auto adjoint = adjointExponentSensitivity(rotor, analysis, all);
+  const auto chain = chainRuleExponentSensitivity(rotor, analysis, all, options.integrator);
+  const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, all, options);
+  int compared = 0;
+  for (const auto& cluster : repeatedMultiplierClusters(analysis)) {
+    if (!std::isfinite(adjoint.d_exponent(cluster[0], 0).real())) continue;  // the defective body roots
+    for (int i = 0; i < all.size(); ++i)
+      for (int k : cluster) {
+        const Complex a = adjoint.d_exponent(k, i);
+        EXPECT_LE(std::abs(chain.d_exponent(k, i) - a), 1e-7 * std::max(1.0, std::abs(a))) << all.names[i] << " mode " << k;
+        EXPECT_LE(std::abs(differences.d_exponent(k, i) - a), 1e-5 * std::max(1.0, std::abs(a)))
+            << all.names[i] << " mode " << k << ": finite differences " << differences.d_exponent(k, i) << ", adjoint " << a;
+        ++compared;
+      }
+  }
+  EXPECT_GE(compared, 6);
+}
+
+// Two oscillators locked modulo i (λ₂ − λ₁ = i: ω₂√(1−ζ₂²) = ω₁√(1−ζ₁²) + 1, ζ₂ω₂ = ζ₁ω₁), one
+// repeated multiplier. Their coupling κ moves both roots by O(κ²) (the symmetric stiffness
+// coupling shifts ω₁² and ω₂² by ∓κ²/(ω₂² − ω₁²)): dλ/dκ = 0 for every root. Central differences
+// paired the split roots across the step by λ(p+h) − λ ≈ −(λ(p−h) − λ), i.e. a root with the
+// other's mirror, and gave ±2.1e-5i (O(h)).
+TEST(RepeatedRoot, ASplitEvenInTheParameterHasZeroDerivative) {
+  AutoDiffSystem<ConstantOscillators> system;
+  const double omega_1 = 0.7, zeta_1 = 0.05;
+  const double damped_2 = omega_1 * std::sqrt(1 - zeta_1 * zeta_1) + 1.0, decay = zeta_1 * omega_1;
+  const double omega_2 = std::sqrt(damped_2 * damped_2 + decay * decay);
+  system.setParameter("frequency_1", omega_1);
+  system.setParameter("damping_1", zeta_1);
+  system.setParameter("frequency_2", omega_2);
+  system.setParameter("damping_2", decay / omega_2);
+  const FloquetOptions options = tightOptions();
+  const FloquetAnalysis analysis = analyzeFloquet(system, options);
+  ASSERT_FALSE(repeatedMultiplierClusters(analysis).empty());
+  const auto coupling = selectParameters(system, {"coupling"});
+  for (const auto& fd : {FiniteDifferenceOptions{}, richardson()}) {
+    const auto differences = finiteDifferenceExponentSensitivity(system, analysis, coupling, options, fd);
+    for (size_t k = 0; k < analysis.modes.size(); ++k)
+      EXPECT_LE(std::abs(differences.d_exponent(k, 0)), 1e-7) << "mode " << k << ": " << differences.d_exponent(k, 0);
   }
 }
 

@@ -144,7 +144,9 @@ std::vector<ComplexVector> normalizedPeriodicEigenvector(const FloquetAnalysis& 
                                                          const EigenvectorNormalization& normalization);
 
 /// For each mode of `reference`, the index of the mode of `other` whose exponent is nearest
-/// modulo i·2π/T (one-to-one, greedy by distance). For small parameter changes.
+/// modulo i·2π/T, the distance divided by the overlap |ŝ_aᴴ ŝ_b| of the unit eigenvectors of
+/// Φ(T) (one-to-one, greedy): a repeated root's modes are told apart by their eigenvectors. For
+/// small parameter changes.
 std::vector<int> matchModes(const FloquetAnalysis& reference, const FloquetAnalysis& other);
 
 /// Distance of λ_a − λ_b from the nearest i m 2π/T; `harmonic` receives m.

@@ -77,10 +77,20 @@ std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& 
 /// Degenerate perturbation theory for a repeated multiplier: the roots of a cluster split along
 /// the eigenvalues of the perturbation restricted to it, `block` (cluster × cluster, in the
 /// basis of the analysis). Writes them into column `parameter` of `d_exponent`, each to the mode
-/// whose current (basis-dependent) diagonal entry is nearest; NaN (written null) for the whole
-/// cluster when the block's eigenvalues cannot be computed.
+/// its split root continues: the one with the largest component in the block's eigenvector
+/// (one-to-one, largest first); NaN (written null) for the whole cluster when the block's
+/// eigenvalues cannot be computed.
 void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& block,
                           ComplexMatrix& d_exponent, int parameter);
+
+/// Which split root continues each member of a repeated-multiplier cluster: `share(i, j)` is
+/// member i's component in split root j's eigenvector relative to the whole cluster's, `split(j)`
+/// root j's motion (its derivative, or its offset from the base root). Returns j for each i,
+/// largest share first, one-to-one; shares equal to 1% (a symmetric rotor's single-blade basis,
+/// 1/√m of every split root) go in the order of the split values, |Im| descending, then +Im
+/// first, then Re descending, the i-th member taking the i-th. applyDegenerateBlock and finite
+/// differences both assign by it, so the three methods put a split root on the same mode.
+std::vector<int> assignSplitRoots(const Matrix& share, const ComplexVector& split);
 
 /// The note both analytic methods attach for each cluster.
 std::string degenerateClusterNote(const std::vector<int>& cluster);
