@@ -33,6 +33,7 @@ add_library(rotorsens
   src/transition_interpolant.cpp
   src/transition_matrix.cpp
   src/floquet.cpp
+  src/damping_ratio.cpp
   src/sensitivity.cpp
   src/floquet_sensitivity.cpp
   src/chain_rule.cpp
@@ -41,6 +42,7 @@ add_library(rotorsens
   src/io/json_reader.cpp
   src/io/spec.cpp
   src/io/result_json.cpp
+  src/io/csv.cpp
   src/io/atomic_file.cpp
   src/io/design_spec.cpp
   src/analysis.cpp

@@ -49,7 +49,8 @@ commands:
   analyze [SPEC.json] [-o RESULT.json] [--json]
       Floquet stability of a periodic model and the derivatives of its exponents by the
       requested methods (adjoint, chain_rule, finite_difference). Without SPEC, runs the
-      embedded default problem (coupled rotor-body in hover, paper Table 1).
+      embedded default problem (coupled rotor-body in hover, paper Table 1). With -o, the
+      per-mode table goes to RESULT.modes.csv beside the JSON.
   trim SPEC.json [-o RESULT.json] [--json]
       Newton-Raphson trim of the flap_lag_torsion_rotor model: controls, inflow, loads,
       response harmonics and the convergence history.
@@ -256,10 +257,7 @@ bool trimSpecRotor(const Arguments& args, const rotorsens::io::RotorSpec& rotor,
                    rotorsens::trim::TrimResult* trim) {
   *trim = rotorsens::trim::trimRotor(rotor.parameters, rotor.trim);
   if (trim->converged) return true;
-  Json result;
-  result["rotorsens"] = rotorsens::io::programJson(args.command);
-  result["trim"] = rotorsens::io::trimResultJson(*trim, rotor.trim);
-  writeResult(args, result);
+  writeResult(args, rotorsens::io::trimRunJson(args.command, rotor.parameters, *trim, rotor.trim));
   printTrimSummary(*trim, std::cerr);
   std::cerr << "rotorsens: trim did not converge: " << trim->reason << "\n";
   return false;
@@ -279,10 +277,7 @@ int runTrim(const Arguments& args) {
                                      std::string("\"") + rotorsens::io::kRotorModel + "\" (only it is trimmed)"}});
   rotorsens::trim::TrimResult trim;
   if (!trimSpecRotor(args, *spec.rotor, &trim)) return kRunFailure;
-  Json result;
-  result["rotorsens"] = rotorsens::io::programJson("trim");
-  result["trim"] = rotorsens::io::trimResultJson(trim, spec.rotor->trim);
-  writeResult(args, result);
+  writeResult(args, rotorsens::io::trimRunJson("trim", spec.rotor->parameters, trim, spec.rotor->trim));
   if (!args.json_to_stdout) printTrimSummary(trim, std::cout);
   return kSuccess;
 }
@@ -341,11 +336,28 @@ void checkOutputPath(const Arguments& args) {
   probeWritable(parent, option, "a file name in a writable directory");
 }
 
+// analyze -o RESULT.json also writes the per-mode table RESULT.modes.csv; a result without modes
+// (a failed trim or Floquet analysis) removes the table a previous run left there.
+void writeModesCsv(const Arguments& args, const rotorsens::AnalysisReport* report,
+                   const rotorsens::AnalysisRequest& request) {
+  if (args.output_path.empty()) return;
+  const std::string path = rotorsens::io::modesCsvPath(args.output_path);
+  if (report) {
+    rotorsens::io::writeFileAtomically(path, rotorsens::io::modesCsv(*report, request));
+  } else {
+    std::error_code ignored;  // none there, or not removable: the JSON says the run failed either way
+    std::filesystem::remove(path, ignored);
+  }
+}
+
 int runAnalyze(const Arguments& args) {
   rotorsens::io::AnalyzeSpec spec = rotorsens::io::parseAnalyzeSpec(readSpec(args));
   rotorsens::trim::TrimResult trim;
   if (spec.rotor) {
-    if (!trimSpecRotor(args, *spec.rotor, &trim)) return kRunFailure;
+    if (!trimSpecRotor(args, *spec.rotor, &trim)) {
+      writeModesCsv(args, nullptr, spec.request);
+      return kRunFailure;
+    }
     spec.system = std::make_unique<rotorsens::trim::TrimmedBladeSystem>(spec.rotor->parameters, spec.rotor->trim, trim);
   }
   rotorsens::AnalysisReport report;
@@ -354,14 +366,10 @@ int runAnalyze(const Arguments& args) {
   } catch (const std::exception& failure) {
     // The Floquet analysis itself failed (e.g. CVODES): what was computed before it, the trim, is
     // still written, with the failure as data.
-    Json result;
-    result["rotorsens"] = rotorsens::io::programJson("analyze");
-    Json parameters = Json::object();
-    for (const auto& name : spec.system->parameterNames()) parameters[name] = spec.system->parameter(name);
-    result["model"] = {{"type", spec.model_type}, {"parameters", parameters}, {"states", spec.system->stateNames()}};
-    result["floquet"] = {{"ok", false}, {"error", failure.what()}};
+    Json result = rotorsens::io::failedAnalysisJson(spec.model_type, *spec.system, failure.what());
     if (spec.rotor) result["trim"] = rotorsens::io::trimResultJson(trim, spec.rotor->trim);
     writeResult(args, result);
+    writeModesCsv(args, nullptr, spec.request);
     if (spec.rotor && !args.json_to_stdout) printTrimSummary(trim, std::cout);
     std::cerr << "rotorsens: run failed: " << failure.what() << "\n";
     return kRunFailure;
@@ -370,6 +378,7 @@ int runAnalyze(const Arguments& args) {
                                                   spec.include_eigenvectors);
   if (spec.rotor) result["trim"] = rotorsens::io::trimResultJson(trim, spec.rotor->trim);
   writeResult(args, result);
+  writeModesCsv(args, &report, spec.request);
   if (!args.json_to_stdout) {
     if (spec.rotor) printTrimSummary(trim, std::cout);
     printSummary(report, spec.request, std::cout);
@@ -817,6 +826,7 @@ int runSweep(const Arguments& args) {
   std::cout << outcome.finished << " of " << outcome.points << " points done (" << outcome.finished_now << " in this run, "
             << std::fixed << std::setprecision(1) << elapsed << " s), " << outcome.failed << " failed, "
             << outcome.locked_regions << " frequency-locked region(s); results in " << options.directory << "/\n";
+  for (const auto& note : outcome.common_notes) std::cerr << "rotorsens: note (at every point): " << note << "\n";
   if (!outcome.complete) {
     std::cerr << "rotorsens: the sweep was interrupted; finish it with: rotorsens sweep --resume -o " << options.directory << "\n";
     return kRunFailure;

@@ -62,6 +62,11 @@ AnalysisReport runAnalysis(const PeriodicSystem& system, const AnalysisRequest& 
       outcome.ok = false;
       outcome.error = failure.what();
     }
+    // A parameter the model does not depend on (e.g. the trimmed blade's number_of_blades): its
+    // derivatives are zero by every method, and a study over it flat; the note says why.
+    if (outcome.ok)
+      for (const auto& name : request.parameters)
+        if (const std::string note = system.parameterNote(name); !note.empty()) outcome.exponents.notes.push_back(note);
     report.methods.push_back(std::move(outcome));
   }
   return report;

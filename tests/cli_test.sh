@@ -474,5 +474,96 @@ cp "$work/opt_stall/history.jsonl" "$work/cwd/run/history.jsonl"  # three design
 [ $rc = 2 ]; check "resume with another run's history exits 2 (got $rc)" $?
 grep -q "^rotorsens: run/spec.json: " "$work/err_label.txt"; check "the message names run/spec.json" $?
 
+# the default problem's free-body roots are zero to the integration's accuracy (1.4e-16 or 0):
+# their damping ratio is null (it was -1.0, +1.0 or null by the sign of round-off), every other
+# mode's is -Re/|lambda|; and RESULT.modes.csv beside the JSON holds the same numbers, exactly
+"$bin" analyze -o "$work/default.json" > /dev/null; rc=$?
+check "the default analyze runs (got $rc)" $rc
+python3 - "$work/default.json" <<'PY'; check "zero roots have a null damping ratio, the others -Re/|lambda|" $?
+import json, sys
+d = json.load(open(sys.argv[1]))
+nulls = 0
+for m in d["modes"]:
+    z = complex(*m["exponent"])
+    if abs(z) < 1e-10:
+        nulls += 1
+        assert m["damping_ratio"] is None and m["label"].startswith("body"), m
+    else:
+        assert abs(m["damping_ratio"] + z.real / abs(z)) <= 1e-15 * abs(z.real / abs(z)), m
+assert nulls == 2, nulls
+PY
+[ -s "$work/default.modes.csv" ]; check "analyze -o default.json writes default.modes.csv" $?
+python3 - "$work/default.json" "$work/default.modes.csv" <<'PY'; check "the modes CSV's numbers equal the JSON's" $?
+import csv, json, sys
+d = json.load(open(sys.argv[1]))
+rows = list(csv.DictReader(open(sys.argv[2])))
+methods = ["adjoint", "chain_rule", "finite_difference"]  # the default spec's order
+params = d["sensitivity"]["parameters"]
+header = ["index", "label", "exponent_re", "exponent_im", "multiplier_re", "multiplier_im", "decay_rate",
+          "frequency_per_rev", "damping_ratio"] + [f"d_{m}_{p}_{c}" for m in methods for p in params for c in ("re", "im")]
+assert list(rows[0].keys()) == header, list(rows[0].keys())
+assert len(rows) == len(d["modes"]) == 10
+cell = lambda x: "" if x is None else x
+for r, m in zip(rows, d["modes"]):
+    assert int(r["index"]) == m["index"] and r["label"] == m["label"]
+    pairs = [("exponent_re", m["exponent"][0]), ("exponent_im", m["exponent"][1]),
+             ("multiplier_re", m["multiplier"][0]), ("multiplier_im", m["multiplier"][1]),
+             ("decay_rate", m["decay_rate"]), ("frequency_per_rev", m["frequency_per_rev"]),
+             ("damping_ratio", m["damping_ratio"])]
+    for meth in methods:
+        for p in params:
+            pairs += [(f"d_{meth}_{p}_re", m["d_exponent"][meth][p][0]), (f"d_{meth}_{p}_im", m["d_exponent"][meth][p][1])]
+    for key, value in pairs:
+        if value is None:
+            assert r[key] == "", (key, r[key])
+        else:
+            assert float(r[key]) == value, (m["index"], key, r[key], value)
+PY
+
+# a trim that fails (C_T = 0.05 does not trim): the result still names the model and its parameters;
+# no modes table, and one left by an earlier run is removed
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"thrust_coefficient": 0.05}}}' > "$work/ct.json"
+: > "$work/ct_result.modes.csv"
+for command in analyze trim; do
+  "$bin" $command "$work/ct.json" -o "$work/ct_result.json" > /dev/null 2>&1; rc=$?
+  [ $rc = 1 ]; check "$command: a trim that fails exits 1 (got $rc)" $?
+  python3 -c "
+import json; d = json.load(open('$work/ct_result.json'))
+assert d['rotorsens']['command'] == '$command', d['rotorsens']
+assert d['model']['type'] == 'flap_lag_torsion_rotor' and d['model']['parameters']['thrust_coefficient'] == 0.05, d.get('model')
+assert d['model']['hinge_sequence'] == 'flap_pitch_lag' and len(d['model']['states']) == 6, d['model']
+assert d['trim']['converged'] is False" ; check "$command: the failed trim's result names the model and its parameters" $?
+done
+[ ! -e "$work/ct_result.modes.csv" ]; check "a failed analyze leaves no modes table" $?
+
+# eigenvector derivatives by the chain rule alone: it gives none, so the spec is bad input
+printf '{"model": {"type": "flapping_blade"}, "sensitivity": {"parameters": ["lock_number"], "methods": ["chain_rule"], "eigenvectors": true}}' > "$work/cr_ev.json"
+"$bin" analyze "$work/cr_ev.json" -o "$work/cr_ev_result.json" 2> "$work/err_cr_ev.txt"; rc=$?
+[ $rc = 2 ]; check "chain_rule with eigenvectors exits 2 (got $rc)" $?
+grep -q "/sensitivity/eigenvectors: .*the chain rule gives no eigenvector derivatives" "$work/err_cr_ev.txt"; check "the message names the path and why" $?
+[ ! -e "$work/cr_ev_result.json" ]; check "no result for chain_rule with eigenvectors" $?
+
+# the trimmed blade's number_of_blades has no effect at a given solidity: a derivative or a sweep
+# over it says so in a note (analyze's console and result, the sweep's points and summary)
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.04}},
+ "sensitivity": {"parameters": ["number_of_blades"], "methods": ["adjoint"]}}' > "$work/blades.json"
+"$bin" analyze "$work/blades.json" -o "$work/blades_result.json" > "$work/blades.txt"; rc=$?
+check "analyze by number_of_blades runs (got $rc)" $rc
+grep -q "note: number_of_blades has no effect on the flap_lag_torsion_rotor model" "$work/blades.txt"; check "the console notes that the blade count has no effect" $?
+python3 -c "
+import json; d = json.load(open('$work/blades_result.json'))
+assert any(n.startswith('number_of_blades has no effect') for n in d['sensitivity']['methods']['adjoint']['notes'])
+assert all(abs(complex(*m['d_exponent']['adjoint']['number_of_blades'])) < 1e-8 for m in d['modes'])" ; check "the result notes it beside zero derivatives" $?
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.04}},
+ "sweep": {"parameters": [{"name": "number_of_blades", "values": [2, 4]}], "threads": 1}}' > "$work/sw_blades.json"
+"$bin" sweep "$work/sw_blades.json" -o "$work/sw_blades" > /dev/null 2> "$work/sw_blades.err"; rc=$?
+check "a sweep over number_of_blades runs (got $rc)" $rc
+[ "$(grep -c '^rotorsens: note (at every point): number_of_blades has no effect' "$work/sw_blades.err")" = 1 ]
+check "the sweep's console notes it once" $?
+python3 -c "
+import json; d = json.load(open('$work/sw_blades/sweep.json'))
+noted = {n['point'] for n in d['notes'] if n['note'].startswith('number_of_blades has no effect')}
+assert noted == {0, 1}, d['notes']" ; check "the sweep notes it at every point" $?
+
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]

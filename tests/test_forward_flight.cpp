@@ -650,6 +650,40 @@ TEST(Stability, BelowTheRootCutoutsAdvanceRatioTheTrapezoidLevelsSuffice) {
   EXPECT_EQ(fast.quadrature_nodes, (2 * fast.quadrature_panels - kAdjointInitialPanels) * (2 * kAdjointPanelGaussNodes + 1));
 }
 
+// The blade count cancels from the isolated blade at a given solidity: its loads carry
+// κ_c = aσ/(Nγ) (FF-19) and the rotor's coefficients N/(2π) of them. Independently of that
+// argument: a two- and a seven-bladed rotor trim to the same controls and have the same exponents,
+// and the derivative by N is zero by the adjoint and by finite differences, with the note that says
+// why (analyze and sweep results carry it: a blade-count study is otherwise silently flat).
+TEST(Stability, TheBladeCountHasNoEffectAtAGivenSolidityAndANoteSaysSo) {
+  RotorParameters two = rotorAt(0.04), seven = rotorAt(0.04);
+  two.number_of_blades = 2;
+  seven.number_of_blades = 7;
+  TrimmedBladeSystem a(two, TrimOptions{}), b(seven, TrimOptions{});
+  EXPECT_LE((a.trim().unknowns - b.trim().unknowns).lpNorm<Eigen::Infinity>(), 1e-12);
+  const FloquetAnalysis fa = analyzeFloquet(a), fb = analyzeFloquet(b);
+  for (size_t k = 0; k < fa.modes.size(); ++k)
+    EXPECT_LE(std::abs(fa.modes[k].exponent - fb.modes[k].exponent), 1e-10) << k;
+
+  AnalysisRequest request;
+  request.parameters = {"number_of_blades", "lock_number"};
+  request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::FiniteDifference};
+  const AnalysisReport report = runAnalysis(a, request);
+  for (const auto& outcome : report.methods) {
+    ASSERT_TRUE(outcome.ok) << outcome.error;
+    for (Eigen::Index k = 0; k < outcome.exponents.d_exponent.rows(); ++k) {
+      EXPECT_LE(std::abs(outcome.exponents.d_exponent(k, 0)), 1e-8) << methodName(outcome.method) << " mode " << k;
+      EXPECT_GT(std::abs(outcome.exponents.d_exponent(k, 1)), 1e-4) << "the Lock number does move mode " << k;
+    }
+    EXPECT_EQ(std::count(outcome.exponents.notes.begin(), outcome.exponents.notes.end(), bladeCountNote()), 1)
+        << methodName(outcome.method);
+  }
+  // No note where the blade count is not differentiated.
+  request.parameters = {"lock_number"};
+  for (const auto& outcome : runAnalysis(a, request).methods)
+    EXPECT_EQ(std::count(outcome.exponents.notes.begin(), outcome.exponents.notes.end(), bladeCountNote()), 0);
+}
+
 TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample) {
   // docs/models.md N-6: the eigenvector derivatives of the rotor in reverse flow, against the
   // shifted monodromy perturbation at azimuths before, inside (at the features, ψ ≈ 3.4 and 4.1

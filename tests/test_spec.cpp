@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "rotorsens/damping_ratio.hpp"
 #include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/io/spec.hpp"
@@ -170,6 +173,86 @@ TEST(Spec, ARepeatedKeyIsReportedAtItsPathNotSilentlyReplaced) {
   // The same key in different objects, and arrays of objects, are fine and parse as without the check.
   const std::string fine = R"({"a": {"x": 1, "y": [{"x": 2}, {"x": 3}, [4, {"x": 5}]]}, "x": {"a": null}})";
   EXPECT_EQ(parseJsonText(fine, "fine.json"), Json::parse(fine));
+}
+
+// dU/dp asked for where no method gives it: the chain rule gives dλ/dp alone (its result had an
+// empty d_eigenvector {} and no word why); without parameters no method runs at all.
+TEST(Spec, EigenvectorDerivativesNeedAMethodThatGivesThem) {
+  const std::string model = R"({"model": {"type": "flapping_blade"}, )";
+  auto issues = issuesOf(model + R"("sensitivity": {"parameters": ["lock_number"], "methods": ["chain_rule"], "eigenvectors": true}})");
+  EXPECT_TRUE(hasIssue(issues, "/sensitivity/eigenvectors", "the chain rule gives no eigenvector derivatives"));
+  EXPECT_EQ(issues.size(), 1u);
+  issues = issuesOf(model + R"("sensitivity": {"eigenvectors": true}})");
+  EXPECT_TRUE(hasIssue(issues, "/sensitivity/eigenvectors", "needs parameters"));
+  EXPECT_EQ(issues.size(), 1u);
+  // a method that gives them, beside the chain rule or alone; U(ψ) alone needs no method
+  for (const char* methods : {R"(["adjoint", "chain_rule"])", R"(["chain_rule", "finite_difference"])", R"(["adjoint"])"})
+    EXPECT_TRUE(issuesOf(model + R"("sensitivity": {"parameters": ["lock_number"], "methods": )" + methods +
+                         R"(, "eigenvectors": true}})").empty()) << methods;
+  EXPECT_TRUE(issuesOf(model + R"("sensitivity": {"parameters": ["lock_number"], "methods": ["chain_rule"]},
+                                  "output": {"eigenvectors": true}})").empty());
+}
+
+// The free body of the hover rotor-body has two zero roots (no stiffness on the body rates):
+// their exponents are round-off, 1.4e-16 or 0, and the damping ratio written was −1, +1 or null
+// by its sign. A root within the integration's accuracy of zero has none: null. Every other
+// mode keeps −Re λ/|λ|, the closed form ζ for the constant oscillators (O-1).
+TEST(ResultJson, ARootThatIsZeroToTheIntegrationsAccuracyHasNoDampingRatio) {
+  AnalyzeSpec spec = parseAnalyzeSpec(parseJsonText(defaultAnalyzeSpec(), "default"));
+  spec.request.parameters.clear();
+  const AnalysisReport report = runAnalysis(*spec.system, spec.request);
+  const Json result = analysisResultJson(spec.model_type, *spec.system, report, spec.request, false);
+  int zero_roots = 0;
+  for (size_t k = 0; k < report.floquet.modes.size(); ++k) {
+    const Complex lambda = report.floquet.modes[k].exponent;
+    const Json& ratio = result["modes"][k]["damping_ratio"];
+    // rtol 1e-12 times the exponent scale (1.3 per rev), κ_k ≈ 4 and ‖Φ(T)‖/|Λ_k|: 4e-11 for the
+    // zero roots, 1.3e-10 at most; far below every physical root, far above the zero ones' round-off
+    const double resolution = exponentResolution(report.floquet, static_cast<int>(k));
+    if (std::abs(lambda) < 1e-10) {
+      ++zero_roots;
+      EXPECT_GT(resolution, 1e-12) << k;
+      EXPECT_LT(resolution, 1e-10) << k;
+      EXPECT_TRUE(ratio.is_null()) << k << " " << lambda << " " << ratio;
+      EXPECT_EQ(result["modes"][k]["label"].get<std::string>().rfind("body", 0), 0u);
+    } else {
+      EXPECT_LT(resolution, 1e-8 * std::abs(lambda)) << k;
+      ASSERT_TRUE(ratio.is_number()) << k;
+      EXPECT_DOUBLE_EQ(ratio.get<double>(), -lambda.real() / std::abs(lambda)) << k;
+    }
+  }
+  EXPECT_EQ(zero_roots, 2);
+
+  AnalyzeSpec oscillators = parseAnalyzeSpec(parseJsonText(R"({"model": {"type": "constant_oscillators"}})", "t"));
+  const AnalysisReport closed = runAnalysis(*oscillators.system, oscillators.request);
+  for (size_t k = 0; k < closed.floquet.modes.size(); ++k) {
+    const double zeta = closed.floquet.modes[k].label == "oscillator 1" ? 0.05 : 0.1;
+    EXPECT_NEAR(dampingRatio(closed.floquet, static_cast<int>(k)), zeta, 1e-10) << k;
+  }
+}
+
+// A failed trim has no system, but its result still names the model it ran: the rotor's
+// parameters as the spec gave them (C_T = 0.05 does not trim), its hinge sequence and states.
+TEST(ResultJson, AFailedTrimsResultNamesTheModelAndItsParameters) {
+  const AnalyzeSpec spec = parseAnalyzeSpec(parseJsonText(R"({"model": {"type": "flap_lag_torsion_rotor",
+      "parameters": {"thrust_coefficient": 0.05, "hinge_sequence": "flap_lag_pitch"}}, "trim": {"max_iterations": 3}})", "t"));
+  const trim::TrimResult trim = trim::trimRotor(spec.rotor->parameters, spec.rotor->trim);
+  ASSERT_FALSE(trim.converged);
+  const Json result = trimRunJson("analyze", spec.rotor->parameters, trim, spec.rotor->trim);
+  EXPECT_EQ(result["rotorsens"]["command"], "analyze");
+  EXPECT_EQ(result["model"]["type"], kRotorModel);
+  EXPECT_EQ(result["model"]["parameters"]["thrust_coefficient"].get<double>(), 0.05);
+  EXPECT_EQ(result["model"]["parameters"]["lock_number"].get<double>(), spec.rotor->parameters.lock_number);
+  EXPECT_EQ(result["model"]["parameters"].size(), trim::rotorParameterNames().size());
+  EXPECT_EQ(result["model"]["hinge_sequence"], "flap_lag_pitch");
+  EXPECT_EQ(result["model"]["states"].size(), 6u);
+  EXPECT_FALSE(result["trim"]["converged"].get<bool>());
+}
+
+TEST(ResultJson, TheModesTableIsNamedAfterTheResult) {
+  EXPECT_EQ(modesCsvPath("out/r.json"), "out/r.modes.csv");
+  EXPECT_EQ(modesCsvPath("r"), "r.modes.csv");
+  EXPECT_EQ(modesCsvPath(".json"), ".json.modes.csv");
 }
 
 TEST(ResultJson, ComplexNumbersAsPairsAndNonFiniteAsNull) {

@@ -41,6 +41,13 @@ class PeriodicSystem {
   virtual void setParameter(const std::string& name, double value) = 0;
   /// A typical magnitude of the parameter (finite-difference steps scale with max(|p|, this)).
   virtual double parameterScale(const std::string& name) const;
+  /// Why the system's dynamics do not depend on a parameter it lists (its derivatives are zero and
+  /// a study over it is flat), or "" for a parameter that matters. runAnalysis adds it to every
+  /// method's notes when the parameter is differentiated.
+  virtual std::string parameterNote(const std::string& name) const {
+    (void)name;
+    return {};
+  }
   /// How accurately A(ψ) is defined at the current parameters beyond the integration of Φ: a
   /// trimmed system's trim residual (max-norm), 0 for an explicit model. Finite differences count
   /// it in their noise.

@@ -96,10 +96,11 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       design::DesignVariable var;
       var.name = v.text("name", "", known, true);
       // The optimizers move every variable continuously: a blade count between whole numbers is
-      // never a valid rotor (as in analyze and sweep, where a fractional one is rejected).
+      // never a valid rotor (as in analyze and sweep, where a fractional one is rejected). Nor
+      // would one optimization per count differ: at a given solidity N has no effect at all.
       if (var.name == "number_of_blades" && spec.base.rotor)
-        v.issue("name", "a continuous rotor parameter (number_of_blades is a whole number: run one optimization per "
-                        "blade count, setting it in model.parameters)");
+        v.issue("name", "a continuous rotor parameter (number_of_blades is a whole number, and it has no effect: " +
+                            trim::bladeCountNote() + ")");
       // The bounds stay inside the parameter's physical range, as a spec's parameter value must
       // (analyze, sweep): the optimizer evaluates the bounds themselves.
       const bool rotor = spec.base.rotor.has_value();

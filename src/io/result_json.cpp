@@ -2,7 +2,11 @@
 
 #include <cmath>
 
+#include "rotorsens/damping_ratio.hpp"
+#include "rotorsens/io/csv.hpp"
+#include "rotorsens/io/spec.hpp"
 #include "rotorsens/periodic_interpolant.hpp"
+#include "rotorsens/trim/trimmed_blade_system.hpp"
 
 namespace rotorsens::io {
 namespace {
@@ -15,7 +19,48 @@ Json vectorJson(const ComplexVector& v) {
   return out;
 }
 
+// The per-mode numbers the JSON and the CSV both give (one expression each, so they agree).
+double frequencyPerRev(const FloquetAnalysis& floquet, int k) {
+  return floquet.modes[k].exponent.imag() * floquet.period / kTwoPi;
+}
+double decayRate(const FloquetAnalysis& floquet, int k) { return -floquet.modes[k].exponent.real(); }
+
 }  // namespace
+
+Json rotorModelJson(const trim::RotorParameters& parameters) {
+  Json values = Json::object();
+  for (const auto& name : trim::rotorParameterNames()) values[name] = trim::rotorParameter(parameters, name);
+  return {{"type", kRotorModel},
+          {"parameters", values},
+          {"hinge_sequence",
+           parameters.hinge_sequence == models::HingeSequence::kFlapLagPitch ? "flap_lag_pitch" : "flap_pitch_lag"},
+          {"states", trim::TrimmedBladeSystem::bladeStateNames()}};
+}
+
+Json modelJson(const std::string& model_type, const PeriodicSystem& system) {
+  if (const auto* rotor = dynamic_cast<const trim::TrimmedBladeSystem*>(&system))
+    return rotorModelJson(rotor->rotorParameters());
+  Json parameters = Json::object();
+  for (const auto& name : system.parameterNames()) parameters[name] = system.parameter(name);
+  return {{"type", model_type}, {"parameters", parameters}, {"states", system.stateNames()}};
+}
+
+Json trimRunJson(const std::string& command, const trim::RotorParameters& parameters, const trim::TrimResult& trim,
+                 const trim::TrimOptions& options) {
+  Json out;
+  out["rotorsens"] = programJson(command);
+  out["model"] = rotorModelJson(parameters);
+  out["trim"] = trimResultJson(trim, options);
+  return out;
+}
+
+Json failedAnalysisJson(const std::string& model_type, const PeriodicSystem& system, const std::string& error) {
+  Json out;
+  out["rotorsens"] = programJson("analyze");
+  out["model"] = modelJson(model_type, system);
+  out["floquet"] = {{"ok", false}, {"error", error}};
+  return out;
+}
 
 Json trimResultJson(const trim::TrimResult& trim, const trim::TrimOptions& options) {
   Json history = Json::array();
@@ -65,9 +110,7 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
   const FloquetAnalysis& floquet = report.floquet;
   Json out;
   out["rotorsens"] = programJson("analyze");
-  Json parameters = Json::object();
-  for (const auto& name : system.parameterNames()) parameters[name] = system.parameter(name);
-  out["model"] = {{"type", model_type}, {"parameters", parameters}, {"states", system.stateNames()}};
+  out["model"] = modelJson(model_type, system);
 
   const auto& d = floquet.diagnostics;
   Json locked = Json::array();
@@ -128,9 +171,10 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
     m["multiplier"] = complexJson(mode.multiplier);
     m["principal_exponent"] = complexJson(mode.principal_exponent);
     m["branch_shift"] = mode.branch_shift;
-    m["frequency_per_rev"] = finiteOrNull(mode.exponent.imag() * floquet.period / kTwoPi);
-    m["decay_rate"] = finiteOrNull(-mode.exponent.real());
-    m["damping_ratio"] = finiteOrNull(-mode.exponent.real() / std::abs(mode.exponent));
+    m["frequency_per_rev"] = finiteOrNull(frequencyPerRev(floquet, static_cast<int>(k)));
+    m["decay_rate"] = finiteOrNull(decayRate(floquet, static_cast<int>(k)));
+    // null for a root that is zero to the integration's accuracy (its sign is round-off)
+    m["damping_ratio"] = finiteOrNull(dampingRatio(floquet, static_cast<int>(k)));
     m["condition_number"] = finiteOrNull(mode.condition_number);
     m["periodic_condition_number"] = finiteOrNull(mode.periodic_condition_number);
     m["eigenvector_range"] = finiteOrNull(mode.eigenvector_range);
@@ -152,6 +196,10 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
       Json u = Json::array();
       for (const auto& U : floquet.U) u.push_back(vectorJson(U.col(k)));
       m["eigenvector"] = u;
+    }
+    // dU/dp only where it was asked for (sensitivity.eigenvectors; the spec then lists a method
+    // that gives it, adjoint or finite_difference): never an empty object without a reason.
+    if (include_eigenvectors && !floquet.U.empty() && request.eigenvector_derivatives) {
       Json du = Json::object();
       for (const auto& outcome : report.methods) {
         if (!outcome.ok || !outcome.has_eigenvectors) continue;
@@ -174,6 +222,43 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
   out["modes"] = modes;
   if (include_eigenvectors) out["azimuths"] = floquet.azimuths;
   return out;
+}
+
+std::string modesCsv(const AnalysisReport& report, const AnalysisRequest& request) {
+  const FloquetAnalysis& floquet = report.floquet;
+  constexpr int kDigits = 17;  // the double itself: the CSV's numbers are the JSON's
+  auto number = [](double x) { return "," + csvNumber(x, kDigits); };
+  std::string out =
+      "index,label,exponent_re,exponent_im,multiplier_re,multiplier_im,decay_rate,frequency_per_rev,damping_ratio";
+  for (const auto& outcome : report.methods)
+    for (const auto& p : request.parameters)
+      out += std::string(",d_") + methodName(outcome.method) + "_" + p + "_re,d_" + methodName(outcome.method) + "_" +
+             p + "_im";
+  out += "\n";
+  for (size_t k = 0; k < floquet.modes.size(); ++k) {
+    const FloquetMode& mode = floquet.modes[k];
+    const int index = static_cast<int>(k);
+    std::string row = std::to_string(k) + "," + csvText(mode.label) + number(mode.exponent.real()) +
+                      number(mode.exponent.imag()) + number(mode.multiplier.real()) + number(mode.multiplier.imag()) +
+                      number(decayRate(floquet, index)) + number(frequencyPerRev(floquet, index)) +
+                      number(dampingRatio(floquet, index));
+    for (const auto& outcome : report.methods)
+      for (size_t i = 0; i < request.parameters.size(); ++i) {
+        // A failed method keeps its columns, empty (its error is in the JSON).
+        const bool has = outcome.ok && i < outcome.exponents.parameters.size();
+        const Complex d = has ? outcome.exponents.d_exponent(index, static_cast<Eigen::Index>(i)) : Complex(NAN, NAN);
+        row += number(d.real()) + number(d.imag());
+      }
+    out += row + "\n";
+  }
+  return out;
+}
+
+std::string modesCsvPath(const std::string& result_path) {
+  const std::string suffix = ".json";
+  const bool json = result_path.size() > suffix.size() &&
+                    result_path.compare(result_path.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return (json ? result_path.substr(0, result_path.size() - suffix.size()) : result_path) + ".modes.csv";
 }
 
 }  // namespace rotorsens::io

@@ -1,5 +1,6 @@
 #include "rotorsens/io/spec.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "rotorsens/model_registry.hpp"
@@ -159,6 +160,22 @@ FloquetOptions readFloquetOptions(JsonReader floquet) {
 AnalyzeSpec parseAnalyzeSpec(const Json& json) {
   SpecIssues issues;
   AnalyzeSpec spec = readAnalyzeSpec(json, issues, {});
+  // dU/dp asked for where no method will give it is bad input, as parameters without a method
+  // are: the result would hold an empty d_eigenvector and no reason. Only the adjoint (Eqs. 25–27)
+  // and finite differences give eigenvector derivatives; the chain rule's forward sensitivities
+  // of Φ(T) give dλ/dp alone. (A sweep rejects eigenvectors altogether, an optimization reads no
+  // sensitivity section: this is analyze's.)
+  const auto& methods = spec.request.methods;
+  const bool gives_du = std::find(methods.begin(), methods.end(), SensitivityMethod::Adjoint) != methods.end() ||
+                        std::find(methods.begin(), methods.end(), SensitivityMethod::FiniteDifference) != methods.end();
+  if (spec.request.eigenvector_derivatives && spec.request.parameters.empty())
+    issues.add("/sensitivity/eigenvectors", "true",
+               "false without \"sensitivity.parameters\" (dU/dp needs parameters to differentiate by; "
+               "\"output\": {\"eigenvectors\": true} writes U(psi) alone)");
+  else if (spec.request.eigenvector_derivatives && !gives_du && !methods.empty())
+    issues.add("/sensitivity/eigenvectors", "true",
+               "false with methods [\"chain_rule\"]: the chain rule gives no eigenvector derivatives (list "
+               "\"adjoint\" or \"finite_difference\" for dU/dp; \"output\": {\"eigenvectors\": true} writes U(psi) alone)");
   issues.throwIfAny();
   return spec;
 }

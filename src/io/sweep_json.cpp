@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rotorsens/io/csv.hpp"
 #include "rotorsens/io/result_json.hpp"
 
 namespace rotorsens::io {
@@ -20,20 +21,6 @@ double numberOrNaN(const Json& j) { return j.is_number() ? j.get<double>() : NAN
 Complex complexFrom(const Json& j) {
   if (!j.is_array() || j.size() != 2) throw std::runtime_error("a complex number must be [re, im]");
   return {numberOrNaN(j[0]), numberOrNaN(j[1])};
-}
-
-std::string csvNumber(double x) {
-  if (!std::isfinite(x)) return "";
-  std::ostringstream out;
-  out << std::setprecision(12) << x;
-  return out.str();
-}
-
-std::string csvText(const std::string& text) {
-  if (text.find_first_of(",\"\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (char c : text) quoted += c == '"' ? std::string("\"\"") : c == '\n' ? std::string(" ") : std::string(1, c);
-  return quoted + "\"";
 }
 
 double frequencyPerRev(Complex lambda, double period) { return lambda.imag() * period / kTwoPi; }

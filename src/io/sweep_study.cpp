@@ -1,5 +1,7 @@
 #include "rotorsens/io/sweep_study.hpp"
 
+#include <algorithm>
+
 #include "rotorsens/io/atomic_file.hpp"
 #include "rotorsens/io/sweep_journal.hpp"
 #include "rotorsens/io/sweep_json.hpp"
@@ -34,6 +36,22 @@ SweepStudyOutcome runSweepStudy(const Json& spec_json, const SweepStudyOptions& 
   outcome.finished = journal.finishedCount();
   outcome.complete = outcome.finished == outcome.points;
   outcome.locked_regions = static_cast<int>(tracks.locked_regions.size());
+  bool first = true;
+  for (const auto& point : points) {
+    if (point.index < 0 || !point.ok) continue;
+    std::vector<std::string> here;
+    for (const auto& method : point.methods)
+      for (const auto& note : method.notes)
+        if (std::find(here.begin(), here.end(), note) == here.end()) here.push_back(note);
+    if (first) outcome.common_notes = here;
+    else
+      outcome.common_notes.erase(std::remove_if(outcome.common_notes.begin(), outcome.common_notes.end(),
+                                                [&](const std::string& n) {
+                                                  return std::find(here.begin(), here.end(), n) == here.end();
+                                                }),
+                                 outcome.common_notes.end());
+    first = false;
+  }
   journal.rewriteSorted();
   writeFileAtomically(journal.path("tracks.csv"), tracksCsv(request, points, tracks));
   outcome.summary = sweepSummaryJson(spec_json, request, points, tracks, outcome.complete);

@@ -281,6 +281,16 @@ double rotorParameterScale(const std::string& name) {
   return 1.0;
 }
 
+std::string bladeCountNote() {
+  // augmentedRhs scales the blade's loads by N/(2π) and bladeStateDerivativeAndHubLoads has them
+  // in units of κ_c = aσ/(Nγ): the product aσ/(2πγ) holds no N, and nothing else reads it.
+  return "number_of_blades has no effect on the flap_lag_torsion_rotor model: the isolated blade's loads are "
+         "scaled by a*sigma/(N*gamma) and the rotor's coefficients sum N blades (N/2pi), so N cancels at the "
+         "given solidity sigma, an input of its own: the trim, the exponents and their derivatives do not "
+         "depend on it (its derivatives are zero). To study the blade count, change the solidity with it "
+         "(sigma = N c/(pi R)) at the given thrust coefficient (docs/models.md)";
+}
+
 TrimOptions differencingTrimOptions(TrimOptions options) {
   const double resolved = std::max(10.0 * options.integrator.relative_tolerance, 1e-14);
   options.polish_tolerance = resolved < options.tolerance ? resolved : 0.0;

@@ -108,8 +108,12 @@ double TrimmedBladeSystem::definitionAccuracy() const {
   return trim_.residual.allFinite() ? trim_.residual.lpNorm<Eigen::Infinity>() : options_.tolerance;
 }
 
-std::vector<std::string> TrimmedBladeSystem::stateNames() const {
+std::vector<std::string> TrimmedBladeSystem::bladeStateNames() {
   return {"beta_dot", "beta", "zeta_dot", "zeta", "theta_e_dot", "theta_e"};
+}
+
+std::string TrimmedBladeSystem::parameterNote(const std::string& name) const {
+  return name == "number_of_blades" ? bladeCountNote() : std::string();
 }
 
 void TrimmedBladeSystem::setParameter(const std::string& name, double value) {

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "rotorsens/io/json_reader.hpp"
 #include "rotorsens/study/mode_tracking.hpp"
@@ -30,6 +31,10 @@ struct SweepStudyOutcome {
   int failed = 0;
   int locked_regions = 0;
   bool complete = false;
+  /// The notes every analysed point's methods carry (e.g. a swept parameter the model does not
+  /// depend on: number_of_blades of the forward-flight rotor): a property of the whole study, which
+  /// the console says once; sweep.json has every point's notes.
+  std::vector<std::string> common_notes;
   Json summary;                ///< sweep.json
 };
 

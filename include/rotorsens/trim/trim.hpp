@@ -31,6 +31,11 @@ void setRotorParameter(RotorParameters& p, const std::string& name, double value
 /// Typical magnitude of a rotor parameter: 0.01 for chordwise offsets, chord, k_m and C_T;
 /// 0.1 for angles (rad), hinge offset and root cutout; 1 otherwise.
 double rotorParameterScale(const std::string& name);
+/// Why number_of_blades N has no effect on the trimmed isolated blade (docs/models.md): the blade's
+/// loads carry κ_c = aσ/(Nγ) (FF-19) and the rotor's coefficients sum N of them (N/2π), so N
+/// cancels at the given solidity σ, an input of its own; the trim, the exponents and their
+/// derivatives do not depend on it. The note analyze, sweep and optimize give where it is studied.
+std::string bladeCountNote();
 
 struct TrimOptions {
   double tolerance = 1e-10;   ///< max-norm of the residual (rad for periodicity, coefficients for loads)

@@ -27,7 +27,9 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   bool isTimeInvariant() const override { return false; }
   /// No section of the lifting span [e_rc, 1] meets reverse flow (r + μ sin ψ > 0) when μ < e_rc.
   bool azimuthallySmooth() const override { return parameters_.advance_ratio < parameters_.root_cutout; }
-  std::vector<std::string> stateNames() const override;
+  std::vector<std::string> stateNames() const override { return bladeStateNames(); }
+  /// (β̇, β, ζ̇, ζ, θ̇_e, θ_e): the states of every trimmed blade, known before any trim.
+  static std::vector<std::string> bladeStateNames();
   std::vector<std::string> parameterNames() const override { return rotorParameterNames(); }
   double parameter(const std::string& name) const override { return rotorParameter(parameters_, name); }
   /// Sets the parameter and re-trims from the current trim, converged to the trim tolerance and
@@ -37,6 +39,8 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   /// The residual max-norm of the trim.
   double definitionAccuracy() const override;
   double parameterScale(const std::string& name) const override { return rotorParameterScale(name); }
+  /// number_of_blades: it cancels from the trim and the blade (bladeCountNote).
+  std::string parameterNote(const std::string& name) const override;
   std::unique_ptr<PeriodicSystem> clone() const override;
 
   void systemMatrix(double psi, Eigen::Ref<Matrix> A) const override;
