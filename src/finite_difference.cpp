@@ -39,18 +39,20 @@ struct Perturbed {
 // exponent is moved by the multiple of i that makes it an eigenvalue of A (within one analysis
 // the multipliers resolve such pairs), and the modes are matched on those without folding.
 // Eigenvalues equal modulo i (a repeated multiplier: the multiblade rotor's collective and cyclic
-// roots at ν_β = 1, λ, λ ± i) are all as near modulo i: there the nearest without folding decides,
-// which keeps exponents already on their eigenvalues (the dominant branch) where they are.
+// roots at ν_β = 1, λ, λ ± i) are all as near modulo i: there the nearest without folding to the
+// mode's own eigenvalue of A (FloquetMode::system_eigenvalue, from its eigenvector) decides, on
+// either branch (on the principal one the conjugate pair −0.1976 ± 1.5i at ν_β = 1.87792 is
+// −0.1976 ± 0.5i, as near +1.5i as −1.5i modulo i).
 std::vector<Complex> unfoldedExponents(const PeriodicSystem& system, const FloquetAnalysis& analysis) {
   const int n = analysis.dimension;
   Matrix A(n, n);
   system.systemMatrix(0.0, A);
   const ComplexVector eigenvalues = Eigen::EigenSolver<Matrix>(A, false).eigenvalues();
   const auto match = matchNearest(n, [&](int k, int j) {
-    const Complex lambda = analysis.modes[k].exponent;
+    const Complex lambda = analysis.modes[k].exponent, own = analysis.modes[k].system_eigenvalue;
     const double tie = 1e-9 * std::max(1.0, std::abs(lambda));  // far below any split the steps make
     return std::make_pair(std::floor(distanceModuloHarmonics(eigenvalues(j), lambda, analysis.period) / tie),
-                          std::abs(eigenvalues(j) - lambda));
+                          std::abs(eigenvalues(j) - (std::isfinite(own.real()) ? own : lambda)));
   });
   std::vector<Complex> out(n);
   for (int k = 0; k < n; ++k) {

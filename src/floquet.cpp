@@ -167,16 +167,86 @@ bool independent(const ComplexMatrix& unit_columns) {
   return svd.singularValues()(unit_columns.cols() - 1) >= kIndependent;
 }
 
+// The combination C of unit eigenvectors `block` (n × m) of a semi-simple repeated multiplier whose
+// columns block·C are concentrated on distinct states: pivoted QR of the rows picks m
+// well-separated states, and block·R⁻¹ (R: those rows) is unit at one picked state and zero at the
+// others. Returns R⁻¹.
+ComplexMatrix pivotedAlignment(const ComplexMatrix& block) {
+  const int m = static_cast<int>(block.cols());
+  Eigen::ColPivHouseholderQR<ComplexMatrix> qr(block.transpose());
+  ComplexMatrix rows(m, m);
+  for (int c = 0; c < m; ++c) rows.row(c) = block.row(qr.colsPermutation().indices()(c));
+  return rows.inverse();
+}
+
+// A time-invariant system's A (Φ(T) = e^{AT}), eigen-decomposed once per analysis.
+struct SystemEigen {
+  ComplexVector values;   // λ_j of A
+  ComplexMatrix vectors;  // unit eigenvectors of A (columns)
+};
+
+// Φ(T) = e^{AT} of a time-invariant system gives eigenvalues of A that are congruent modulo
+// i·2π/T one multiplier: the multiblade hover rotor at ν_β = 1.87792 (γ = 4.79, I_p = 29.1,
+// I_q = 1.83) has its cyclic pair at −0.1976 ± 1.5i, one multiplier −0.289, and two uncoupled
+// oscillators at 0.7 and 1.7/rev share theirs. Every basis of that eigenspace is a set of
+// eigenvectors of Φ(T), but only A's own eigenvectors are modes of the system: a mixture of
+// eigenvectors of A with distinct eigenvalues is no eigenvector of A (its u(ψ) carries two
+// harmonics), and the pivoted basis of such a pair was 0.77 and 0.64 aligned with them. Where the
+// cluster's multiplier is e^{λ_j T} for as many eigenvalues λ_j of A as the cluster has modes,
+// returns (in *combination) the C with block·C their eigenvectors, pivot-aligned only among those
+// that are one repeated eigenvalue of A (the free body's roll and pitch zeros); false where A
+// does not give them (then the pivoted alignment stands).
+bool systemEigenvectorCombination(const ComplexMatrix& block, Complex multiplier, double period, const SystemEigen& system,
+                                  ComplexMatrix* combination) {
+  const int m = static_cast<int>(block.cols()), n = static_cast<int>(system.values.size());
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<double> distance(n);
+  for (int j = 0; j < n; ++j) distance[j] = std::abs(std::exp(system.values(j) * period) - multiplier);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return distance[a] < distance[b]; });
+  // The cluster's m nearest, and no more: Φ(T)'s round-off is far below this, and the next
+  // eigenvalue's multiplier is another (else the cluster would have it).
+  constexpr double kSameMultiplier = 1e-7;
+  const double scale = std::abs(multiplier);
+  if (distance[order[m - 1]] > kSameMultiplier * scale || (m < n && distance[order[m]] <= kSameMultiplier * scale)) return false;
+  const double omega = kTwoPi / period;
+  ComplexMatrix target(block.rows(), m);
+  std::vector<bool> placed(m, false);
+  for (int a = 0; a < m; ++a) {
+    if (placed[a]) continue;
+    // The eigenvalues of A among the cluster's equal to order[a]'s (congruent with no harmonic between).
+    std::vector<int> group;
+    for (int b = a; b < m; ++b) {
+      const Complex d = system.values(order[b]) - system.values(order[a]);
+      if (!placed[b] && std::round(d.imag() / omega) == 0) group.push_back(b), placed[b] = true;
+    }
+    ComplexMatrix vectors(block.rows(), group.size());
+    for (size_t g = 0; g < group.size(); ++g) vectors.col(g) = system.vectors.col(order[group[g]]).normalized();
+    if (group.size() > 1) {
+      if (!independent(vectors)) return false;  // a defective eigenvalue of A: no basis of eigenvectors
+      vectors = vectors * pivotedAlignment(vectors);
+    }
+    for (size_t g = 0; g < group.size(); ++g) target.col(group[g]) = vectors.col(g).normalized();
+  }
+  // block·C = target in least squares: the eigenvectors of A projected on the cluster's
+  // eigenspace of Φ(T) (they lie in it to the integration's accuracy, checked).
+  const ComplexMatrix C = block.colPivHouseholderQr().solve(target);
+  constexpr double kInEigenspace = 1e-6;
+  if (!C.allFinite() || (block * C - target).norm() > kInEigenspace * std::sqrt(double(m))) return false;
+  *combination = C;
+  return true;
+}
+
 // A multiplier repeated to round-off with an eigenspace of as many dimensions (semi-simple), e.g.
 // the free body's roll and pitch angles (both λ = 0): every basis of that eigenspace is a valid
 // set of eigenvectors, and the eigensolver's is an arbitrary mixture, which would label both modes
 // by whichever state happens to dominate the mixture. Take instead the basis concentrated on
-// distinct states: pivoted QR of the cluster's rows picks m well-separated states, and S_c R⁻¹
-// (R: those rows) is unit at one picked state and zero at the others. Defective or merely
-// near-repeated clusters keep the solver's vectors (only a true eigenspace may be re-based).
+// distinct states (pivotedAlignment), or, for a time-invariant system (`system` given), A's own
+// eigenvectors (systemEigenvectorCombination). Defective or merely near-repeated clusters keep
+// the solver's vectors (only a true eigenspace may be re-based).
 // `cyclic_right` (rows: the segments' blocks) and `cyclic_left` (columns likewise) of a segmented
 // analysis are re-based with S: right columns by the same combination, left rows by its inverse.
-void alignRepeatedEigenvectors(const ComplexVector& multipliers, ComplexMatrix& S,
+void alignRepeatedEigenvectors(const ComplexVector& multipliers, ComplexMatrix& S, double period, const SystemEigen* system,
                                ComplexMatrix* cyclic_right = nullptr, ComplexMatrix* cyclic_left = nullptr) {
   const int n = static_cast<int>(multipliers.size());
   std::vector<bool> used(n, false);
@@ -190,12 +260,12 @@ void alignRepeatedEigenvectors(const ComplexVector& multipliers, ComplexMatrix& 
     if (m < 2) continue;
     const ComplexMatrix block = unitColumns(S, cluster);
     if (!independent(block)) continue;
-    Eigen::ColPivHouseholderQR<ComplexMatrix> qr(block.transpose());
-    ComplexMatrix rows(m, m);
-    for (int c = 0; c < m; ++c) rows.row(c) = block.row(qr.colsPermutation().indices()(c));
-    const ComplexMatrix aligned = block * rows.inverse();
-    // S_c ← S_c M with M = D⁻¹ R⁻¹ E⁻¹ (D, E: the column norms before and after).
-    ComplexMatrix combination = rows.inverse();
+    ComplexMatrix unit_combination;
+    if (!system || !systemEigenvectorCombination(block, multipliers(a), period, *system, &unit_combination))
+      unit_combination = pivotedAlignment(block);
+    const ComplexMatrix aligned = block * unit_combination;
+    // S_c ← S_c M with M = D⁻¹ C E⁻¹ (D, E: the column norms before and after).
+    ComplexMatrix combination = unit_combination;
     for (int c = 0; c < m; ++c) {
       combination.row(c) /= S.col(cluster[c]).norm();
       combination.col(c) /= aligned.col(c).norm();
@@ -228,7 +298,8 @@ struct Spectrum {
   ComplexMatrix cyclic_left;          // m > 1: n × nm, the matching rows of C's eigenvector inverse
 };
 
-Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T) {
+// `system`: a time-invariant system's eigen-decomposed A, else null (alignRepeatedEigenvectors).
+Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T, const SystemEigen* system) {
   const int m = static_cast<int>(history.segment_transitions.size());
   const int n = static_cast<int>(history.segment_transitions.front().rows());
   Spectrum out;
@@ -237,7 +308,7 @@ Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T) {
     if (eigen.info() != Eigen::Success) throw IntegrationError("eigen-decomposition of Φ(T) failed");
     out.multipliers = eigen.eigenvalues();
     out.S = eigen.eigenvectors();
-    alignRepeatedEigenvectors(out.multipliers, out.S);
+    alignRepeatedEigenvectors(out.multipliers, out.S, T, system);
     out.principal_exponents = out.multipliers.array().log() / T;
     out.segment_floquet_forms = {out.S};
     return out;
@@ -285,7 +356,7 @@ Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T) {
     out.S.col(k) = out.cyclic_right.col(k).head(n);
     root_exponents(k) = std::log(roots(i)) * (double(m) / T);  // the blocks' branch
   }
-  alignRepeatedEigenvectors(out.multipliers, out.S, &out.cyclic_right, &out.cyclic_left);
+  alignRepeatedEigenvectors(out.multipliers, out.S, T, system, &out.cyclic_right, &out.cyclic_left);
   out.segment_floquet_forms.assign(m, ComplexMatrix(n, n));
   for (int s = 0; s < m; ++s)
     for (int k = 0; k < n; ++k)
@@ -352,6 +423,16 @@ Vector meanParticipation(const PeriodicSystem& system, const Samples& u, const s
   return total > 0 ? Vector(sum / total) : sum;
 }
 
+// The eigenvalue of a time-invariant system's A that mode s (an eigenvector of Φ(T) = e^{AT} with
+// principal exponent λ) is the eigenvector of: λ moved by the multiple of i·2π/T nearest its
+// Rayleigh quotient sᴴAs/sᴴs (which is that eigenvalue for an eigenvector of A, as every mode's
+// is once alignRepeatedEigenvectors has re-based the repeated multipliers).
+Complex systemEigenvalue(const Matrix& A, const ComplexVector& s, Complex principal, double period) {
+  const Complex quotient = (s.adjoint() * (A.cast<Complex>() * s))(0) / s.squaredNorm();
+  const double omega = kTwoPi / period;
+  return principal + kI * (std::round((quotient - principal).imag() / omega) * omega);
+}
+
 }  // namespace
 
 double distanceModuloHarmonics(Complex a, Complex b, double period, int* harmonic) {
@@ -404,11 +485,28 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   const double T = system.period();
   const double omega = kTwoPi / T;
 
+  // A time-invariant system's A: its eigenvectors are the basis of a repeated multiplier's
+  // eigenspace (alignRepeatedEigenvectors), and each mode's eigenvalue of A is reported.
+  std::unique_ptr<SystemEigen> system_eigen;
+  Matrix A;
+  if (system.isTimeInvariant()) {
+    A.resize(n, n);
+    system.systemMatrix(0.0, A);
+    if (A.allFinite()) {
+      const Eigen::EigenSolver<Matrix> eigen(A);
+      if (eigen.info() == Eigen::Success) {
+        system_eigen = std::make_unique<SystemEigen>();
+        system_eigen->values = eigen.eigenvalues();
+        system_eigen->vectors = eigen.eigenvectors();
+      }
+    }
+  }
+
   std::shared_ptr<TransitionInterpolant> transition;
   if (options.modal_matrices && !system.azimuthallySmooth()) transition = std::make_shared<TransitionInterpolant>();
   TransitionMatrixHistory history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get());
   long rhs_evaluations = history.rhs_evaluations, steps = history.steps;
-  Spectrum spectrum = periodSpectrum(history, T);
+  Spectrum spectrum = periodSpectrum(history, T, system_eigen.get());
   // A multiplier far below the largest is lost in Φ(T)'s integration error (N-7): the period is
   // cut into segments, each integrated from Φ = I, until every multiplier is resolved.
   for (int m = 1;;) {
@@ -419,7 +517,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get(), m);
     rhs_evaluations += history.rhs_evaluations;
     steps += history.steps;
-    spectrum = periodSpectrum(history, T);
+    spectrum = periodSpectrum(history, T, system_eigen.get());
   }
   const int segments = static_cast<int>(history.segment_transitions.size());
 
@@ -485,6 +583,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
       mode.branch_shift = dominantHarmonic(principal[k], branchStates(system, mode.label, principal[k], N, harmonic_states),
                                            N, &mode.dominant_harmonic_fraction);
     mode.exponent = mode.principal_exponent + kI * (mode.branch_shift * omega);
+    if (system_eigen) mode.system_eigenvalue = systemEigenvalue(A, S.col(k), mode.principal_exponent, T);
   }
   principal.clear();
 

@@ -50,6 +50,18 @@ std::vector<std::vector<int>> linkedGroups(int n, const std::vector<std::pair<in
   return groups;
 }
 
+// Whether modes a and b of a time-invariant system are eigenvectors of distinct eigenvalues of A
+// (FloquetMode::system_eigenvalue), congruent modulo i·2π/T: one multiplier, but two modes of A,
+// each with its own derivative w_kᵀ(∂A/∂p)s_k, which the cluster block has on its diagonal (its
+// off-diagonal entries (1/T)∫e^{(λ_b−λ_a)ψ}dψ w_aᵀA′s_b vanish). A degenerate block would mix
+// them: the multiblade hover rotor's −0.1976 ± 1.5i at ν_β = 1.87792 took each other's
+// dλ/dγ by the adjoint (−0.0408 + 0.0062i for −0.0408 − 0.0062i at +1.5i) and dλ/dν_β by the
+// chain rule (−0.0427 − 1.1956i for −0.0427 + 1.1956i).
+bool distinctSystemEigenvalues(const FloquetAnalysis& analysis, int a, int b) {
+  const Complex x = analysis.modes[a].system_eigenvalue, y = analysis.modes[b].system_eigenvalue;
+  return std::isfinite(x.real()) && std::isfinite(y.real()) && std::abs(x - y) > 0.5 * kTwoPi / analysis.period;
+}
+
 }  // namespace
 
 std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& analysis) {
@@ -62,7 +74,8 @@ std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& 
   const double kRepeated = FloquetOptions().lock_tolerance;  // the default: round-off of Φ(T)
   std::vector<std::pair<int, int>> links;
   for (const auto& pair : analysis.locked_pairs)
-    if (pair.distance <= kRepeated * (1.0 + std::abs(analysis.modes[pair.first].exponent)))
+    if (pair.distance <= kRepeated * (1.0 + std::abs(analysis.modes[pair.first].exponent)) &&
+        !distinctSystemEigenvalues(analysis, pair.first, pair.second))
       links.emplace_back(pair.first, pair.second);
   return linkedGroups(static_cast<int>(analysis.modes.size()), links);
 }

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "congruent_roots.hpp"
 #include "reference_integration.hpp"
 #include "rotorsens/floquet.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
@@ -355,6 +356,45 @@ TEST(RepeatedRoot, FreeBodyRollAndPitchAreSeparateModesWithTheirOwnLabels) {
       EXPECT_EQ(labels[1], "body pitch") << "multiblade " << multiblade << ", γ " << lock;
       for (size_t j = 0; j < analysis.U.size(); j += 16)
         EXPECT_LE((analysis.V[j].transpose() * analysis.U[j] - ComplexMatrix::Identity(10, 10)).norm(), 1e-9);
+    }
+  }
+}
+
+// Φ(T) = e^{AT}: two eigenvalues of A congruent modulo i give one multiplier, and every basis of
+// its eigenspace diagonalizes Φ(T), but only A's own eigenvectors are modes of the system. The
+// pivoted basis (for A's own repeated eigenvalues, the free body's zeros above) mixed them: the
+// multiblade hover rotor's cyclic pair −0.1976 ± 1.5i got eigenvectors aligned 0.77 and 0.64 with
+// A's, the coupled oscillators' normal modes 0.9968 (with u(ψ) carrying two harmonics). Against
+// A's eigen-decomposition, on either branch: every mode's eigenvector is one of A's (the
+// residual of A s = λ s), its system_eigenvalue that λ, on the dominant branch its exponent too,
+// and its periodic eigenvector is constant over the period.
+TEST(RepeatedRoot, ATimeInvariantSystemsCongruentRootsAreTheEigenvectorsOfA) {
+  for (const auto& system : testing::congruentTimeInvariantSystems()) {
+    const testing::SystemEigenReference reference = testing::systemEigenReference(*system, {});
+    ASSERT_TRUE(testing::hasCongruentEigenvalues(reference, system->period()));
+    const double size = reference.A.norm();
+    for (BranchRule branch : {BranchRule::Dominant, BranchRule::Principal}) {
+      FloquetOptions options;
+      options.branch = branch;
+      const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+      int congruent = 0;
+      for (const auto& pair : analysis.locked_pairs) congruent += branch == BranchRule::Principal || pair.harmonic != 0;
+      ASSERT_GT(congruent, 0);
+      for (size_t k = 0; k < analysis.modes.size(); ++k) {
+        const FloquetMode& mode = analysis.modes[k];
+        double residual = 0;
+        const int j = testing::eigenvalueOf(reference, analysis.eigenvectors.col(k), &residual);
+        const std::string where = system->parameterNames()[0] + " system, mode " + std::to_string(k) +
+                                  (branch == BranchRule::Dominant ? " (dominant)" : " (principal)");
+        EXPECT_LE(residual, 1e-9 * size) << where << ": not an eigenvector of A";
+        EXPECT_LE(std::abs(mode.system_eigenvalue - reference.values(j)), 1e-9 * size) << where << " " << mode.system_eigenvalue;
+        EXPECT_LE(distanceModuloI(mode.exponent, reference.values(j)), 1e-9 * size) << where;
+        if (branch == BranchRule::Dominant) {
+          EXPECT_LE(std::abs(mode.exponent - reference.values(j)), 1e-9 * size) << where << " " << mode.exponent;
+          for (size_t s = 1; s < analysis.U.size(); ++s)
+            EXPECT_LE((analysis.U[s].col(k) - analysis.U[0].col(k)).norm(), 1e-8 * analysis.U[0].col(k).norm()) << where << ", sample " << s;
+        }
+      }
     }
   }
 }

@@ -17,6 +17,7 @@
 #include "rotorsens/models/constant_oscillators.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
+#include "congruent_roots.hpp"
 #include "observed_from.hpp"
 
 namespace rotorsens {
@@ -244,16 +245,19 @@ TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {
   // Undamped oscillators at 0.7 and 1.7/rev: λ₂ − λ₁ = i, one repeated multiplier whose exponents
   // lie on different branches. Its cluster block carries e^{(λ_b−λ_a)ψ} (the block is
   // W_c Φ⁻¹A′Φ S_c); without it the adjoint split a derivative the chain rule (and finite
-  // differences) put at zero into ±0.46i.
-  AutoDiffSystem<ConstantOscillators> system;
-  system.setParameter("damping_1", 0.0);
-  system.setParameter("damping_2", 0.0);
-  system.setParameter("frequency_1", 0.7);
-  system.setParameter("frequency_2", 1.7);
+  // differences) put at zero into ±0.46i. Seen as a periodic system (ObservedFrom): as a
+  // time-invariant one its two eigenvalues of A are two modes, no degenerate cluster.
+  AutoDiffSystem<ConstantOscillators> oscillators;
+  oscillators.setParameter("damping_1", 0.0);
+  oscillators.setParameter("damping_2", 0.0);
+  oscillators.setParameter("frequency_1", 0.7);
+  oscillators.setParameter("frequency_2", 1.7);
+  const testing::ObservedFrom system(oscillators, 0.0, true);
   const FloquetOptions options = tightOptions();
   const FloquetAnalysis analysis = analyzeFloquet(system, options);
   bool harmonic_cluster = false;
-  for (const auto& pair : analysis.locked_pairs) harmonic_cluster |= pair.harmonic != 0;
+  for (const auto& cluster : repeatedMultiplierClusters(analysis))
+    for (const auto& pair : analysis.locked_pairs) harmonic_cluster |= pair.harmonic != 0 && pair.first == cluster[0];
   ASSERT_TRUE(harmonic_cluster);
   const auto all = selectParameters(system, system.parameterNames());
   const auto adjoint = adjointExponentSensitivity(system, analysis, all);
@@ -263,6 +267,90 @@ TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {
       EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - chain.d_exponent(k, i)), 1e-7 * std::max(1.0, std::abs(chain.d_exponent(k, i))))
           << "mode " << k << " " << all.names[i] << ": adjoint " << adjoint.d_exponent(k, i) << ", chain rule "
           << chain.d_exponent(k, i);
+}
+
+// A time-invariant system's eigenvalues of A congruent modulo i are one multiplier but two modes,
+// each with the derivative of its own eigenvalue of A, w_jᵀ(∂A/∂p)s_j/(w_jᵀs_j) (∂A/∂p by central
+// differences of A). Treated as a degenerate cluster in a mixed basis, the split roots went to the
+// wrong modes, differently per method and parameter: the multiblade hover rotor's −0.1976 + 1.5i
+// had dλ/dγ −0.0408 + 0.0062i (adjoint) for −0.0408 − 0.0062i and dλ/dν_β −0.0427 − 1.1956i (chain
+// rule) for −0.0427 + 1.1956i. Every mode, parameter and method, from a base on either branch;
+// no degenerate-cluster note for such a pair.
+TEST(RepeatedRoot, ATimeInvariantSystemsCongruentRootsHaveTheDerivativesOfTheirEigenvaluesOfA) {
+  for (const auto& system : testing::congruentTimeInvariantSystems()) {
+    const auto all = selectParameters(*system, system->parameterNames());
+    const testing::SystemEigenReference reference = testing::systemEigenReference(*system, all.names);
+    ASSERT_TRUE(testing::hasCongruentEigenvalues(reference, system->period()));
+    for (BranchRule branch : {BranchRule::Dominant, BranchRule::Principal}) {
+      FloquetOptions options = tightOptions();
+      options.branch = branch;
+      const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+      ASSERT_FALSE(analysis.locked_pairs.empty());
+      const ExponentSensitivity methods[] = {
+          adjointExponentSensitivity(*system, analysis, all),
+          chainRuleExponentSensitivity(*system, analysis, all, options.integrator),
+          finiteDifferenceExponentSensitivity(*system, analysis, all, options, FiniteDifferenceOptions{})};
+      int checked = 0;
+      for (size_t k = 0; k < analysis.modes.size(); ++k) {
+        double residual = 0;
+        const int j = testing::eigenvalueOf(reference, analysis.eigenvectors.col(k), &residual);
+        if (testing::repeatedInA(reference, j)) continue;  // the free body's double zero (its own cluster)
+        for (const auto& method : methods)
+          for (int i = 0; i < all.size(); ++i) {
+            const Complex want = reference.derivatives(j, i), got = method.d_exponent(k, i);
+            EXPECT_LE(std::abs(got - want), 1e-6 * std::max(1.0, std::abs(want)))
+                << methodName(method.method) << ", " << all.names[i] << ", mode " << k << " " << analysis.modes[k].exponent
+                << (branch == BranchRule::Dominant ? " (dominant)" : " (principal)") << ": " << got << " for " << want;
+            ++checked;
+          }
+      }
+      EXPECT_GE(checked, 3 * 4 * all.size()) << system->parameterNames()[0];  // the congruent pair and its conjugate, or the hover rotor's other roots too
+      for (const auto& cluster : repeatedMultiplierClusters(analysis))
+        for (int k : cluster) {
+          double residual = 0;
+          EXPECT_TRUE(testing::repeatedInA(reference, testing::eigenvalueOf(reference, analysis.eigenvectors.col(k), &residual)))
+              << "mode " << k << " " << analysis.modes[k].exponent << " in a degenerate cluster";
+        }
+    }
+  }
+}
+
+// The same hover case in the rotating frame: a periodic system, whose repeated multiplier of the
+// cyclic pair (−0.1976 ± 2.5i on the dominant branch, 5i apart) is genuine (no A to tell its
+// modes apart): degenerate perturbation theory, as documented. The cluster's derivatives, as a
+// set, are the multiblade pair's (w_jᵀA′s_j of the constant A), by every method.
+TEST(RepeatedRoot, TheRotatingFramesGenuineRepeatedMultiplierSplitsIntoTheMultibladePair) {
+  AutoDiffSystem<RotorBodyHover> rotor;
+  AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+  testing::setCongruentHoverCase(rotor);
+  testing::setCongruentHoverCase(constant);
+  const auto all = selectParameters(rotor, rotor.parameterNames());
+  const testing::SystemEigenReference reference = testing::systemEigenReference(constant, all.names);
+  const FloquetOptions options = tightOptions();
+  const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
+  const ExponentSensitivity methods[] = {
+      adjointExponentSensitivity(rotor, analysis, all), chainRuleExponentSensitivity(rotor, analysis, all, options.integrator),
+      finiteDifferenceExponentSensitivity(rotor, analysis, all, options, FiniteDifferenceOptions{})};
+  int pairs = 0;
+  for (const auto& cluster : repeatedMultiplierClusters(analysis)) {
+    if (std::abs(analysis.modes[cluster[0]].exponent) < 1e-6) continue;  // the free body's double zero
+    ASSERT_EQ(cluster.size(), 2u);
+    ++pairs;
+    // The multiblade roots congruent with the cluster's exponent: the cyclic pair.
+    std::vector<int> roots;
+    for (Eigen::Index j = 0; j < reference.values.size(); ++j)
+      if (distanceModuloHarmonics(reference.values(j), analysis.modes[cluster[0]].exponent, kTwoPi) < 1e-9) roots.push_back(static_cast<int>(j));
+    ASSERT_EQ(roots.size(), 2u);
+    for (const auto& method : methods)
+      for (int i = 0; i < all.size(); ++i) {
+        const Complex a = method.d_exponent(cluster[0], i), b = method.d_exponent(cluster[1], i);
+        const Complex x = reference.derivatives(roots[0], i), y = reference.derivatives(roots[1], i);
+        const double tolerance = 1e-6 * std::max(1.0, std::abs(x));
+        EXPECT_LE(std::min(std::abs(a - x) + std::abs(b - y), std::abs(a - y) + std::abs(b - x)), tolerance)
+            << methodName(method.method) << ", " << all.names[i] << ": {" << a << ", " << b << "} for {" << x << ", " << y << "}";
+      }
+  }
+  EXPECT_EQ(pairs, 1);
 }
 
 // floquet.lock_tolerance may be raised to 0.01 (docs/spec_format.md): a pair of distinct roots
@@ -314,13 +402,16 @@ TEST(FrequencyLock, AWideLockToleranceDoesNotMakeDistinctRootsADegenerateCluster
 }
 
 // At ν_β = 1 the body does not feel the blades' stiffness and the three blade roots coincide
-// (a repeated multiplier: in the multiblade form the exponents −γ/16 + i(√(1−γ²/256) + m) on three
-// branches). The parameter splits them: every split root's derivative, as the adjoint's degenerate
-// perturbation theory gives it, must be among the finite differences of the cluster. Matching
-// each side to the base paired one root at +h with another at −h (the mean of two derivatives).
+// modulo i (in the multiblade form the exponents −γ/16 + i(√(1−γ²/256) + m) on three branches).
+// In the rotating frame, a periodic system, they are one repeated multiplier, and the parameter
+// splits it: every split root's derivative, as the adjoint's degenerate perturbation theory gives
+// it, must be among the finite differences of the cluster. Matching each side to the base paired
+// one root at +h with another at −h (the mean of two derivatives; found in the multiblade form,
+// whose three roots are now distinct eigenvalues of A, no cluster: each is checked against A in
+// FiniteDifferences.ATimeInvariantSystemsRootsNearlyCongruentModuloIAreNotSwapped).
 TEST(FrequencyLock, FiniteDifferencesOfARepeatedRootPairTheSplitRootsAcrossTheStep) {
   for (auto scheme : {FiniteDifferenceOptions::Scheme::Central, FiniteDifferenceOptions::Scheme::Richardson}) {
-    AutoDiffSystem<RotorBodyHoverMultiblade> rotor;
+    AutoDiffSystem<RotorBodyHover> rotor;
     rotor.setParameter("nu_beta", 1.0);
     const FloquetOptions options = tightOptions();
     const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
@@ -856,16 +947,33 @@ TEST(FrequencyLock, EigenvectorDerivativesUnavailableEigenvalueDerivativesGiven)
       EXPECT_NE(eigenvectors.unavailable_reason[k].find("frequency-locked"), std::string::npos);
     }
   EXPECT_EQ(unavailable, 4);
-  // The repeated multiplier splits along the eigenvalues of the restricted perturbation. As a set
-  // (which root is "which" is arbitrary at a double root) both analytic methods give the closed
-  // form: ω₁ moves only oscillator 1, derivatives {−ζ₁ ± i√(1−ζ₁²), 0, 0}. (Finite differences
-  // cannot tell the two roots apart modulo i at an exact double multiplier: not asserted here.)
+  // The closed form: ω₁ moves only oscillator 1, dλ/dω₁ = −ζ₁ ± i√(1−ζ₁²) for its roots, 0 for
+  // oscillator 2's. A time-invariant system's repeated multiplier of λ₁ and λ₂ = λ₁ + i is two
+  // eigenvalues of A, each mode with its own derivative (no degenerate cluster, no note), by every
+  // method. Seen as a periodic system (ObservedFrom) the multiplier is one eigenspace, split along
+  // the eigenvalues of the restricted perturbation: as a set (which root is "which" is arbitrary
+  // at a double root) the analytic methods give the closed form, with the note.
   const auto one = selectParameters(system, {"frequency_1"});
-  const auto adjoint = adjointExponentSensitivity(system, analysis, one);
-  const auto chain = chainRuleExponentSensitivity(system, analysis, one, tightOptions().integrator);
-  EXPECT_FALSE(adjoint.notes.empty());
   const double z = 0.05;
   const std::vector<Complex> expected = {Complex(-z, -std::sqrt(1 - z * z)), Complex(-z, std::sqrt(1 - z * z)), 0.0, 0.0};
+  {
+    const auto adjoint = adjointExponentSensitivity(system, analysis, one);
+    const auto chain = chainRuleExponentSensitivity(system, analysis, one, tightOptions().integrator);
+    const auto differences = finiteDifferenceExponentSensitivity(system, analysis, one, tightOptions(), FiniteDifferenceOptions{});
+    EXPECT_TRUE(adjoint.notes.empty()) << adjoint.notes.front();
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      const Complex lambda = analysis.modes[k].exponent;  // oscillator 1's at ±0.70i (dominant branch), 2's at ±1.70i
+      const Complex exact = std::abs(lambda.imag()) < 1.2 ? Complex(-z, (lambda.imag() > 0 ? 1 : -1) * std::sqrt(1 - z * z)) : Complex(0.0);
+      for (const auto* method : {&adjoint, &chain, &differences})
+        EXPECT_LE(std::abs(method->d_exponent(k, 0) - exact), 1e-7) << methodName(method->method) << ", mode " << k << " "
+                                                                     << lambda << ": " << method->d_exponent(k, 0);
+    }
+  }
+  const testing::ObservedFrom periodic(system, 0.0, true);
+  const FloquetAnalysis periodic_analysis = analyzeFloquet(periodic, tightOptions());
+  const auto adjoint = adjointExponentSensitivity(periodic, periodic_analysis, one);
+  const auto chain = chainRuleExponentSensitivity(periodic, periodic_analysis, one, tightOptions().integrator);
+  EXPECT_FALSE(adjoint.notes.empty());
   for (const auto* d : {&adjoint.d_exponent, &chain.d_exponent}) {
     std::vector<Complex> got(d->data(), d->data() + d->size());
     for (const Complex e : expected) {  // multiset match

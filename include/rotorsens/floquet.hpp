@@ -4,6 +4,7 @@
 /// exponents λ = ln Λ / T on a chosen branch (Eq. 11), the periodic modal matrix
 /// U(ψ) = Φ(ψ) S e^(−λψ) (Eq. 13) normalized by Eq. 28, and its biorthogonal V(ψ) = U(ψ)^(−T) (Eq. 20).
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -75,6 +76,10 @@ struct FloquetMode {
   double eigenvector_range = 1;
   double dominant_harmonic_fraction = 1;  ///< |u_m*| / Σ|u_m| of the principal eigenvector, in the states the branch is measured in
   bool real_multiplier = false;  ///< Λ real: exponent locked to a multiple of 1/2 per rev
+  /// A time-invariant system (Φ(T) = e^{AT}): the eigenvalue of A that s_k is the eigenvector of,
+  /// λ_k moved by a multiple of i·2π/T (a repeated multiplier's modes may have distinct ones, its
+  /// eigenvalues of A congruent modulo i); NaN for a periodic system.
+  Complex system_eigenvalue = Complex(NAN, NAN);
   EigenvectorNormalization normalization;  ///< how the columns of U were scaled
   std::string label;             ///< from PeriodicSystem::modeLabel
   Vector participation;          ///< mean |u_k(ψ)| per state, normalized to sum 1 (dim n)
