@@ -17,29 +17,30 @@ namespace rotorsens::testing {
 
 class ObservedFrom final : public PeriodicSystem {
  public:
+  // Owns a copy of `system`, so that its parameters can be set (finite differences clone and set them).
   ObservedFrom(const PeriodicSystem& system, double shift, bool smooth)
-      : system_(system), shift_(shift), smooth_(smooth) {}
-  int dimension() const override { return system_.dimension(); }
-  double period() const override { return system_.period(); }
+      : system_(system.clone()), shift_(shift), smooth_(smooth) {}
+  int dimension() const override { return system_->dimension(); }
+  double period() const override { return system_->period(); }
   bool isTimeInvariant() const override { return false; }
   bool azimuthallySmooth() const override { return smooth_; }
-  std::vector<std::string> stateNames() const override { return system_.stateNames(); }
-  std::vector<std::string> parameterNames() const override { return system_.parameterNames(); }
-  double parameter(const std::string& name) const override { return system_.parameter(name); }
-  void setParameter(const std::string&, double) override { throw std::logic_error("not used"); }
+  std::vector<std::string> stateNames() const override { return system_->stateNames(); }
+  std::vector<std::string> parameterNames() const override { return system_->parameterNames(); }
+  double parameter(const std::string& name) const override { return system_->parameter(name); }
+  void setParameter(const std::string& name, double value) override { system_->setParameter(name, value); }
   std::unique_ptr<PeriodicSystem> clone() const override {
-    return std::make_unique<ObservedFrom>(system_, shift_, smooth_);
+    return std::make_unique<ObservedFrom>(*system_, shift_, smooth_);
   }
   void systemMatrix(double psi, Eigen::Ref<Matrix> A) const override {
-    system_.systemMatrix(std::fmod(psi + shift_, system_.period()), A);
+    system_->systemMatrix(std::fmod(psi + shift_, system_->period()), A);
   }
   void systemMatrixDerivatives(double psi, const std::vector<int>& selected, Matrix& A,
                                std::vector<Matrix>& dA) const override {
-    system_.systemMatrixDerivatives(std::fmod(psi + shift_, system_.period()), selected, A, dA);
+    system_->systemMatrixDerivatives(std::fmod(psi + shift_, system_->period()), selected, A, dA);
   }
 
  private:
-  const PeriodicSystem& system_;
+  std::unique_ptr<PeriodicSystem> system_;
   double shift_;
   bool smooth_;
 };

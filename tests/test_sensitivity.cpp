@@ -294,6 +294,7 @@ TEST(RepeatedRoot, ATimeInvariantSystemsCongruentRootsHaveTheDerivativesOfTheirE
       for (size_t k = 0; k < analysis.modes.size(); ++k) {
         double residual = 0;
         const int j = testing::eigenvalueOf(reference, analysis.eigenvectors.col(k), &residual);
+        EXPECT_LE(residual, 1e-9 * reference.A.norm()) << "mode " << k << " is no eigenvector of A (the reference below is a guess)";
         if (testing::repeatedInA(reference, j)) continue;  // the free body's double zero (its own cluster)
         for (const auto& method : methods)
           for (int i = 0; i < all.size(); ++i) {
@@ -402,17 +403,18 @@ TEST(FrequencyLock, AWideLockToleranceDoesNotMakeDistinctRootsADegenerateCluster
 }
 
 // At ν_β = 1 the body does not feel the blades' stiffness and the three blade roots coincide
-// modulo i (in the multiblade form the exponents −γ/16 + i(√(1−γ²/256) + m) on three branches).
-// In the rotating frame, a periodic system, they are one repeated multiplier, and the parameter
-// splits it: every split root's derivative, as the adjoint's degenerate perturbation theory gives
-// it, must be among the finite differences of the cluster. Matching each side to the base paired
-// one root at +h with another at −h (the mean of two derivatives; found in the multiblade form,
-// whose three roots are now distinct eigenvalues of A, no cluster: each is checked against A in
-// FiniteDifferences.ATimeInvariantSystemsRootsNearlyCongruentModuloIAreNotSwapped).
+// (a repeated multiplier: in the multiblade form the exponents −γ/16 + i(√(1−γ²/256) + m) on three
+// branches). The parameter splits them: every split root's derivative, as the adjoint's degenerate
+// perturbation theory gives it, must be among the finite differences of the cluster. Matching
+// each side to the base paired one root at +h with another at −h (the mean of two derivatives).
+// The multiblade form seen as a periodic system (ObservedFrom): as a time-invariant one its three
+// roots are distinct eigenvalues of A, no cluster, each checked against A in
+// FiniteDifferences.ATimeInvariantSystemsRootsNearlyCongruentModuloIAreNotSwapped.
 TEST(FrequencyLock, FiniteDifferencesOfARepeatedRootPairTheSplitRootsAcrossTheStep) {
   for (auto scheme : {FiniteDifferenceOptions::Scheme::Central, FiniteDifferenceOptions::Scheme::Richardson}) {
-    AutoDiffSystem<RotorBodyHover> rotor;
-    rotor.setParameter("nu_beta", 1.0);
+    AutoDiffSystem<RotorBodyHoverMultiblade> multiblade;
+    multiblade.setParameter("nu_beta", 1.0);
+    testing::ObservedFrom rotor(multiblade, 0.0, true);
     const FloquetOptions options = tightOptions();
     const FloquetAnalysis analysis = analyzeFloquet(rotor, options);
     const auto clusters = repeatedMultiplierClusters(analysis);
