@@ -185,6 +185,7 @@ void printSummary(const rotorsens::AnalysisReport& report, const rotorsens::Anal
     out << "  " << std::setw(2) << k << "  " << formatComplex(mode.exponent) << "   |Lambda| "
         << std::fixed << std::setprecision(6) << std::abs(mode.multiplier) << "   " << mode.label << "\n";
   }
+  for (const auto& note : floquet.notes) out << "  note: " << note << "\n";
   // What happened to the derivatives, in words: none requested, or per method refused (adjoint,
   // chain_rule: every mode) or written null for this mode (finite differences).
   std::string refused, nulled;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <numeric>
 #include <sstream>
 
@@ -102,6 +103,16 @@ Complex meanSquare(const Samples& u, int count, int stride) {
   return sum / double(used);
 }
 
+// Σ_j u_ℓ(ψ_j) e^(−ihωψ_j) over the `stride`-spaced nodes among the first `count`, divided by their
+// number: the periodic trapezoid rule for the Hermitian normalization's phase reference, the
+// Fourier coefficient of state ℓ = phase_state at harmonic h = phase_harmonic.
+Complex phaseReference(const Samples& u, int count, int stride, const EigenvectorNormalization& normalization) {
+  Complex sum = 0.0;
+  int used = 0;
+  for (int j = 0; j < count; j += stride, ++used) sum += u(normalization.phase_state, j) * phaseWeight(normalization, j, count);
+  return sum / double(used);
+}
+
 // Scales u (samples over one period in its first `period_nodes` columns) by `normalization`;
 // returns the scale factor.
 Complex normalizeEigenvector(Samples& u, double period, int period_nodes, const EigenvectorNormalization& normalization) {
@@ -109,39 +120,89 @@ Complex normalizeEigenvector(Samples& u, double period, int period_nodes, const 
   if (normalization.kind == EigenvectorNormalization::Kind::Transpose) {
     scale = 1.0 / std::sqrt(period * meanSquare(u, period_nodes, 1));  // Eq. 28: T·mean(uᵀu) = 1
   } else {
-    const auto nodes = u.leftCols(period_nodes);
-    const double power = nodes.squaredNorm();
-    const Complex mean = nodes.row(normalization.phase_state).sum();
-    scale = std::polar(1.0 / std::sqrt(period * power / period_nodes), -std::arg(mean));
+    const double power = u.leftCols(period_nodes).squaredNorm();
+    const Complex reference = phaseReference(u, period_nodes, 1, normalization);
+    scale = std::polar(1.0 / std::sqrt(period * power / period_nodes), -std::arg(reference));
   }
   u *= scale;
   return scale;
 }
 
-// Relative margin within which two states' mean magnitudes count as equal when choosing the
-// phase state: the blades of a symmetric rotor in individual coordinates have equal means (to
-// round-off), and taking whichever is larger by 1e-14 rotated the reported eigenvector by
-// e^{±2πi/3} between nearby parameter values (a discontinuous U, its derivative not dU/dp).
-constexpr double kPhaseStateTie = 1e-6;
+// Relative margin within which two Fourier coefficients' magnitudes count as equal when choosing
+// the phase reference: the blades of a symmetric rotor in individual coordinates have equal
+// coefficients (to round-off), and taking whichever is larger by 1e-14 rotated the reported
+// eigenvector by e^{±2πi/3} between nearby parameter values (a discontinuous U, its derivative not dU/dp).
+constexpr double kPhaseReferenceTie = 1e-6;
 
-// Eq. 28 unless degenerate (∫uᵀu ≈ 0 while ∫uᴴu is not), else ∫uᴴu = 1 with the phase fixed by
-// the state whose mean is largest (the dominant harmonic makes that mean non-zero); of states
-// equal to it within kPhaseStateTie, the first.
-EigenvectorNormalization chooseNormalization(const Samples& u, int N, NormalizationRule rule) {
+// Below this |∫uᵀu| / ∫uᴴu, Eq. 28 is degenerate for the mode: its scale 1/√∫uᵀu is set by
+// round-off (the cyclic modes of a rotor in individual blade coordinates, where Σ_m e^{2iψ_m} = 0,
+// have ∫uᵀu ~ 1e-14 ∫uᴴu, and scaling by it gave |u| ~ 4e6 and dU/dp ~ 1e10, neither the
+// derivative of anything).
+constexpr double kDegenerateTranspose = 1e-6;
+
+// The phase reference of u (N samples over the period): the state and harmonic of its largest
+// Fourier coefficient over all states and harmonics; of those within kPhaseReferenceTie of it, the
+// first state, then the smallest |harmonic|, then the non-negative one. The mean of the largest
+// state (harmonic 0 alone) is well defined on the dominant branch only: on the principal branch a
+// mode's content may be at harmonic ±1 and its mean ~1e-15, and the phase it set was round-off's
+// (the multiblade hover's u(0) turned 7.6° for Δγ = 1e-4).
+void choosePhaseReference(const Samples& u, int N, EigenvectorNormalization& normalization) {
+  const int n = static_cast<int>(u.rows());
+  Eigen::FFT<double> fft;
+  std::vector<Complex> series(N), spectrum(N);
+  Matrix magnitude(n, N);
+  for (int state = 0; state < n; ++state) {
+    for (int j = 0; j < N; ++j) series[j] = u(state, j);
+    fft.fwd(spectrum, series);
+    for (int q = 0; q < N; ++q) magnitude(state, q) = std::abs(spectrum[q]);
+  }
+  const double largest = magnitude.maxCoeff();
+  for (int state = 0; state < n; ++state)
+    for (int q = 0; 2 * q <= N; ++q) {
+      const int sides = q == 0 || 2 * q == N ? 1 : 2;  // −q is another DFT bin than +q
+      for (int side = 0; side < sides; ++side) {
+        const int h = side == 0 ? q : -q;
+        if (magnitude(state, (h + N) % N) >= (1.0 - kPhaseReferenceTie) * largest) {
+          normalization.phase_state = state;
+          normalization.phase_harmonic = h;
+          return;
+        }
+      }
+    }
+}
+
+// Eq. 28 unless degenerate (|∫uᵀu| < kDegenerateTranspose ∫uᴴu) or the rule says Hermitian, else
+// ∫uᴴu = 1 with the phase fixed by choosePhaseReference. `transpose_ratio` receives |∫uᵀu| / ∫uᴴu.
+EigenvectorNormalization chooseNormalization(const Samples& u, int N, NormalizationRule rule, double* transpose_ratio) {
   EigenvectorNormalization normalization;
-  const auto nodes = u.leftCols(N);
-  const double power = nodes.squaredNorm();
-  const ComplexVector mean = nodes.rowwise().sum();
-  const bool degenerate = std::abs(meanSquare(u, N, 1)) * N < 1e-6 * power;
-  if (rule == NormalizationRule::Hermitian || (rule == NormalizationRule::Automatic && degenerate)) {
+  const double power = u.leftCols(N).squaredNorm();
+  *transpose_ratio = power > 0 ? std::abs(meanSquare(u, N, 1)) * N / power : 0.0;
+  // Equation28 cannot scale a degenerate mode either: it falls back as Automatic does (the caller notes it).
+  if (rule == NormalizationRule::Hermitian || *transpose_ratio < kDegenerateTranspose) {
     normalization.kind = EigenvectorNormalization::Kind::Hermitian;
-    const Vector magnitude = mean.cwiseAbs();
-    const double largest = magnitude.maxCoeff();
-    Eigen::Index state = 0;
-    while (magnitude(state) < (1.0 - kPhaseStateTie) * largest) ++state;
-    normalization.phase_state = static_cast<int>(state);
+    choosePhaseReference(u, N, normalization);
   }
   return normalization;
+}
+
+// |Q_N − Q_{N/2}| / |Q_N| for the trapezoid rules on all N and every other node of the integral(s)
+// u is normalized by: ∫uᵀu (Eq. 28), or ∫uᴴu and the phase reference (Hermitian). Relative to the
+// integral actually used: ∫uᵀu of a Hermitian-normalized mode is ~1e-13 and its relative change
+// only round-off's (0.29 on the multiblade hover at ν_β = 1 while every normalization held to 1e-15).
+// NaN for an odd N (no half rule over the period).
+double normalizationQuadratureError(const Samples& u, int N, const EigenvectorNormalization& normalization) {
+  if (N % 2 != 0) return NAN;
+  const auto relative = [](Complex full, Complex half) { return std::abs(full - half) / std::max(std::abs(full), 1e-300); };
+  if (normalization.kind == EigenvectorNormalization::Kind::Transpose)
+    return relative(meanSquare(u, N, 1), meanSquare(u, N, 2));
+  double full = 0, half = 0;
+  for (int j = 0; j < N; ++j) {
+    const double power = u.col(j).squaredNorm();
+    full += power;
+    if (j % 2 == 0) half += power;
+  }
+  return std::max(relative(full / N, half / (N / 2)),
+                  relative(phaseReference(u, N, 1, normalization), phaseReference(u, N, 2, normalization)));
 }
 
 constexpr double kRepeatedMultiplier = 1e-9;  // relative distance of equal multipliers (round-off of Φ(T))
@@ -362,6 +423,12 @@ double distanceModuloHarmonics(Complex a, Complex b, double period, int* harmoni
   return std::abs(d - kI * (m * omega));
 }
 
+Complex phaseWeight(const EigenvectorNormalization& normalization, int j, int N) {
+  // h·j reduced modulo N first: the angle of a high harmonic at a late node keeps its digits.
+  const long long turns = (static_cast<long long>(normalization.phase_harmonic) * j) % N;
+  return std::polar(1.0, -kTwoPi * static_cast<double>(turns) / N);
+}
+
 std::vector<ComplexVector> normalizedPeriodicEigenvector(const FloquetAnalysis& analysis, int mode, Complex exponent,
                                                          int count, int period_nodes,
                                                          const EigenvectorNormalization& normalization) {
@@ -460,7 +527,6 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   // on the branch), then the chosen branch (Eq. 11), measured in the states the label names.
   std::vector<FloquetMode> modes(n);
   std::vector<Samples> principal(n);
-  std::vector<double> quadrature_error(n, 0.0);
   for (int k = 0; k < n; ++k) {
     FloquetMode& mode = modes[k];
     mode.multiplier = multipliers(k);
@@ -468,9 +534,6 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     mode.real_multiplier = std::abs(mode.multiplier.imag()) <= 1e-14 * std::abs(mode.multiplier);
     principal[k] = eigenvectorSamples(k, mode.principal_exponent, N);
     mode.participation = meanParticipation(system, principal[k], history.azimuths);
-    // The half rule needs equally spaced nodes over the period: N even (else no estimate, NaN).
-    const Complex full = meanSquare(principal[k], N, 1);
-    quadrature_error[k] = N % 2 == 0 ? std::abs(full - meanSquare(principal[k], N, 2)) / std::max(std::abs(full), 1e-300) : NAN;
   }
   {
     std::vector<Vector> participations;
@@ -515,9 +578,6 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     }
     result.modes.push_back(modes[order[k]]);
     result.eigenvectors.col(k) = S.col(order[k]);
-    result.diagnostics.normalization_quadrature =
-        std::isnan(quadrature_error[order[k]]) ? NAN
-                                               : std::max(result.diagnostics.normalization_quadrature, quadrature_error[order[k]]);
   }
 
   // Multiplier condition numbers from the left eigenvectors W = S⁻¹ (rows).
@@ -545,7 +605,10 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
 
   // The modal matrices are formed for the periodic condition numbers (N-8) too (a few products and
   // real LUs per sample), and kept only if asked for.
+  result.diagnostics.normalization_quadrature = NAN;  // measured on U below, if it is formed
   if (options.modal_matrices || options.periodic_conditioning) {
+    result.diagnostics.normalization_quadrature = 0;
+    const std::vector<std::string> state_names = system.stateNames();
     result.U.assign(N, ComplexMatrix(n, n));
     result.V.resize(N);
     double residual = 0.0, largest = 0.0;
@@ -554,8 +617,23 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
       FloquetMode& mode = result.modes[k];
       // Samples 0..T (N+1) to measure periodicity; U keeps the first N.
       Samples u = eigenvectorSamples(order[k], mode.exponent, N + 1);
-      mode.normalization = chooseNormalization(u, N, options.normalization);
+      double transpose_ratio = 0;
+      mode.normalization = chooseNormalization(u, N, options.normalization, &transpose_ratio);
+      if (options.normalization == NormalizationRule::Equation28 &&
+          mode.normalization.kind == EigenvectorNormalization::Kind::Hermitian) {
+        std::ostringstream note;
+        note << std::setprecision(2) << "mode " << k << " (" << mode.label << "): Eq. 28 is degenerate, |∫uᵀu| = "
+             << transpose_ratio << " ∫uᴴu (below " << kDegenerateTranspose
+             << "), so its scale would be round-off; normalized Hermitian instead (∫uᴴu = 1, the harmonic "
+             << mode.normalization.phase_harmonic << " coefficient of " << state_names[mode.normalization.phase_state]
+             << " real positive), as the automatic rule does";
+        result.notes.push_back(note.str());
+      }
       scale[k] = normalizeEigenvector(u, T, N, mode.normalization);
+      const double quadrature = normalizationQuadratureError(u, N, mode.normalization);
+      result.diagnostics.normalization_quadrature = std::isnan(quadrature) || std::isnan(result.diagnostics.normalization_quadrature)
+                                                        ? NAN
+                                                        : std::max(result.diagnostics.normalization_quadrature, quadrature);
       for (int j = 0; j < N; ++j) result.U[j].col(k) = u.col(j);
       largest = std::max(largest, u.leftCols(N).colwise().norm().maxCoeff());
       residual = std::max(residual, (u.col(N) - u.col(0)).norm());

@@ -659,7 +659,8 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
       if (!out.available[k]) continue;
       // The constant part c of dη_kk keeps the normalization: for Eq. 28, ∫ u_kᵀ δu_k = 0
       // (Eq. 29/30, divided by ∫u_kᵀu_k: ERRATA 9); for the Hermitian one, Re ∫ u_kᴴ δu_k = 0 and
-      // Im of the phase state's mean of δu_k = 0.
+      // Im of δu_k's phase reference (the recorded state's Fourier coefficient at the recorded
+      // harmonic, real positive in u_k) = 0.
       const EigenvectorNormalization& normalization = analysis.modes[k].normalization;
       Complex c;
       if (normalization.kind == EigenvectorNormalization::Kind::Transpose) {
@@ -672,15 +673,16 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
         c = -projection / norm;
       } else {
         Complex projection = 0.0, phase_shift = 0.0;
-        double norm = 0.0, phase_mean = 0.0;
+        double norm = 0.0, phase_reference = 0.0;
         for (int j = 0; j < N; ++j) {
           const ComplexVector du = analysis.U[j] * eta[i][j].col(k);
           projection += analysis.U[j].col(k).dot(du);
           norm += analysis.U[j].col(k).squaredNorm();
-          phase_shift += du(normalization.phase_state);
-          phase_mean += analysis.U[j](normalization.phase_state, k).real();
+          const Complex weight = phaseWeight(normalization, j, N);
+          phase_shift += du(normalization.phase_state) * weight;
+          phase_reference += (analysis.U[j](normalization.phase_state, k) * weight).real();
         }
-        c = Complex(-projection.real() / norm, -phase_shift.imag() / phase_mean);
+        c = Complex(-projection.real() / norm, -phase_shift.imag() / phase_reference);
       }
       for (int j = 0; j < N; ++j) eta[i][j](k, k) += c;
     }

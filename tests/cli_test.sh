@@ -454,6 +454,26 @@ for m in d['modes']:
     for method in ('adjoint', 'finite_difference'):
         assert 'frequency-locked with mode' in m['d_eigenvector'][method]['unavailable'], (m['index'], method)" ; check "every locked mode's d_eigenvector is unavailable by adjoint and finite differences" $?
 
+# equation_28 forced on the rotating hover: the six cyclic modes have ∫uᵀu ≈ 0 (Σ e^{2iψ_m} = 0 over
+# the blades), and dividing by it wrote max|u| ~ 4e6 and d_eigenvector ~ 1e10 silently; they are
+# normalized Hermitian (∫uᴴu = 1: |u| ≤ ~1) with a note naming each, on the console too
+printf '{"model": {"type": "rotor_body_hover"}, "floquet": {"normalization": "equation_28", "azimuth_steps": 32},
+ "sensitivity": {"parameters": ["lock_number"], "methods": ["adjoint"], "eigenvectors": true}, "output": {"eigenvectors": true}}' > "$work/eq28.json"
+"$bin" analyze "$work/eq28.json" -o "$work/eq28_result.json" > "$work/eq28_out.txt"; rc=$?
+check "forced equation_28 on the rotating hover exits 0 (got $rc)" $rc
+python3 -c "
+import json; d = json.load(open('$work/eq28_result.json'))
+notes = d['floquet']['notes']
+hermitian = [m['index'] for m in d['modes'] if m['normalization'] == 'hermitian']
+assert len(hermitian) == 6, hermitian
+assert len(notes) == 6 and all(any(n.startswith('mode %d (' % k) for n in notes) for k in hermitian), notes
+for m in d['modes']:
+    assert max(abs(complex(*z)) for u in m['eigenvector'] for z in u) < 1, m['index']
+    if 'unavailable' not in m['d_eigenvector']['adjoint']:
+        assert max(abs(complex(*z)) for u in m['d_eigenvector']['adjoint']['lock_number'] for z in u) < 10, m['index']
+"; check "forced equation_28: degenerate modes Hermitian with a note each, |u| and |du| bounded" $?
+[ "$(grep -c 'note: mode .*Eq. 28 is degenerate' "$work/eq28_out.txt")" = 6 ]; check "forced equation_28: the console prints the six notes" $?
+
 # an option the command does not take is bad input, not silently ignored
 "$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" --json -o "$work/opt_json" > /dev/null 2> "$work/err_opt.txt"; rc=$?
 [ $rc = 2 ]; check "optimize --json exits 2 (got $rc)" $?

@@ -319,6 +319,100 @@ TEST(FloquetDiagnostics, PeriodicityQuadratureAndConditioning) {
   }
 }
 
+// (T/M) Σ over every `stride`-th sample j of f(j): the periodic trapezoid rule on M = N/stride nodes.
+template <class F>
+auto trapezoid(int N, int stride, double T, F f) -> decltype(f(0)) {
+  decltype(f(0)) sum = 0.0;
+  for (int j = 0; j < N; j += stride) sum += f(j);
+  return sum * (T * stride / N);
+}
+
+// The quadrature diagnostic is that of the integral each mode is normalized by: ∫uᵀu for Eq. 28,
+// ∫uᴴu and the phase reference for the Hermitian modes. It was the N vs N/2 change of ∫uᵀu for
+// every mode, on the principal branch, and the Hermitian modes' ∫uᵀu is ~1e-13: 0.0155 on the
+// default rotating hover and 0.29 on the multiblade form at ν_β = 1, with every normalization
+// holding to 1e-15. Here: round-off on both at N = 128 (the hover integrands have a few low
+// harmonics), and on the flapping blade in forward flight at N = 8, where the rule's error is
+// real, exactly the largest of the modes' own N vs N/2 changes, computed here from U.
+TEST(FloquetDiagnostics, NormalizationQuadratureIsThatOfEachModesOwnIntegral) {
+  AutoDiffSystem<RotorBodyHover> rotating;
+  AutoDiffSystem<RotorBodyHoverMultiblade> multiblade;
+  multiblade.setParameter("nu_beta", 1.0);
+  EXPECT_LE(analyzeFloquet(rotating).diagnostics.normalization_quadrature, 1e-12);
+  EXPECT_LE(analyzeFloquet(multiblade).diagnostics.normalization_quadrature, 1e-12);
+
+  // The flapping blade in forward flight at N = 8: its u carries harmonics the half rule aliases.
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.4);
+  for (NormalizationRule rule : {NormalizationRule::Equation28, NormalizationRule::Hermitian}) {
+    FloquetOptions coarse;
+    coarse.azimuth_steps = 8;
+    coarse.normalization = rule;
+    const FloquetAnalysis analysis = analyzeFloquet(blade, coarse);
+    const int N = static_cast<int>(analysis.U.size());
+    const double T = analysis.period;
+    double largest = 0;
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      const auto u = [&](int j) { return ComplexVector(analysis.U[j].col(k)); };
+      const EigenvectorNormalization& normalization = analysis.modes[k].normalization;
+      const auto change = [](Complex full, Complex half) { return std::abs(full - half) / std::abs(full); };
+      if (normalization.kind == EigenvectorNormalization::Kind::Transpose) {
+        const auto transpose = [&](int j) { return Complex(u(j).transpose() * u(j)); };
+        EXPECT_NEAR(std::abs(trapezoid(N, 1, T, transpose) - 1.0), 0.0, 1e-12) << "mode " << k;
+        largest = std::max(largest, change(trapezoid(N, 1, T, transpose), trapezoid(N, 2, T, transpose)));
+      } else {
+        const auto power = [&](int j) { return Complex(u(j).squaredNorm()); };
+        const auto coefficient = [&](int j) {
+          return u(j)(normalization.phase_state) * std::exp(Complex(0, -normalization.phase_harmonic * analysis.azimuths[j]));
+        };
+        EXPECT_NEAR(std::abs(trapezoid(N, 1, T, power) - 1.0), 0.0, 1e-12) << "mode " << k;
+        EXPECT_NEAR(std::arg(trapezoid(N, 1, T, coefficient)), 0.0, 1e-12) << "mode " << k;
+        largest = std::max({largest, change(trapezoid(N, 1, T, power), trapezoid(N, 2, T, power)),
+                            change(trapezoid(N, 1, T, coefficient), trapezoid(N, 2, T, coefficient))});
+      }
+    }
+    EXPECT_GE(largest, 1e-6);  // N = 8 does not resolve the integrands: a real error to measure
+    EXPECT_NEAR(analysis.diagnostics.normalization_quadrature, largest, 1e-9 * largest);
+  }
+}
+
+// Forcing Eq. 28 on the rotating hover: its six cyclic modes (three pairs; Σ_m e^{2iψ_m} = 0 over
+// the three blades) have ∫uᵀu ~ 1e-14 ∫uᴴu, and scaling by it wrote |u| ~ 4e6 and dU/dp ~ 1e10
+// silently. Such a mode is normalized Hermitian as the automatic rule does (the same U), and a
+// note names it; every other mode keeps Eq. 28.
+TEST(Normalization, ForcedEquation28FallsBackToHermitianWhereItIsDegenerate) {
+  AutoDiffSystem<RotorBodyHover> rotating;
+  FloquetOptions forced;
+  forced.normalization = NormalizationRule::Equation28;
+  const FloquetAnalysis analysis = analyzeFloquet(rotating, forced);
+  const FloquetAnalysis automatic = analyzeFloquet(rotating);
+  EXPECT_TRUE(automatic.notes.empty());
+  const int N = static_cast<int>(analysis.U.size());
+  const double T = analysis.period;
+  int degenerate = 0;
+  for (size_t k = 0; k < analysis.modes.size(); ++k) {
+    const auto u = [&](int j) { return ComplexVector(analysis.U[j].col(k)); };
+    const Complex transpose = trapezoid(N, 1, T, [&](int j) { return Complex(u(j).transpose() * u(j)); });
+    const double power = trapezoid(N, 1, T, [&](int j) { return u(j).squaredNorm(); });
+    const std::string prefix = "mode " + std::to_string(k) + " (";
+    const bool noted = std::any_of(analysis.notes.begin(), analysis.notes.end(),
+                                   [&](const std::string& note) { return note.rfind(prefix, 0) == 0; });
+    if (analysis.modes[k].normalization.kind == EigenvectorNormalization::Kind::Transpose) {
+      EXPECT_NEAR(std::abs(transpose - 1.0), 0.0, 1e-12) << "mode " << k;
+      EXPECT_GE(std::abs(transpose), 1e-6 * power) << "mode " << k;
+      EXPECT_FALSE(noted) << "mode " << k;
+    } else {
+      ++degenerate;
+      EXPECT_NEAR(power, 1.0, 1e-12) << "mode " << k;
+      EXPECT_LT(std::abs(transpose), 1e-6 * power) << "mode " << k;
+      EXPECT_TRUE(noted) << "mode " << k;
+    }
+    for (int j = 0; j < N; ++j) EXPECT_LE((u(j) - automatic.U[j].col(k)).norm(), 1e-12) << "mode " << k << ", node " << j;
+  }
+  EXPECT_EQ(degenerate, 6);
+  EXPECT_EQ(analysis.notes.size(), static_cast<size_t>(degenerate));
+}
+
 TEST(FloquetDiagnostics, BiorthogonalModalMatricesOnTheHoverRotorBody) {
   // V(ψ_j) comes from a real LU of Φ(ψ_j) and S⁻¹ (not from inverting U): check Eq. 20 directly.
   AutoDiffSystem<RotorBodyHover> rotor;

@@ -449,60 +449,123 @@ TEST(EigenvectorDerivatives, AdjointEqualsFiniteDifferencesOfNormalizedU) {
   }
 }
 
-// The reported U itself, re-analysed at p ± h (fresh analyses, each choosing its own normalization),
-// against the adjoint dU/dp. The hover rotor in blade coordinates has cyclic modes with Eq. 28
-// degenerate, normalized Hermitian with the phase of one state fixed; its three blades have equal
-// mean magnitudes, and choosing whichever was larger by round-off rotated U by e^{±2πi/3} between
-// p and p + h (the difference quotient ~1e5 instead of dU/dp).
+const char* ruleName(NormalizationRule rule) {
+  return rule == NormalizationRule::Automatic ? "automatic" : rule == NormalizationRule::Hermitian ? "hermitian" : "equation_28";
+}
+
+// Counts of what compareWithIndependentDifferences checked.
+struct IndependentDifferenceCounts {
+  int checked = 0;              // (mode, parameter) pairs compared
+  int hermitian = 0;            // of them, modes normalized Hermitian
+  int off_mean = 0;             // of them, Hermitian modes whose phase reference is not the mean (harmonic ≠ 0)
+  int finite_differences = 0;   // pairs where finite differences of the base record were compared too
+};
+
+// The reported U itself, re-analysed at p ± h (fresh analyses, each choosing its own
+// normalization), against the adjoint dU/dp and against finite differences through the base
+// analysis's normalization record (finiteDifferenceExponentSensitivity), for every available mode
+// and every parameter of `system`.
+IndependentDifferenceCounts compareWithIndependentDifferences(const PeriodicSystem& system, const FloquetOptions& options,
+                                                              const std::string& context) {
+  IndependentDifferenceCounts counts;
+  const FloquetAnalysis analysis = analyzeFloquet(system, options);
+  const auto all = selectParameters(system, system.parameterNames());
+  const auto adjoint = adjointEigenvectorSensitivity(system, analysis, all);
+  EigenvectorSensitivity fd;
+  finiteDifferenceExponentSensitivity(system, analysis, all, options, richardson(), &fd);
+  for (int i = 0; i < all.size(); ++i) {
+    const double p = system.parameter(all.names[i]);
+    const double h = 1e-5 * std::max(std::abs(p), 1.0);
+    std::vector<FloquetAnalysis> side;
+    for (double sign : {1.0, -1.0}) {
+      auto copy = system.clone();
+      copy->setParameter(all.names[i], p + sign * h);
+      side.push_back(analyzeFloquet(*copy, options));
+    }
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      if (!adjoint.available[k]) continue;
+      int match[2];
+      for (int s = 0; s < 2; ++s) {  // the same mode at p ± h: nearest exponent
+        match[s] = 0;
+        for (size_t q = 1; q < side[s].modes.size(); ++q)
+          if (std::abs(side[s].modes[q].exponent - analysis.modes[k].exponent) <
+              std::abs(side[s].modes[match[s]].exponent - analysis.modes[k].exponent))
+            match[s] = static_cast<int>(q);
+      }
+      // Eq. 28 fixes u up to its sign: align each side with the base (the Hermitian one fixes the phase)
+      Complex sign[2] = {1.0, 1.0};
+      for (int s = 0; s < 2; ++s) {
+        Complex overlap = 0;
+        for (size_t j = 0; j < analysis.U.size(); ++j)
+          overlap += analysis.U[j].col(k).dot(side[s].U[j].col(match[s]));
+        if (overlap.real() < 0) sign[s] = -1.0;
+      }
+      std::vector<ComplexMatrix> difference(analysis.U.size(), analysis.U[0]);
+      for (size_t j = 0; j < analysis.U.size(); ++j)
+        difference[j].col(k) = (sign[0] * side[0].U[j].col(match[0]) - sign[1] * side[1].U[j].col(match[1])) / (2 * h);
+      EXPECT_LE(relativeError(adjoint.dU[i], difference, static_cast<int>(k)), 1e-6)
+          << context << ": adjoint, " << all.names[i] << " mode " << k << " (" << analysis.modes[k].label << ")";
+      if (fd.available[k]) {
+        EXPECT_LE(relativeError(fd.dU[i], difference, static_cast<int>(k)), 1e-6)
+            << context << ": finite differences, " << all.names[i] << " mode " << k << " (" << analysis.modes[k].label << ")";
+        ++counts.finite_differences;
+      }
+      ++counts.checked;
+      const EigenvectorNormalization& normalization = analysis.modes[k].normalization;
+      if (normalization.kind == EigenvectorNormalization::Kind::Hermitian) {
+        ++counts.hermitian;
+        if (normalization.phase_harmonic != 0) ++counts.off_mean;
+      }
+    }
+  }
+  return counts;
+}
+
+// The hover rotor in blade coordinates has cyclic modes with Eq. 28 degenerate, normalized
+// Hermitian with the phase of one state fixed; its three blades have equal mean magnitudes, and
+// choosing whichever was larger by round-off rotated U by e^{±2πi/3} between p and p + h (the
+// difference quotient ~1e5 instead of dU/dp). Forcing Eq. 28 on them scaled by a round-off
+// ∫uᵀu (|u| ~ 4e6, dU/dp ~ 1e10): they fall back to the Hermitian normalization, as Automatic does.
 TEST(EigenvectorDerivatives, AdjointEqualsDifferencesOfIndependentlyNormalizedAnalyses) {
-  for (NormalizationRule rule : {NormalizationRule::Automatic, NormalizationRule::Hermitian}) {
+  for (NormalizationRule rule : {NormalizationRule::Automatic, NormalizationRule::Hermitian, NormalizationRule::Equation28}) {
     AutoDiffSystem<RotorBodyHover> hover;
     FloquetOptions options = tightOptions();
     options.normalization = rule;
     options.azimuth_steps = 32;
-    const FloquetAnalysis analysis = analyzeFloquet(hover, options);
-    const auto all = selectParameters(hover, hover.parameterNames());
-    const auto adjoint = adjointEigenvectorSensitivity(hover, analysis, all);
-    int checked = 0, hermitian = 0;
-    for (int i = 0; i < all.size(); ++i) {
-      const double p = hover.parameter(all.names[i]);
-      const double h = 1e-5 * std::max(std::abs(p), 1.0);
-      std::vector<FloquetAnalysis> side;
-      for (double sign : {1.0, -1.0}) {
-        auto copy = hover.clone();
-        copy->setParameter(all.names[i], p + sign * h);
-        side.push_back(analyzeFloquet(*copy, options));
-      }
-      for (size_t k = 0; k < analysis.modes.size(); ++k) {
-        if (!adjoint.available[k]) continue;
-        int match[2];
-        for (int s = 0; s < 2; ++s) {  // the same mode at p ± h: nearest exponent
-          match[s] = 0;
-          for (size_t q = 1; q < side[s].modes.size(); ++q)
-            if (std::abs(side[s].modes[q].exponent - analysis.modes[k].exponent) <
-                std::abs(side[s].modes[match[s]].exponent - analysis.modes[k].exponent))
-              match[s] = static_cast<int>(q);
-        }
-        // Eq. 28 fixes u up to its sign: align each side with the base
-        Complex sign[2] = {1.0, 1.0};
-        for (int s = 0; s < 2; ++s) {
-          Complex overlap = 0;
-          for (size_t j = 0; j < analysis.U.size(); ++j)
-            overlap += analysis.U[j].col(k).dot(side[s].U[j].col(match[s]));
-          if (overlap.real() < 0) sign[s] = -1.0;
-        }
-        std::vector<ComplexMatrix> difference(analysis.U.size(), analysis.U[0]);
-        for (size_t j = 0; j < analysis.U.size(); ++j)
-          difference[j].col(k) = (sign[0] * side[0].U[j].col(match[0]) - sign[1] * side[1].U[j].col(match[1])) / (2 * h);
-        EXPECT_LE(relativeError(adjoint.dU[i], difference, static_cast<int>(k)), 1e-6)
-            << all.names[i] << " mode " << k << " (" << analysis.modes[k].label << ")";
-        ++checked;
-        if (analysis.modes[k].normalization.kind == EigenvectorNormalization::Kind::Hermitian) ++hermitian;
-      }
-    }
-    EXPECT_GE(checked, 8 * all.size());
-    EXPECT_GE(hermitian, 6 * all.size());  // the cyclic modes (and every mode with the Hermitian rule)
+    const auto counts = compareWithIndependentDifferences(hover, options, std::string("rule ") + ruleName(rule));
+    const int P = static_cast<int>(hover.parameterNames().size());
+    EXPECT_GE(counts.checked, 8 * P);
+    EXPECT_GE(counts.hermitian, 6 * P);  // the cyclic modes (and every mode with the Hermitian rule)
+    EXPECT_GE(counts.finite_differences, 8 * P);
   }
+}
+
+// On the principal branch a mode's content may lie at harmonic ±1 (the multiblade hover's roots
+// near ±1.05/rev have u(ψ) = s e^{±iψ}: mean 0 to round-off), and a phase set by the mean of the
+// largest state was round-off's: u(0) turned 7.6° for Δγ = 1e-4 and dU/dp was 100% off the
+// differences for four modes, in both hover forms. The phase reference is the largest Fourier
+// coefficient over states and harmonics, recorded at the base.
+TEST(EigenvectorDerivatives, PhaseReferenceIsWellDefinedOnThePrincipalBranch) {
+  AutoDiffSystem<RotorBodyHover> periodic;
+  AutoDiffSystem<RotorBodyHoverMultiblade> multiblade;
+  int off_mean = 0;
+  for (PeriodicSystem* system : {static_cast<PeriodicSystem*>(&periodic), static_cast<PeriodicSystem*>(&multiblade)}) {
+    system->setParameter("lock_number", 5.0);
+    for (NormalizationRule rule : {NormalizationRule::Automatic, NormalizationRule::Hermitian}) {
+      FloquetOptions options = tightOptions();
+      options.branch = BranchRule::Principal;
+      options.normalization = rule;
+      options.azimuth_steps = 32;
+      const auto counts = compareWithIndependentDifferences(
+          *system, options, std::string(system->isTimeInvariant() ? "multiblade" : "periodic") + ", rule " + ruleName(rule));
+      const int P = static_cast<int>(system->parameterNames().size());
+      EXPECT_GE(counts.checked, 8 * P);
+      EXPECT_GE(counts.finite_differences, 8 * P);
+      if (rule == NormalizationRule::Hermitian) EXPECT_EQ(counts.hermitian, counts.checked);
+      off_mean += counts.off_mean;
+    }
+  }
+  EXPECT_GE(off_mean, 4);  // the defect's case is exercised: modes whose phase is not set by a mean
 }
 
 TEST(EigenvectorDerivatives, PanelsEqualTheSpectralSolutionOnSmoothSystems) {

@@ -46,8 +46,9 @@ double finiteDifferenceStep(double value, double scale, const FiniteDifferenceOp
                             const IntegratorOptions& integrator);
 
 /// dλ_k/dp by re-running the Floquet analysis at p ± h (or p + h), modes matched to `base`
-/// modulo i·2π/T. With `eigenvectors` non-null, also differences the Eq. 28-normalized U(ψ_j)
-/// on the base's branches (sign of the normalization aligned with the base).
+/// modulo i·2π/T. With `eigenvectors` non-null, also differences U(ψ_j) normalized by the base's
+/// record (FloquetMode::normalization: Eq. 28 or Hermitian with its phase reference), on the base's
+/// branches (sign of the normalization aligned with the base).
 ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& system,
                                                         const FloquetAnalysis& base,
                                                         const ParameterSelection& parameters,

@@ -2,7 +2,8 @@
 /// \file floquet.hpp
 /// Floquet analysis of a linear periodic system (paper Eqs. 3–17): multipliers Λ = eig Φ(T),
 /// exponents λ = ln Λ / T on a chosen branch (Eq. 11), the periodic modal matrix
-/// U(ψ) = Φ(ψ) S e^(−λψ) (Eq. 13) normalized by Eq. 28, and its biorthogonal V(ψ) = U(ψ)^(−T) (Eq. 20).
+/// U(ψ) = Φ(ψ) S e^(−λψ) (Eq. 13) normalized by Eq. 28 (Hermitian where that is degenerate), and its
+/// biorthogonal V(ψ) = U(ψ)^(−T) (Eq. 20).
 
 #include <memory>
 #include <string>
@@ -22,19 +23,37 @@ enum class BranchRule {
   Dominant,
 };
 
-/// How a periodic eigenvector u_k is scaled.
+/// How a periodic eigenvector u_k is scaled. The base analysis records it per mode, and whatever
+/// differentiates that analysis (the adjoint's constant part of dη_kk, finite differences'
+/// perturbed eigenvectors) keeps the same record, so that dU/dp is the derivative of one function.
 struct EigenvectorNormalization {
   enum class Kind {
     Transpose,  ///< Eq. 28 with the plain transpose (ERRATA 8): ∫₀ᵀ u_kᵀu_k dψ = 1
-    Hermitian,  ///< ∫₀ᵀ u_kᴴu_k dψ = 1 and the mean of state `phase_state` real positive (the first of the largest, ties within 1e-6)
+    /// ∫₀ᵀ u_kᴴu_k dψ = 1 and the phase reference, the Fourier coefficient
+    /// (1/T)∫₀ᵀ u_k,phase_state(ψ) e^(−i·phase_harmonic·ωψ) dψ, real positive.
+    Hermitian,
   };
   Kind kind = Kind::Transpose;
+  /// The phase reference of the Hermitian kind: the state and harmonic of the largest Fourier
+  /// coefficient of u_k over all states and harmonics (the harmonics of u_k on the mode's branch; of
+  /// those within 1e-6 of the largest: the first state, then the smallest |harmonic|, then the
+  /// non-negative one). Not the mean (harmonic 0) alone: on the principal branch a mode's content
+  /// may be entirely at another harmonic, its mean round-off, and the phase that round-off's.
   int phase_state = 0;
+  int phase_harmonic = 0;
 };
+
+/// e^(−i·h·2πj/N), h = normalization.phase_harmonic: the weight of sample j of N (equally spaced over
+/// one period) in the trapezoid rule for the Hermitian normalization's phase reference.
+Complex phaseWeight(const EigenvectorNormalization& normalization, int j, int N);
 
 /// Which normalization the analysis uses per mode.
 enum class NormalizationRule {
-  Equation28,  ///< always Eq. 28
+  /// Eq. 28 for every mode for which it is defined. A mode where it is degenerate (as for
+  /// Automatic) cannot be scaled by it (its ∫uᵀu is round-off: the scale and so U and dU/dp
+  /// would be round-off amplified ~1e6 and more): it is normalized Hermitian, as Automatic does,
+  /// and FloquetAnalysis::notes names it and says why.
+  Equation28,
   Hermitian,   ///< always the Hermitian one
   /// Eq. 28 unless it is degenerate for the mode (|∫uᵀu| < 1e-6 ∫uᴴu, e.g. the cyclic modes of
   /// a rotor in individual blade coordinates, where Σ_m e^{2iψ_m} = 0), then Hermitian.
@@ -90,7 +109,10 @@ struct LockedPair {
 
 struct FloquetDiagnostics {
   double periodicity_residual = 0;     ///< max‖U(T) − U(0)‖ / max‖U‖
-  double normalization_quadrature = 0; ///< max_k |Q_N − Q_{N/2}| / |Q_N| of ∫ u_kᵀu_k (Eq. 28)
+  /// max over the modes of |Q_N − Q_{N/2}| / |Q_N|, Q the trapezoid rule on N and N/2 nodes for the
+  /// integral the mode is normalized by: ∫u_kᵀu_k (Eq. 28), or ∫u_kᴴu_k and the phase reference's
+  /// Fourier coefficient (Hermitian). NaN for an odd N (no N/2 rule) or when U is not formed.
+  double normalization_quadrature = 0;
   double max_condition_number = 1;
   double max_periodic_condition_number = 1;  ///< over the modes (FloquetMode::periodic_condition_number)
   double max_eigenvector_range = 1;          ///< over the modes (FloquetMode::eigenvector_range)
@@ -119,7 +141,7 @@ struct FloquetAnalysis {
   /// m > 1: the kept eigenvectors of the segments' cyclic matrix (nm × n, block s = u_k(σ_s) on
   /// the root's branch) and the matching rows of its inverse (n × nm): the chain rule's dz/dp.
   ComplexMatrix cyclic_right, cyclic_left;
-  std::vector<ComplexMatrix> U;        ///< U(ψ_j), j = 0..N−1, Eq. 28-normalized columns
+  std::vector<ComplexMatrix> U;        ///< U(ψ_j), j = 0..N−1, columns normalized per FloquetMode::normalization
   std::vector<ComplexMatrix> V;        ///< V(ψ_j) = U(ψ_j)^(−T)
   std::vector<LockedPair> locked_pairs;
   IntegratorOptions integrator;        ///< how Φ was integrated (the adjoint's panels may repeat it)
@@ -128,6 +150,9 @@ struct FloquetAnalysis {
   /// panels, if an odd N sends a smooth system there, repeat the integration to get it.
   std::shared_ptr<const TransitionInterpolant> transition;
   FloquetDiagnostics diagnostics;
+  /// What the analysis did other than asked, in words: e.g. a mode the Equation28 rule could not
+  /// normalize by Eq. 28 (normalized Hermitian instead).
+  std::vector<std::string> notes;
 
   ComplexVector exponents() const;
   ComplexVector multipliers() const;

@@ -79,6 +79,7 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
       {"azimuth_steps", floquet.azimuths.size()},
       {"branch", request.floquet.branch == BranchRule::Dominant ? "dominant" : "principal"},
       {"locked_pairs", locked},
+      {"notes", floquet.notes},
       {"diagnostics",
        {{"periodicity_residual", finiteOrNull(d.periodicity_residual)},
         {"normalization_quadrature_error", finiteOrNull(d.normalization_quadrature)},
@@ -135,10 +136,14 @@ Json analysisResultJson(const std::string& model_type, const PeriodicSystem& sys
     m["periodic_condition_number"] = finiteOrNull(mode.periodic_condition_number);
     m["eigenvector_range"] = finiteOrNull(mode.eigenvector_range);
     m["real_multiplier"] = mode.real_multiplier;
-    if (!floquet.U.empty())
+    if (!floquet.U.empty()) {
       m["normalization"] = mode.normalization.kind == EigenvectorNormalization::Kind::Transpose
                                ? "equation_28"
                                : "hermitian";
+      if (mode.normalization.kind == EigenvectorNormalization::Kind::Hermitian)
+        m["phase_reference"] = {{"state", system.stateNames()[mode.normalization.phase_state]},
+                                {"harmonic", mode.normalization.phase_harmonic}};
+    }
     Json derivative = Json::object();
     for (const auto& outcome : report.methods) {
       if (!outcome.ok) continue;
