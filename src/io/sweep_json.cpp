@@ -79,6 +79,7 @@ Json sweepPointJson(const SweepPointResult& point, const SweepRequest& request) 
                      {"frequency_per_rev", finiteOrNull(frequencyPerRev(mode.exponent, request.period))},
                      {"decay_rate", finiteOrNull(-mode.exponent.real())},
                      {"real_multiplier", mode.real_multiplier}, {"locked", mode.locked},
+                     {"defective", mode.defective},
                      {"periodic_condition_number", finiteOrNull(mode.periodic_condition_number)},
                      {"eigenvector_range", finiteOrNull(mode.eigenvector_range)},
                      {"dominant_harmonic_fraction", finiteOrNull(mode.dominant_harmonic_fraction)},
@@ -144,6 +145,7 @@ SweepPointResult sweepPointFromJson(const Json& line, const SweepRequest& reques
     mode.label = m.at("label").get<std::string>();
     mode.real_multiplier = m.at("real_multiplier").get<bool>();
     mode.locked = m.at("locked").get<bool>();
+    if (m.contains("defective")) mode.defective = m.at("defective").get<bool>();  // journals before it: false
     if (m.contains("periodic_condition_number")) mode.periodic_condition_number = numberOrNaN(m.at("periodic_condition_number"));
     if (m.contains("eigenvector_range")) mode.eigenvector_range = numberOrNaN(m.at("eigenvector_range"));
     if (m.contains("dominant_harmonic_fraction")) mode.dominant_harmonic_fraction = numberOrNaN(m.at("dominant_harmonic_fraction"));

@@ -27,6 +27,10 @@ const SweepMethodResult* predictor(const SweepPointResult& point) {
 // ∂λ/∂p_a of mode k along the axes (NaN where the point has none).
 ComplexVector axisDerivatives(const SweepPointResult& point, int k, const std::vector<int>& axis_columns) {
   ComplexVector d = ComplexVector::Constant(axis_columns.size(), Complex(NAN, NAN));
+  // A defective root's derivatives (docs/models.md D-7) are the cluster's set in an arbitrary
+  // mode order: no mode's own (the hover rotor at ν_β = 1: a zero root given the leaving rate
+  // took the leaving pair's track), so the track carries its slope through, as for a lock.
+  if (k < static_cast<int>(point.modes.size()) && point.modes[k].defective) return d;
   if (const SweepMethodResult* method = predictor(point))
     for (size_t a = 0; a < axis_columns.size(); ++a) d(a) = method->d_exponent(k, axis_columns[a]);
   return d;

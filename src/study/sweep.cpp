@@ -40,6 +40,8 @@ SweepPointResult analyzeSweepPoint(const SweepRequest& request, int index) {
                      request.analysis.floquet.branch == BranchRule::Dominant ? m.dominant_harmonic_fraction : NAN};
       for (const auto& pair : floquet.locked_pairs)
         if (pair.first == static_cast<int>(k) || pair.second == static_cast<int>(k)) mode.locked = true;
+      for (const auto& cluster : defectiveClusters(floquet))
+        mode.defective |= std::find(cluster.begin(), cluster.end(), static_cast<int>(k)) != cluster.end();
       if (!std::isfinite(m.exponent.real()) || !std::isfinite(m.exponent.imag())) {
         out.failure = "the Floquet analysis gave a non-finite exponent";
         return out;

@@ -38,6 +38,10 @@ struct SweepMode {
   /// (the tracking prefers it between otherwise equal candidates). NaN when not known (a journal
   /// written before it was recorded).
   double dominant_harmonic_fraction = NAN;
+  /// A member of a defective repeated root (defectiveClusters): its derivatives, where written
+  /// (docs/models.md D-7), are a set shared by the cluster's modes, in an arbitrary order, so the
+  /// tracking does not take this mode's own as its slope.
+  bool defective = false;
 };
 
 /// One method's exponent derivatives at a point: d_exponent(mode, parameter), or why not.
