@@ -34,6 +34,7 @@ add_library(rotorsens
   src/transition_matrix.cpp
   src/floquet.cpp
   src/sensitivity.cpp
+  src/defective_root.cpp
   src/floquet_sensitivity.cpp
   src/chain_rule.cpp
   src/finite_difference.cpp

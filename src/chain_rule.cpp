@@ -1,5 +1,7 @@
 #include "rotorsens/chain_rule.hpp"
 
+#include "rotorsens/defective_root.hpp"
+
 #include <chrono>
 
 namespace rotorsens {
@@ -58,6 +60,12 @@ ExponentSensitivity chainRuleExponentSensitivity(const PeriodicSystem& system,
   }
   for (const auto& cluster : clusters) out.notes.push_back(degenerateClusterNote(cluster));
   markDefectiveRoots(analysis, out);
+  // A defective root whose chains' starts stay eigenvectors moves linearly: W_c dΦ(T)/dp [X T] on
+  // the cluster's Jordan basis (docs/models.md D-9; the basis exists only unsegmented).
+  out.rhs_evaluations += resolveDefectiveRoots(
+      system, analysis, parameters,
+      [&](const DefectiveJordanBasis& basis, int i) { return chainRuleDefectiveBlock(analysis, basis, history.dphi_dp_end[i]); },
+      out);
   out.rhs_evaluations = history.rhs_evaluations + history.sensitivity_rhs_evaluations;
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;

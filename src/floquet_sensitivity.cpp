@@ -1,5 +1,7 @@
 #include "rotorsens/floquet_sensitivity.hpp"
 
+#include "rotorsens/defective_root.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -519,6 +521,12 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
     out.notes.push_back(degenerateClusterNote(clusters[c]));
   }
   markDefectiveRoots(analysis, out);
+  // A defective root whose chains' starts stay eigenvectors moves linearly: Eq. 24 on the cluster's
+  // Jordan basis (docs/models.md D-8).
+  out.rhs_evaluations += resolveDefectiveRoots(
+      system, analysis, parameters,
+      [&](const DefectiveJordanBasis& basis, int i) { return adjointDefectiveBlock(system, analysis, basis, parameters, i); },
+      out);
   out.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return out;
 }

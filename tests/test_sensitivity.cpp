@@ -11,6 +11,7 @@
 
 #include "rotorsens/analysis.hpp"
 #include "rotorsens/chain_rule.hpp"
+#include "rotorsens/defective_root.hpp"
 #include "rotorsens/finite_difference.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
 #include "rotorsens/memoized_system.hpp"
@@ -240,6 +241,112 @@ TEST(DefectiveRoot, TheFreeBodysZeroRootsAtUnitFlapFrequencyMoveLinearly) {
   }
 }
 
+// The four zero roots of the hover rotor's free body at ν_β = 1 (two Jordan chains: the static
+// tilts and the body rates) move linearly, and the analytic methods now give those rates
+// (docs/models.md D-6 to D-9): the static tilts enter no equation for any parameter value, so
+// they stay eigenvectors, two roots stay at 0 and two leave at the eigenvalues of the tops' block.
+// For ν_β the reference is the multiblade A's eigenvalues at ν_β = 1 ± δ over ±δ (−2.80 ± 0.77i);
+// for γ, I_p and I_q it is 0: at ω_β = 0 the body rows of A vanish for every value of them, so
+// λ⁴ divides det(λI − A). Before, both methods wrote null for all four modes and parameters.
+TEST(DefectiveRoot, TheAnalyticMethodsGiveTheFreeBodysLinearRatesAtUnitFlapFrequency) {
+  const double delta = 1e-5;
+  Complex reference[2];
+  for (int side = 0; side < 2; ++side) {
+    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+    const double step = side == 0 ? delta : -delta;
+    constant.setParameter("nu_beta", 1.0 + step);
+    Matrix A(10, 10);
+    constant.systemMatrix(0.0, A);
+    const ComplexVector eigenvalues = Eigen::EigenSolver<Matrix>(A, false).eigenvalues();
+    for (int j = 0; j < 10; ++j)
+      if (std::abs(eigenvalues(j)) > 0.5 * delta && std::abs(eigenvalues(j)) < 10 * delta && eigenvalues(j).imag() * step > 0)
+        reference[side] = eigenvalues(j) / step;
+  }
+  const Complex d = 0.5 * (reference[0] + reference[1]);
+  ASSERT_GT(std::abs(d), 1.0);
+  std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
+                                             std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>()};
+  // Tight tolerances, and the defaults at N = 64 (rtol 1e-12: the roots split by 1e-6 at the base).
+  FloquetOptions defaults;
+  defaults.azimuth_steps = 64;
+  for (const auto& [options, tolerance] : {std::pair{tightOptions(), 1e-6}, std::pair{defaults, 1e-5}})
+  for (auto& system : forms) {
+    system->setParameter("nu_beta", 1.0);
+    const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+    ASSERT_FALSE(defectiveClusters(analysis).empty()) << system->isTimeInvariant();
+    const auto all = selectParameters(*system, {"nu_beta", "lock_number", "roll_inertia", "pitch_inertia"});
+    const auto adjoint = adjointExponentSensitivity(*system, analysis, all);
+    const auto chain = chainRuleExponentSensitivity(*system, analysis, all, options.integrator);
+    for (const auto* method : {&adjoint, &chain}) {
+      const std::string what = std::string(methodName(method->method)) + (system->isTimeInvariant() ? ", multiblade" : ", rotating");
+      std::vector<int> zero_roots;
+      for (size_t k = 0; k < analysis.modes.size(); ++k)
+        if (std::abs(analysis.modes[k].exponent) < 1e-6) zero_roots.push_back(static_cast<int>(k));
+      ASSERT_EQ(zero_roots.size(), 4u) << what;
+      for (int i = 0; i < all.size(); ++i) {
+        std::vector<Complex> rates;
+        for (int k : zero_roots) rates.push_back(method->d_exponent(k, i));
+        const std::vector<Complex> expected =
+            i == 0 ? std::vector<Complex>{d, std::conj(d), 0.0, 0.0} : std::vector<Complex>(4, 0.0);
+        for (const Complex& want : expected) {
+          size_t nearest = 0;
+          double distance = INFINITY;
+          for (size_t j = 0; j < rates.size(); ++j)
+            if (std::abs(rates[j] - want) < distance) distance = std::abs(rates[j] - want), nearest = j;  // NaN never
+          EXPECT_LE(distance, tolerance * std::abs(d)) << what << ", " << all.names[i] << ": want " << want
+                                                       << " (rtol " << options.integrator.relative_tolerance << ")";
+          if (distance < INFINITY) rates.erase(rates.begin() + nearest);
+        }
+      }
+      for (int k : zero_roots)
+        EXPECT_EQ(std::count(method->undefined_modes.begin(), method->undefined_modes.end(), k), 0) << what;
+      bool noted = false;
+      for (const auto& note : method->notes) noted |= note.find("move linearly") != std::string::npos;
+      EXPECT_TRUE(noted) << what;
+    }
+  }
+}
+
+// The critically damped blade (γ = 16, k_β = 0, μ = 0) is a Jordan chain whose coupling G_tx does
+// not vanish for γ and k_β (λ = −1 ± i√k_β: a square-root branch point), and vanishes for μ while
+// the roots still leave linearly, at a rate only the second order gives (docs/models.md D-5): the
+// first harmonic averages out of the first-order block. A method that took the eigenvalues of that
+// block (0) would be wrong: the Floquet roots at μ = h and h/2 (independent analyses) show a
+// nonzero linear rate. The analytic methods must write null for all three, saying which case.
+TEST(DefectiveRoot, ACriticallyDampedBladesAdvanceRatioRateIsNotFirstOrder) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", 16.0);
+  blade.setParameter("k_beta", 0.0);
+  blade.setParameter("advance_ratio", 0.0);
+  const FloquetOptions options = tightOptions();
+  const FloquetAnalysis analysis = analyzeFloquet(blade, options);
+  ASSERT_EQ(defectiveClusters(analysis).size(), 1u);
+  // The rate: |λ(μ) + 1|/μ at μ = h and h/2 agree (linear), and is not 0.
+  double rate[2];
+  for (int level = 0; level < 2; ++level) {
+    const double h = level == 0 ? 1e-3 : 5e-4;
+    auto copy = blade.clone();
+    copy->setParameter("advance_ratio", h);
+    const FloquetAnalysis moved = analyzeFloquet(*copy, options);
+    double largest = 0;
+    for (const auto& mode : moved.modes) largest = std::max(largest, std::abs(mode.principal_exponent + 1.0));
+    rate[level] = largest / h;
+  }
+  EXPECT_GT(rate[1], 1.0);  // λ = −1 ± 1.886iμ
+  EXPECT_LE(std::abs(rate[0] - rate[1]), 1e-2 * rate[1]);  // a √ rate would differ by √2
+  const auto all = selectParameters(blade, {"lock_number", "k_beta", "advance_ratio"});
+  const auto adjoint = adjointExponentSensitivity(blade, analysis, all);
+  const auto chain = chainRuleExponentSensitivity(blade, analysis, all, options.integrator);
+  for (const auto* method : {&adjoint, &chain}) {
+    EXPECT_FALSE(method->d_exponent.array().isFinite().any()) << methodName(method->method);
+    std::string note;
+    for (const auto& text : method->notes)
+      if (text.find("defective") != std::string::npos) note = text;
+    EXPECT_NE(note.find("with lock_number, k_beta the coupling"), std::string::npos) << note;
+    EXPECT_NE(note.find("with advance_ratio that coupling vanishes"), std::string::npos) << note;
+  }
+}
+
 TEST(RepeatedRoot, AFrequencyLockedClusterSplitsAsTheChainRuleSays) {
   // Undamped oscillators at 0.7 and 1.7/rev: λ₂ − λ₁ = i, one repeated multiplier whose exponents
   // lie on different branches. Its cluster block carries e^{(λ_b−λ_a)ψ} (the block is
@@ -330,9 +437,12 @@ TEST(FrequencyLock, FiniteDifferencesOfARepeatedRootPairTheSplitRootsAcrossTheSt
     FiniteDifferenceOptions fd;
     fd.scheme = scheme;
     const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, all, options, fd);
+    const auto defective = defectiveClusters(analysis);
     int checked = 0;
     for (const auto& cluster : clusters) {
-      if (!std::isfinite(adjoint.d_exponent(cluster[0], 0).real())) continue;  // the defective body roots
+      bool body = false;  // the defective body roots (DefectiveRoot.TheAnalyticMethodsGiveTheFreeBodys…)
+      for (const auto& other : defective) body |= std::find(other.begin(), other.end(), cluster[0]) != other.end();
+      if (body) continue;
       ASSERT_EQ(cluster.size(), 3u);
       for (int i = 0; i < all.size(); ++i)
         for (int a : cluster) {

@@ -1,0 +1,97 @@
+#pragma once
+/// \file defective_root.hpp
+/// Exponent derivatives at a defective repeated multiplier (a Jordan block of Φ(T)), for the
+/// analytic methods (docs/models.md, "Defective repeated roots", Eqs. D-1 to D-9). A Jordan
+/// chain perturbed by ε splits like √ε unless the coupling of its top's left vector to its start
+/// vanishes (Eq. D-4); even then first-order data fix the linear rate only when the chain's
+/// starts stay eigenvectors of the perturbed system to second order (Eq. D-6). This header finds
+/// such clusters, per parameter, and writes their derivatives: the starts' roots stay (0), the
+/// others move at the eigenvalues of the tops' block (Eq. D-7); elsewhere the derivatives stay
+/// null (markDefectiveRoots) with a note saying which of the two reasons holds.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rotorsens/sensitivity.hpp"
+
+namespace rotorsens {
+
+/// The invariant subspace of Φ(T) for one defective cluster in a Jordan-adapted basis [X T]:
+/// X spans ker(Φ(T) − Λ₀) (the chains' starts, the eigenvectors), T completes it to
+/// ker(Φ(T) − Λ₀)² (the chains' tops), and `dual` holds the rows W_c with W_c [X T] = I that
+/// vanish on every other invariant subspace (its T rows are the left eigenvectors).
+struct DefectiveJordanBasis {
+  bool usable = false;
+  std::string why;             ///< why not usable (chains longer than two, segmented analysis, …)
+  Complex multiplier;          ///< Λ₀: the mean of the cluster's computed multipliers (their split is O(√ε), the mean O(ε))
+  ComplexMatrix starts;        ///< X, n × r, orthonormal columns
+  ComplexMatrix tops;          ///< T, n × (m − r), orthonormal columns, orthogonal to X
+  ComplexMatrix dual;          ///< W_c, m × n: rows 0..r−1 dual to X, r..m−1 dual to T
+  int rank() const { return static_cast<int>(starts.cols()); }
+  ComplexMatrix basis() const;  ///< [X T]
+};
+
+/// Builds the basis from singular value decompositions of Φ(T) − Λ₀ and its square (whose
+/// null spaces are accurate to the integration's O(ε), unlike the eigensolver's coalescing
+/// eigenvectors, O(√ε)). Usable only for one integration segment (Φ(T) is then the analysis's
+/// own) and when every chain has length two or less (Eq. D-2).
+DefectiveJordanBasis defectiveJordanBasis(const FloquetAnalysis& analysis, const std::vector<int>& cluster);
+
+/// The largest relative residual, over the analysis's azimuths, of the chain starts' solutions
+/// x(ψ) = Φ(ψ)X under the perturbation: ‖(∂A/∂p)x‖/(‖∂A/∂p‖‖x‖) (AD) and
+/// ‖(A(p ± h) − A(p))x‖/(‖A(p ± h) − A(p)‖‖x‖) (the model at h = 1e-3·max(|p|, scale), which also
+/// sees the second order, Eq. D-6). Zero where the parameter does not enter A at all.
+double chainStartResidual(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                          const DefectiveJordanBasis& basis, const ParameterSelection& parameters, int parameter);
+
+/// The starts persist (Eq. D-6) when chainStartResidual is at most this: a residual δ leaves an
+/// unknown second-order coupling of δ, which moves the rates by O(√δ) (1e-5 here).
+constexpr double kDefectivePersistenceTolerance = 1e-10;
+
+/// One method's first-order block of a defective group for one parameter.
+struct DefectiveBlock {
+  ComplexMatrix G;           ///< m × m in the basis [X T], exponent units (dλ = dΛ/(TΛ₀))
+  double scale = 0;          ///< the size its round-off is relative to (the product of its factors' norms)
+  /// Adjoint: the trapezoid rule's change from every other azimuth, relative to max(scale, largest
+  /// entry), in the T×X block (periodic for every parameter) and in the X×X and T×T blocks
+  /// (periodic only where the starts persist, Eq. D-8); 0 for the chain rule.
+  double coupling_error = 0, rest_error = 0;
+  long evaluations = 0;      ///< model evaluations it took
+  std::string unavailable;   ///< non-empty: no block, and why
+};
+
+/// The adjoint's (Eq. D-8): (1/T)∫₀ᵀ W_c Φ(ψ)⁻¹ (∂A/∂p) Φ(ψ) [X T] dψ by the periodic trapezoid rule
+/// on the analysis's N azimuths (an azimuthally smooth system only), with its `scale` the mean over
+/// the nodes of ‖W_cΦ⁻¹‖‖∂A/∂p‖‖Φ[X T]‖.
+DefectiveBlock adjointDefectiveBlock(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                                     const DefectiveJordanBasis& basis, const ParameterSelection& parameters,
+                                     int parameter);
+
+/// The adjoint's block is used where the rule on the N and on every other azimuth agree to this.
+constexpr double kDefectiveQuadratureTolerance = 1e-8;
+
+/// The chain rule's (Eq. D-9): W_c (∂Φ(T)/∂p) [X T] / (TΛ₀); `scale`: ‖W_c‖‖∂Φ(T)/∂p‖‖[X T]‖/(T|Λ₀|).
+DefectiveBlock chainRuleDefectiveBlock(const FloquetAnalysis& analysis, const DefectiveJordanBasis& basis,
+                                       const Matrix& dphi_dp_end);
+
+/// The defective clusters grouped by multiplier (the eigensolver may give two chains at one
+/// multiplier as two coinciding pairs), with any other mode at that multiplier.
+std::vector<std::vector<int>> defectiveMultiplierGroups(const FloquetAnalysis& analysis);
+
+/// After markDefectiveRoots: for each such group and parameter, from the method's `block`: where
+/// the T×X block (Eq. D-4, the √ε term's coefficient) vanishes, the chain starts persist
+/// (chainStartResidual ≤ kDefectivePersistenceTolerance) and the X columns vanish, writes r zeros
+/// and the eigenvalues of the T×T block (Eq. D-7) into the group's modes: the rates first, by
+/// decreasing imaginary part, in the group's mode order (their split at the base is the
+/// integration's, so which computed mode "is" the one that leaves is arbitrary). Elsewhere the
+/// derivatives stay null and the group's note says why, per parameter: a coupling that does not
+/// vanish is a square-root branch point; one that vanishes leaves a rate the second order decides,
+/// which first-order methods do not compute (finite differences do). A group defined for every
+/// parameter leaves `undefined_modes`. Returns the model evaluations made (blocks and checks).
+using DefectiveBlockFunction = std::function<DefectiveBlock(const DefectiveJordanBasis& basis, int parameter)>;
+long resolveDefectiveRoots(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                           const ParameterSelection& parameters, const DefectiveBlockFunction& block,
+                           ExponentSensitivity& sensitivity);
+
+}  // namespace rotorsens

@@ -1,0 +1,354 @@
+#include "rotorsens/defective_root.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+namespace rotorsens {
+
+namespace {
+
+// A singular value of Φ(T) − Λ₀ below this (relative to ‖Φ(T)‖) is a null direction: the
+// integration's error leaves ε ≈ rtol·‖Φ‖ there, where a chain's top keeps O(|Λ₀|·T·‖N‖) (the
+// hover rotor's free body: 2π; the critically damped blade: 2π·e^{−2π}).
+constexpr double kNull = 1e-7;
+// And the smallest singular value that is not null must clear it by this factor: no clear gap,
+// no rank (a near-defective pair whose split is the model's is then left null).
+constexpr double kGap = 1e3;
+// W_c's Gram block Zᵀ[X T] more ill-conditioned than this: no dual basis.
+constexpr double kDualCondition = 1e8;
+// Of the block's X columns (Eq. D-6: they vanish when the starts persist), relative to its size.
+constexpr double kVanishing = 1e-6;
+
+// The right singular vectors of M for its `count` smallest singular values, and the check that
+// exactly `count` of them are null (σ ≤ kNull·scale, the next above kGap·kNull·scale).
+bool nullSpace(const ComplexMatrix& M, int count, double scale, ComplexMatrix* basis, int* null_count) {
+  const Eigen::JacobiSVD<ComplexMatrix> svd(M, Eigen::ComputeFullV);
+  const Vector& sigma = svd.singularValues();  // descending
+  const int n = static_cast<int>(sigma.size());
+  int small = 0;
+  while (small < n && sigma(n - 1 - small) <= kNull * scale) ++small;
+  if (null_count) *null_count = small;
+  if (count < 0) count = small;
+  if (small != count || count == 0) return false;
+  if (count < n && sigma(n - 1 - count) < kGap * kNull * scale) return false;
+  *basis = svd.matrixV().rightCols(count);
+  return true;
+}
+
+std::string listModes(const std::vector<int>& cluster) {
+  std::ostringstream list;
+  for (int k : cluster) list << ' ' << k;
+  return list.str();
+}
+
+}  // namespace
+
+ComplexMatrix DefectiveJordanBasis::basis() const {
+  ComplexMatrix B(starts.rows(), starts.cols() + tops.cols());
+  B << starts, tops;
+  return B;
+}
+
+DefectiveJordanBasis defectiveJordanBasis(const FloquetAnalysis& analysis, const std::vector<int>& cluster) {
+  DefectiveJordanBasis out;
+  const int n = analysis.dimension;
+  const int m = static_cast<int>(cluster.size());
+  if (analysis.diagnostics.segments != 1) {
+    out.why = "the analysis is segmented (docs/models.md N-7): Φ(T) is not formed accurately enough for its Jordan basis";
+    return out;
+  }
+  Complex mean = 0;
+  for (int k : cluster) mean += analysis.modes[k].multiplier;
+  out.multiplier = mean / double(m);
+  const ComplexMatrix D = analysis.monodromy.cast<Complex>() - out.multiplier * ComplexMatrix::Identity(n, n);
+  const double scale = std::max(1.0, analysis.monodromy.norm());
+  int r = 0;
+  ComplexMatrix X;
+  if (!nullSpace(D, -1, scale, &X, &r)) {
+    out.why = "Φ(T) − Λ₀ has no clearly separated null space";
+    return out;
+  }
+  // Chains of length two or less: (Φ(T) − Λ₀)² vanishes on the whole cluster (Eq. D-2).
+  ComplexMatrix Q, Z;
+  int r2 = 0;
+  const ComplexMatrix D2 = D * D;
+  if (!nullSpace(D2, m, scale * scale, &Q, &r2) || r >= m) {
+    out.why = r >= m ? "its eigenvectors do not coincide to Φ(T)'s accuracy"
+                     : "(Φ(T) − Λ₀)² has " + std::to_string(r2) + " null directions for " + std::to_string(m) +
+                           " roots: a Jordan chain longer than two, or another root at the same multiplier";
+    return out;
+  }
+  if (!nullSpace(ComplexMatrix(D2.transpose()), m, scale * scale, &Z, nullptr)) {
+    out.why = "the left invariant subspace is not separated";
+    return out;
+  }
+  // T: the part of ker D² orthogonal to ker D.
+  const ComplexMatrix rest = Q - X * (X.adjoint() * Q);
+  const Eigen::JacobiSVD<ComplexMatrix> complement(rest, Eigen::ComputeThinU);
+  out.starts = X;
+  out.tops = complement.matrixU().leftCols(m - r);
+  const ComplexMatrix B = out.basis();
+  const ComplexMatrix gram = Z.transpose() * B;
+  const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(gram).singularValues();
+  if (!(sigma(m - 1) > 0) || sigma(0) / sigma(m - 1) > kDualCondition) {
+    out.why = "its left and right invariant subspaces are too nearly orthogonal for a dual basis";
+    return out;
+  }
+  out.dual = gram.inverse() * Z.transpose();
+  out.usable = true;
+  return out;
+}
+
+double chainStartResidual(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                          const DefectiveJordanBasis& basis, const ParameterSelection& parameters, int parameter) {
+  const std::string& name = parameters.names[parameter];
+  const double value = system.parameter(name);
+  const double h = 1e-3 * std::max(std::abs(value), system.parameterScale(name));
+  std::unique_ptr<PeriodicSystem> shifted[2] = {system.clone(), system.clone()};
+  shifted[0]->setParameter(name, value + h);
+  shifted[1]->setParameter(name, value - h);
+  const int n = analysis.dimension;
+  const int N = static_cast<int>(analysis.azimuths.size());
+  double worst = 0;
+  auto residual = [&](const Matrix& E, const ComplexMatrix& x) {
+    const double size = E.norm() * x.norm();
+    if (size == 0) return;  // the parameter does not enter here
+    worst = std::max(worst, (E.cast<Complex>() * x).norm() / size);
+  };
+  Matrix A, A_shifted(n, n);
+  std::vector<Matrix> dA;
+  for (int j = 0; j < N; ++j) {
+    const double psi = analysis.azimuths[j];
+    const ComplexMatrix x = analysis.phi[j].cast<Complex>() * basis.starts;  // e^{λ₀ψ} u_x(ψ)
+    system.systemMatrixDerivatives(psi, parameters.indices, A, dA);  // the adjoint's selection: memoized nodes recur
+    residual(dA[parameter], x);
+    for (const auto& other : shifted) {
+      other->systemMatrix(psi, A_shifted);
+      residual(A_shifted - A, x);
+    }
+    if (system.isTimeInvariant()) break;  // every azimuth the same
+  }
+  return worst;
+}
+
+DefectiveBlock adjointDefectiveBlock(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                                     const DefectiveJordanBasis& basis, const ParameterSelection& parameters,
+                                     int parameter) {
+  DefectiveBlock out;
+  if (!system.azimuthallySmooth()) {
+    out.unavailable = "not azimuthally smooth: the trapezoid rule on the analysis's azimuths does not resolve its block";
+    return out;
+  }
+  const int N = static_cast<int>(analysis.azimuths.size());
+  const int m = static_cast<int>(basis.dual.rows());
+  const int r = basis.rank();
+  const ComplexMatrix B = basis.basis();
+  ComplexMatrix all = ComplexMatrix::Zero(m, m), even = ComplexMatrix::Zero(m, m);
+  double size = 0;  // Σ ‖W_cΦ⁻¹‖‖A′‖‖ΦB‖
+  Matrix A;
+  std::vector<Matrix> dA;
+  for (int j = 0; j < N; ++j) {
+    system.systemMatrixDerivatives(analysis.azimuths[j], parameters.indices, A, dA);  // as chainStartResidual
+    const ComplexMatrix phi = analysis.phi[j].cast<Complex>();
+    // W_c Φ(ψ)⁻¹ A′ Φ(ψ) B: the rows W_c Φ⁻¹ solve Φᵀ y = w (no inverse formed).
+    const ComplexMatrix left = phi.transpose().partialPivLu().solve(basis.dual.transpose()).transpose();
+    const ComplexMatrix right = phi * B;
+    const ComplexMatrix value = left * dA[parameter].cast<Complex>() * right;
+    size += left.norm() * dA[parameter].norm() * right.norm();
+    all += value;
+    if (j % 2 == 0) even += value;
+  }
+  out.evaluations = N;
+  all /= double(N);
+  even /= double((N + 1) / 2);
+  out.G = all;
+  out.scale = size / N;
+  // The rule on every other azimuth, relative to the block's size: the T×X block is periodic
+  // whatever the parameter, the X×X and T×T blocks only where the starts persist (Eq. D-8); the
+  // X×T block carries secular terms and is not used.
+  const double reference = std::max(out.scale, all.cwiseAbs().maxCoeff());
+  const Matrix difference = (all - even).cwiseAbs();
+  auto relative = [&](double d) { return N % 2 != 0 ? NAN : (reference == 0 ? d : d / reference); };
+  out.coupling_error = relative(difference.bottomLeftCorner(m - r, r).maxCoeff());
+  out.rest_error = relative(std::max(difference.topLeftCorner(r, r).maxCoeff(),
+                                     difference.bottomRightCorner(m - r, m - r).maxCoeff()));
+  return out;
+}
+
+DefectiveBlock chainRuleDefectiveBlock(const FloquetAnalysis& analysis, const DefectiveJordanBasis& basis,
+                                       const Matrix& dphi_dp_end) {
+  DefectiveBlock out;
+  const double factor = analysis.period * std::abs(basis.multiplier);
+  out.scale = basis.dual.norm() * dphi_dp_end.norm() * basis.basis().norm() / factor;
+  out.G = basis.dual * dphi_dp_end.cast<Complex>() * basis.basis() / (analysis.period * basis.multiplier);
+  return out;
+}
+
+std::vector<std::vector<int>> defectiveMultiplierGroups(const FloquetAnalysis& analysis) {
+  // The eigensolver may return the four eigenvectors of two chains at one multiplier as two
+  // coinciding pairs (two defective clusters): one Jordan analysis takes them together, with any
+  // other mode at that multiplier. The computed roots of a chain are O(√ε) apart.
+  const double rtol = std::max(analysis.integrator.relative_tolerance, 1e-16);
+  const double near = 100 * std::max(1e-6, 10 * std::sqrt(rtol));
+  std::vector<std::vector<int>> groups;
+  for (const auto& cluster : defectiveClusters(analysis)) {
+    Complex mean = 0;
+    for (int k : cluster) mean += analysis.modes[k].multiplier;
+    mean /= double(cluster.size());
+    bool merged = false;
+    for (auto& group : groups)
+      if (std::abs(analysis.modes[group.front()].multiplier - mean) <= near * (1 + std::abs(mean))) {
+        group.insert(group.end(), cluster.begin(), cluster.end());
+        merged = true;
+        break;
+      }
+    if (!merged) groups.push_back(cluster);
+  }
+  for (auto& group : groups) {
+    const Complex anchor = analysis.modes[group.front()].multiplier;
+    for (size_t k = 0; k < analysis.modes.size(); ++k)
+      if (std::abs(analysis.modes[k].multiplier - anchor) <= near * (1 + std::abs(anchor)) &&
+          std::find(group.begin(), group.end(), static_cast<int>(k)) == group.end())
+        group.push_back(static_cast<int>(k));
+    std::sort(group.begin(), group.end());
+  }
+  return groups;
+}
+
+long resolveDefectiveRoots(const PeriodicSystem& system, const FloquetAnalysis& analysis,
+                           const ParameterSelection& parameters, const DefectiveBlockFunction& block,
+                           ExponentSensitivity& sensitivity) {
+  long evaluations = 0;
+  const auto defective = defectiveClusters(analysis);
+  const auto clusters = defectiveMultiplierGroups(analysis);
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    const std::vector<int>& cluster = clusters[c];
+    const int m = static_cast<int>(cluster.size());
+    const DefectiveJordanBasis basis = defectiveJordanBasis(analysis, cluster);
+    std::vector<std::string> linear, branch, second_order, other;
+    if (basis.usable) {  // else every derivative of the group stays null
+      const int r = basis.rank();
+      for (int i = 0; i < parameters.size(); ++i) {
+        const std::string& name = parameters.names[i];
+        const DefectiveBlock value = block(basis, i);
+        evaluations += value.evaluations;
+        const ComplexMatrix& G = value.G;
+        if (!value.unavailable.empty()) {
+          other.push_back(name + " (" + value.unavailable + ")");
+          continue;
+        }
+        if (!G.allFinite()) {
+          other.push_back(name + " (its block is not finite)");
+          continue;
+        }
+        auto unresolved = [&](double error) {
+          std::ostringstream text;
+          text << name << " (the trapezoid rule on the N and N/2 azimuths differs by " << std::setprecision(3) << error
+               << " in its block)";
+          other.push_back(text.str());
+        };
+        if (!(value.coupling_error <= kDefectiveQuadratureTolerance)) {
+          unresolved(value.coupling_error);
+          continue;
+        }
+        // Relative to the block's natural size (its factors' norms): a block that vanishes by
+        // structure (the hover rotor's for γ at ν_β = 1) holds round-off only.
+        const double size = std::max(value.scale, G.cwiseAbs().maxCoeff());
+        // Eq. D-4: the tops' left vectors on the starts, the √ε term's coefficient.
+        const double coupling = G.bottomLeftCorner(m - r, r).cwiseAbs().maxCoeff();
+        const double starts_column = G.leftCols(r).cwiseAbs().maxCoeff();
+        if (coupling > kVanishing * size) {
+          branch.push_back(name);
+          continue;
+        }
+        double residual = NAN;
+        try {  // a trimmed model re-trims at p ± h, which may fail: then there is no check, and no number
+          residual = chainStartResidual(system, analysis, basis, parameters, i);
+        } catch (const std::exception& failure) {
+          other.push_back(name + " (the model at p ± h for the check of Eq. D-6: " + failure.what() + ")");
+          continue;
+        }
+        evaluations += 3L * (system.isTimeInvariant() ? 1 : static_cast<long>(analysis.azimuths.size()));
+        if (!(residual <= kDefectivePersistenceTolerance) || starts_column > kVanishing * size) {
+          second_order.push_back(name);
+          continue;
+        }
+        if (!(value.rest_error <= kDefectiveQuadratureTolerance)) {
+          unresolved(value.rest_error);
+          continue;
+        }
+        // Eq. D-7: r roots stay at λ₀, the others leave at the eigenvalues of the T×T block.
+        const Eigen::ComplexEigenSolver<ComplexMatrix> tops(G.bottomRightCorner(m - r, m - r), false);
+        if (tops.info() != Eigen::Success) {
+          other.push_back(name + " (the eigenvalues of its block did not converge)");
+          continue;
+        }
+        std::vector<Complex> values(tops.eigenvalues().data(), tops.eigenvalues().data() + (m - r));
+        std::stable_sort(values.begin(), values.end(),
+                         [](const Complex& a, const Complex& b) { return a.imag() > b.imag(); });
+        values.resize(m, Complex(0, 0));  // the starts' roots stay
+        for (int a = 0; a < m; ++a) sensitivity.d_exponent(cluster[a], i) = values[a];
+        linear.push_back(name);
+      }
+    }
+    // markDefectiveRoots wrote one note per defective cluster of this group: they become one.
+    std::vector<std::string> prefixes;
+    for (const auto& part : defective)
+      if (std::find(cluster.begin(), cluster.end(), part.front()) != cluster.end())
+        prefixes.push_back("modes" + listModes(part) + " are a defective repeated root");
+    auto& notes = sensitivity.notes;
+    auto position = std::find_if(notes.begin(), notes.end(), [&](const std::string& note) {
+      return std::any_of(prefixes.begin(), prefixes.end(), [&](const std::string& p) { return note.rfind(p, 0) == 0; });
+    });
+    const size_t at = static_cast<size_t>(position - notes.begin());
+    notes.erase(std::remove_if(notes.begin(), notes.end(), [&](const std::string& note) {
+      return std::any_of(prefixes.begin(), prefixes.end(), [&](const std::string& p) { return note.rfind(p, 0) == 0; });
+    }), notes.end());
+    auto place = [&](const std::string& note) { notes.insert(notes.begin() + std::min(at, notes.size()), note); };
+    if (!basis.usable) {
+      std::ostringstream note;
+      note << "modes" << listModes(cluster) << " are a defective repeated root (their eigenvectors coincide: "
+              "critically damped, at the edge of a frequency lock, or a free body without stiffness): at a "
+              "square-root branch point dλ/dp does not exist, and no Jordan basis was formed to tell whether "
+              "the roots move linearly ("
+           << basis.why << "; docs/models.md D-2); written null";
+      place(note.str());
+      continue;
+    }
+    const bool all = linear.size() == static_cast<size_t>(parameters.size());
+    if (all) {
+      auto& undefined = sensitivity.undefined_modes;
+      for (int k : cluster) undefined.erase(std::remove(undefined.begin(), undefined.end(), k), undefined.end());
+    }
+    auto join = [](const std::vector<std::string>& names) {
+      std::string text;
+      for (const auto& name : names) text += (text.empty() ? "" : ", ") + name;
+      return text;
+    };
+    std::ostringstream note;
+    note << "modes" << listModes(cluster) << " are a defective repeated root (their eigenvectors coincide: "
+         << m << " roots with " << basis.rank() << " eigenvectors, Jordan chains of length ≤ 2, docs/models.md D-1 to D-9)";
+    if (!linear.empty())
+      note << "; with " << join(linear) << " its chains' starts stay eigenvectors of the perturbed system, so "
+           << basis.rank() << " roots stay and the others move linearly, at the eigenvalues of the tops' block "
+              "(Eq. D-7): written";
+    if (!branch.empty())
+      note << "; with " << join(branch) << " the coupling of the chains' tops to their starts does not vanish "
+              "(Eq. D-4): a square-root branch point, where dλ/dp does not exist: null";
+    if (!second_order.empty())
+      note << "; with " << join(second_order) << " that coupling vanishes but the starts do not stay "
+              "eigenvectors (Eq. D-6): the roots may move linearly, at a rate the second-order perturbation "
+              "decides, which this method does not compute (finite differences do): null";
+    if (!other.empty()) note << "; with " << join(other) << ": null";
+    place(note.str());
+  }
+  return evaluations;
+}
+
+}  // namespace rotorsens
