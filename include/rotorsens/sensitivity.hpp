@@ -88,11 +88,14 @@ std::string degenerateClusterNote(const std::vector<int>& cluster);
 /// The groups of modes whose eigenvectors coincide to the integration's accuracy (a defective
 /// repeated root: a critically damped pair, or one at the edge of a frequency lock, whether or not
 /// the integration's error split it by more than lock_tolerance): there λ(p) has a square-root
-/// branch point, dλ/dp does not exist, and no method's number means anything.
+/// branch point and dλ/dp does not exist, unless the coupling of its Jordan chains' tops to their
+/// starts vanishes; the roots then move linearly, and finite differences, or the adjoint and the
+/// chain rule where the chains' starts persist, give the rates (defective_root.hpp, docs/models.md D-1 to D-9).
 std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis);
 
 /// Every method: the derivatives of the modes of a defective cluster become NaN (written null),
-/// with a note saying why, and the modes are listed in `undefined_modes`.
+/// with a note saying why, and the modes are listed in `undefined_modes` (each method then writes
+/// back the ones that exist: finiteDifferenceExponentSensitivity, resolveDefectiveRoots).
 void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity);
 
 /// The modes whose eigenvector range exceeds kPeriodicConditionLimit (docs/models.md N-8),
