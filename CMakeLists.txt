@@ -35,6 +35,7 @@ add_library(rotorsens
   src/floquet.cpp
   src/damping_ratio.cpp
   src/sensitivity.cpp
+  src/defective_root.cpp
   src/floquet_sensitivity.cpp
   src/chain_rule.cpp
   src/finite_difference.cpp
