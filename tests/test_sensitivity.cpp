@@ -271,7 +271,7 @@ TEST(DefectiveRoot, ALooseToleranceDoesNotMakeDistinctRootsDefective) {
 // they span fewer dimensions than four; condition numbers 5.7e16). Only the first pair was called
 // defective: the adjoint and the chain rule wrote 0 and −1.5 on the other, where the roots move at
 // {0, 0, −2.5, −1.5} (the eigenvalues of A at ν_β = 1 ± δ, over ±δ). All four are one defective
-// cluster: null there, and the finite differences' linear values.
+// cluster, whose linear rates every method gives (docs/models.md D-6 to D-9), as a set.
 TEST(DefectiveRoot, ZeroRootsWhoseEigenvectorsSpanTooFewDimensionsAreOneDefectiveCluster) {
   const double delta = 1e-6;
   std::vector<double> reference;
@@ -305,16 +305,18 @@ TEST(DefectiveRoot, ZeroRootsWhoseEigenvectorsSpanTooFewDimensionsAreOneDefectiv
   const auto adjoint = adjointExponentSensitivity(rotor, analysis, nu);
   const auto chain = chainRuleExponentSensitivity(rotor, analysis, nu, tightOptions().integrator);
   const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, nu, tightOptions());
-  std::vector<double> found;
-  for (int k : zero_roots) {
-    EXPECT_TRUE(std::isnan(adjoint.d_exponent(k, 0).real())) << "mode " << k << ": " << adjoint.d_exponent(k, 0);
-    EXPECT_TRUE(std::isnan(chain.d_exponent(k, 0).real())) << "mode " << k << ": " << chain.d_exponent(k, 0);
-    EXPECT_LE(std::abs(differences.d_exponent(k, 0).imag()), 1e-6);
-    found.push_back(differences.d_exponent(k, 0).real());
-  }
-  std::sort(found.begin(), found.end());
   std::sort(reference.begin(), reference.end());
-  for (size_t j = 0; j < 4; ++j) EXPECT_NEAR(found[j], reference[j], 1e-4) << j;
+  const std::pair<const char*, const ExponentSensitivity*> methods[] = {
+      {"adjoint", &adjoint}, {"chain rule", &chain}, {"finite differences", &differences}};
+  for (const auto& [method, sensitivity] : methods) {
+    std::vector<double> found;
+    for (int k : zero_roots) {
+      EXPECT_LE(std::abs(sensitivity->d_exponent(k, 0).imag()), 1e-6) << method << ", mode " << k;
+      found.push_back(sensitivity->d_exponent(k, 0).real());
+    }
+    std::sort(found.begin(), found.end());
+    for (size_t j = 0; j < 4; ++j) EXPECT_NEAR(found[j], reference[j], 1e-4) << method << ", " << j;
+  }
 }
 
 // The four zero roots of the hover rotor's free body at ν_β = 1 (two Jordan chains: the static
@@ -683,8 +685,11 @@ TEST(RepeatedRoot, ASymmetricRotorsSplitRootsGoToTheSameModesInEveryMethod) {
   const auto chain = chainRuleExponentSensitivity(rotor, analysis, all, options.integrator);
   const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, all, options);
   int compared = 0;
+  std::vector<bool> defective(analysis.modes.size(), false);
+  for (const auto& cluster : defectiveClusters(analysis))
+    for (int k : cluster) defective[k] = true;
   for (const auto& cluster : repeatedMultiplierClusters(analysis)) {
-    if (!std::isfinite(adjoint.d_exponent(cluster[0], 0).real())) continue;  // the defective body roots
+    if (defective[cluster[0]]) continue;  // the body roots: their rates are a set (docs/models.md D-9)
     for (int i = 0; i < all.size(); ++i)
       for (int k : cluster) {
         const Complex a = adjoint.d_exponent(k, i);
@@ -711,14 +716,20 @@ TEST(RepeatedRoot, ASplitEvenInTheParameterHasZeroDerivative) {
   system.setParameter("damping_1", zeta_1);
   system.setParameter("frequency_2", omega_2);
   system.setParameter("damping_2", decay / omega_2);
+  // Time-invariant, its two eigenvalues of A are two modes (no cluster); seen as a periodic system
+  // (ObservedFrom) they are one repeated multiplier, whose split roots the sides pair.
+  const testing::ObservedFrom periodic(system, 0.0, true);
   const FloquetOptions options = tightOptions();
-  const FloquetAnalysis analysis = analyzeFloquet(system, options);
-  ASSERT_FALSE(repeatedMultiplierClusters(analysis).empty());
-  const auto coupling = selectParameters(system, {"coupling"});
-  for (const auto& fd : {FiniteDifferenceOptions{}, richardson()}) {
-    const auto differences = finiteDifferenceExponentSensitivity(system, analysis, coupling, options, fd);
-    for (size_t k = 0; k < analysis.modes.size(); ++k)
-      EXPECT_LE(std::abs(differences.d_exponent(k, 0)), 1e-7) << "mode " << k << ": " << differences.d_exponent(k, 0);
+  for (const PeriodicSystem* view : {static_cast<const PeriodicSystem*>(&system), static_cast<const PeriodicSystem*>(&periodic)}) {
+    const FloquetAnalysis analysis = analyzeFloquet(*view, options);
+    ASSERT_EQ(repeatedMultiplierClusters(analysis).empty(), view->isTimeInvariant());
+    const auto coupling = selectParameters(*view, {"coupling"});
+    for (const auto& fd : {FiniteDifferenceOptions{}, richardson()}) {
+      const auto differences = finiteDifferenceExponentSensitivity(*view, analysis, coupling, options, fd);
+      for (size_t k = 0; k < analysis.modes.size(); ++k)
+        EXPECT_LE(std::abs(differences.d_exponent(k, 0)), 1e-7)
+            << "mode " << k << " (time-invariant " << view->isTimeInvariant() << "): " << differences.d_exponent(k, 0);
+    }
   }
 }
 
