@@ -275,10 +275,9 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     }
     const double span = central ? 2.0 * h : h;
     // Within a repeated-multiplier cluster every perturbed root is as near each base mode (modulo
-    // i), so matching each side to the base paired one root at +h with another at −h: the hover
-    // rotor's triple blade root at ν_β = 1 (multiblade form) gave the mean of two split roots'
-    // derivatives, 1.40 + 0.59i, for 0.07 + 1.03i and 2.73 + 0.15i. Pair the sides with each
-    // other instead: a root at λ + d h has its partner at λ − d h.
+    // i), so matching each side to the base alone paired one root at +h with another at −h: the
+    // hover rotor's triple blade root at ν_β = 1 gave the mean of two split roots' derivatives,
+    // 1.40 + 0.59i, for 0.07 + 1.03i and 2.73 + 0.15i. The sides are paired with each other.
     // The split roots of a semi-simple cluster leave along the same directions on both sides (to
     // first order the eigenvectors of the perturbation block, the same for ±h): paired by their
     // eigenvectors' overlap. By λ(p+h) − λ ≈ −(λ(p−h) − λ), as a defective cluster's still are,

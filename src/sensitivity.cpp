@@ -183,11 +183,12 @@ void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& se
       sensitivity.undefined_modes.push_back(k);
     }
     // Not every defective root is a branch point: the hover rotor's free-body zeros at ν_β = 1 move
-    // linearly (finite differences find which, finiteDifferenceExponentSensitivity).
+    // linearly (the analytic methods show which in a Jordan basis, defective_root.hpp; finite
+    // differences by D(h) against D(h/2)), and each method then writes them with its own note.
     note << " are a defective repeated root (their eigenvectors coincide: critically damped, at the "
             "edge of a frequency lock, or a free body without stiffness): at a square-root branch point "
-            "dλ/dp does not exist, and where the roots move linearly only finite differences give it; "
-            "written null";
+            "dλ/dp does not exist; written null except for the parameters a further note names, for "
+            "which the roots move linearly";
     // Degenerate perturbation theory does not apply to them: its note goes.
     auto& notes = sensitivity.notes;
     notes.erase(std::remove(notes.begin(), notes.end(), degenerateClusterNote(cluster)), notes.end());
