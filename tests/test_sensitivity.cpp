@@ -305,6 +305,12 @@ TEST(DefectiveRoot, ZeroRootsWhoseEigenvectorsSpanTooFewDimensionsAreOneDefectiv
   const auto adjoint = adjointExponentSensitivity(rotor, analysis, nu);
   const auto chain = chainRuleExponentSensitivity(rotor, analysis, nu, tightOptions().integrator);
   const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, nu, tightOptions());
+  // The other modes' analytic derivatives went through S⁻¹ (cond 5.7e16): a note says so.
+  for (const auto* analytic : {&adjoint, &chain}) {
+    bool noted = false;
+    for (const auto& note : analytic->notes) noted |= note.find("formed with S⁻¹") != std::string::npos;
+    EXPECT_TRUE(noted);
+  }
   std::sort(reference.begin(), reference.end());
   const std::pair<const char*, const ExponentSensitivity*> methods[] = {
       {"adjoint", &adjoint}, {"chain rule", &chain}, {"finite differences", &differences}};
