@@ -186,14 +186,13 @@ TEST(DefectiveRoot, CriticallyDampedBladeHasNoDerivativeAndItsNeighbourTheClosed
   }
 }
 
-TEST(DefectiveRoot, TheFreeBodysZeroRootsAtUnitFlapFrequencyMoveLinearly) {
-  // At ν_β = 1 the blades exert no moment on the body (a = b = 0): α̈_x = α̈_y = 0, two Jordan
-  // blocks at λ = 0, coinciding eigenvectors (defective). Yet the parameter does not split them
-  // like a square root: two roots stay at 0 and two leave linearly, λ ≈ d (ν_β − 1) on both sides
-  // (the other parameters keep all four at 0). Every method called them square-root branch points
-  // and wrote null. The reference d: eigenvalues of the multiblade A at ν_β = 1 ± δ, over ±δ.
+// The rate at which two of the hover rotor-body's four free-body zero roots leave ν_β = 1 (the
+// upper-half-plane one): eigenvalues of the multiblade A at ν_β = 1 ± δ, over ±δ. Linear, not √:
+// the same slope from either side to O(δ) (a √ root's would differ by a factor i), asserted; their
+// mean is the central difference, O(δ²).
+Complex freeBodyLeavingRate() {
   const double delta = 1e-5;
-  Complex reference[2];
+  Complex slope[2];
   for (int side = 0; side < 2; ++side) {
     AutoDiffSystem<RotorBodyHoverMultiblade> constant;
     const double step = side == 0 ? delta : -delta;
@@ -204,13 +203,20 @@ TEST(DefectiveRoot, TheFreeBodysZeroRootsAtUnitFlapFrequencyMoveLinearly) {
     int found = 0;
     for (int j = 0; j < 10; ++j)
       if (std::abs(eigenvalues(j)) > 0.5 * delta && std::abs(eigenvalues(j)) < 10 * delta && eigenvalues(j).imag() * step > 0)
-        reference[side] = eigenvalues(j) / step, ++found;
-    ASSERT_EQ(found, 1) << "ν_β = 1 + " << step;
+        slope[side] = eigenvalues(j) / step, ++found;
+    EXPECT_EQ(found, 1) << "ν_β = 1 + " << step;
   }
-  // Linear, not √: the same slope from either side to O(δ) (a √ root's would differ by a factor
-  // i); their mean is the central difference, O(δ²).
-  ASSERT_LE(std::abs(reference[0] - reference[1]), 1e-3 * std::abs(reference[0]));
-  const Complex d = 0.5 * (reference[0] + reference[1]);  // −2.80 + 0.77i
+  EXPECT_LE(std::abs(slope[0] - slope[1]), 1e-3 * std::abs(slope[0]));
+  return 0.5 * (slope[0] + slope[1]);
+}
+
+TEST(DefectiveRoot, TheFreeBodysZeroRootsAtUnitFlapFrequencyMoveLinearly) {
+  // At ν_β = 1 the blades exert no moment on the body (a = b = 0): α̈_x = α̈_y = 0, two Jordan
+  // blocks at λ = 0, coinciding eigenvectors (defective). Yet the parameter does not split them
+  // like a square root: two roots stay at 0 and two leave linearly, λ ≈ d (ν_β − 1) on both sides
+  // (the other parameters keep all four at 0). Every method called them square-root branch points
+  // and wrote null. The reference d: eigenvalues of the multiblade A at ν_β = 1 ± δ, over ±δ.
+  const Complex d = freeBodyLeavingRate();  // −2.80 + 0.77i
   ASSERT_GT(std::abs(d), 1.0);
   std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
                                              std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>()};
@@ -333,20 +339,7 @@ TEST(DefectiveRoot, ZeroRootsWhoseEigenvectorsSpanTooFewDimensionsAreOneDefectiv
 // for γ, I_p and I_q it is 0: at ω_β = 0 the body rows of A vanish for every value of them, so
 // λ⁴ divides det(λI − A). Before, both methods wrote null for all four modes and parameters.
 TEST(DefectiveRoot, TheAnalyticMethodsGiveTheFreeBodysLinearRatesAtUnitFlapFrequency) {
-  const double delta = 1e-5;
-  Complex reference[2];
-  for (int side = 0; side < 2; ++side) {
-    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
-    const double step = side == 0 ? delta : -delta;
-    constant.setParameter("nu_beta", 1.0 + step);
-    Matrix A(10, 10);
-    constant.systemMatrix(0.0, A);
-    const ComplexVector eigenvalues = Eigen::EigenSolver<Matrix>(A, false).eigenvalues();
-    for (int j = 0; j < 10; ++j)
-      if (std::abs(eigenvalues(j)) > 0.5 * delta && std::abs(eigenvalues(j)) < 10 * delta && eigenvalues(j).imag() * step > 0)
-        reference[side] = eigenvalues(j) / step;
-  }
-  const Complex d = 0.5 * (reference[0] + reference[1]);
+  const Complex d = freeBodyLeavingRate();
   ASSERT_GT(std::abs(d), 1.0);
   std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
                                              std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>()};
