@@ -16,17 +16,19 @@ constexpr int kLabelState[kLabels] = {1, 3, 5};
 // gradient just large enough for P (withFixedAutoDiff), as an outer scalar holds 1 + kStates
 // inner ones.
 //
-// Everything that does not depend on the state (parameters, the blade's properties, the inflow,
-// the controls, ψ) is computed at the inner level only and enters the outer level as a constant
-// (an empty outer gradient): only the state-dependent part of the equations pays for the nested
-// scalar. At each level the seeding is uniform (every inner scalar of a parameter carries P
-// directions), which the model's evaluation discipline requires.
+// Everything that does not depend on the state (parameters, the blade's properties, the inflow)
+// is computed at the inner level only and enters the outer level as a constant. The outer
+// gradient has the fixed size kStates, so its operations are unrolled; the dynamic one with an
+// inline capacity of kStates (empty on constants) spent its time in size reconciliation: the
+// fixed one makes the derivative evaluation about a sixth faster (forward-flight blade, P = 4),
+// although its constants carry zeros. At each level the seeding is uniform (every inner scalar of
+// a parameter carries P directions), which the model's evaluation discipline requires.
 template <class Inner>
 void nestedDerivatives(double psi, const RotorParameters& parameters, const std::vector<int>& selected,
                        const Vector& x0, const models::BladeControls<double>& u, const Matrix& dx, const Matrix& du,
                        const double* frozen_inflow, Matrix& A, std::vector<Matrix>& dA) {
   using InnerGradient = typename Inner::DerType;
-  using OuterGradient = Eigen::Matrix<Inner, Eigen::Dynamic, 1, 0, kStates, 1>;
+  using OuterGradient = Eigen::Matrix<Inner, kStates, 1>;
   using Outer = Eigen::AutoDiffScalar<OuterGradient>;
   const int P = static_cast<int>(selected.size());
   // A fixed-size inner gradient has room for at least P directions; the rest stay zero.
@@ -52,7 +54,7 @@ void nestedDerivatives(double psi, const RotorParameters& parameters, const std:
   const auto properties = models::castProperties<Outer>(properties_inner);
   Eigen::Matrix<Outer, kStates, 1> x;
   for (int r = 0; r < kStates; ++r) {
-    OuterGradient e(kStates);
+    OuterGradient e;
     for (int c = 0; c < kStates; ++c) e(c) = innerConstant(r == c ? 1.0 : 0.0);
     x(r) = Outer(Inner(x0(r), gradientOf(dx.row(r).transpose())), e);
   }
