@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "rotorsens/damping_ratio.hpp"
 #include "rotorsens/io/sweep_json.hpp"
 #include "rotorsens/io/sweep_spec.hpp"
 #include "rotorsens/io/sweep_study.hpp"
@@ -680,6 +681,51 @@ TEST(SweepStudy, AFailedTrimIsRecordedWithItsReasonAndIterations) {
   EXPECT_EQ(line["trim"]["converged"], false);
   EXPECT_EQ(line["trim"]["reason"], point.trim->reason);
   EXPECT_TRUE(line["trim"]["iterations"].is_number_integer());
+}
+
+TEST(SweepStudy, AZeroRootsDampingRatioIsUndefinedInTheSweepsFilesAsInAnalyze) {
+  // The free body of the hover rotor-body has zero roots (1e-16 per rev): −Re λ/|λ| is the sign of
+  // round-off there, which analyze writes null (damping_ratio.hpp); tracks.csv wrote ±1.
+  Json json = io::readJsonFile(std::string(ROTORSENS_PROBLEMS_DIR) + "/rotor_body_hover.json");
+  json["sensitivity"] = {{"parameters", {"lock_number"}}, {"methods", {"adjoint"}}};
+  json["sweep"] = {{"design", "grid"}, {"parameters", {{{"name", "lock_number"}, {"values", {4.0, 5.0}}}}}};
+  const TrackedStudy s = runTracked(json);
+  std::istringstream csv(io::tracksCsv(s.spec.request, s.points, s.tracks));
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> header;
+  for (std::istringstream cells(line); std::getline(cells, line, ',');) header.push_back(line);
+  const auto column = [&](const char* name) { return std::find(header.begin(), header.end(), name) - header.begin(); };
+  const auto ratio_column = column("damping_ratio"), point_column = column("point"), mode_column = column("mode"),
+             shift_column = column("branch_shift");
+  int zero_rows = 0, rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    cells.resize(header.size());
+    const int i = std::stoi(cells[point_column]), k = std::stoi(cells[mode_column]);
+    // analyze at the point's values, independently of the sweep
+    auto rotor = makePeriodicModel("rotor_body_hover");
+    for (auto [name, value] : json["model"]["parameters"].items()) rotor->setParameter(name, value.get<double>());
+    rotor->setParameter("lock_number", s.points[i].values(0));
+    const AnalysisReport single = runAnalysis(*rotor, s.spec.request.analysis);
+    // on the point's branch analyze's ratio, on a shifted branch (+i·m per rev) that branch's own
+    const Complex on_track(std::stod(cells[column("exponent_re")]), std::stod(cells[column("exponent_im")]));
+    const double expected = std::stoi(cells[shift_column]) == 0 ? dampingRatio(single.floquet, k)
+                                                                 : -on_track.real() / std::abs(on_track);
+    ++rows;
+    if (std::isnan(expected)) {
+      ++zero_rows;
+      EXPECT_LE(std::abs(single.floquet.modes[k].exponent), 1e-9);
+      EXPECT_EQ(cells[ratio_column], "") << line;
+      EXPECT_TRUE(io::sweepPointJson(s.points[i], s.spec.request).at("modes").at(k).at("damping_ratio").is_null());
+    } else {
+      EXPECT_NEAR(std::stod(cells[ratio_column]), expected, 1e-10) << line;
+    }
+  }
+  EXPECT_EQ(rows, 2 * static_cast<int>(s.points[0].modes.size()));
+  EXPECT_EQ(zero_rows, 4) << "two points, two zero roots (body roll and pitch) each";
 }
 
 TEST(SweepStudy, APointCarriesTheMethodsNotesAndEachModesConditioningAsAnalyzeDoes) {

@@ -65,6 +65,7 @@ Json sweepPointJson(const SweepPointResult& point, const SweepRequest& request) 
                      {"multiplier", complexJson(mode.multiplier)},
                      {"frequency_per_rev", finiteOrNull(frequencyPerRev(mode.exponent, request.period))},
                      {"decay_rate", finiteOrNull(-mode.exponent.real())},
+                     {"damping_ratio", finiteOrNull(mode.damping_ratio)},
                      {"real_multiplier", mode.real_multiplier}, {"locked", mode.locked},
                      {"defective", mode.defective},
                      {"periodic_condition_number", finiteOrNull(mode.periodic_condition_number)},
@@ -132,6 +133,10 @@ SweepPointResult sweepPointFromJson(const Json& line, const SweepRequest& reques
     mode.label = m.at("label").get<std::string>();
     mode.real_multiplier = m.at("real_multiplier").get<bool>();
     mode.locked = m.at("locked").get<bool>();
+    if (m.contains("damping_ratio")) {  // journals before it: computed from the exponent
+      mode.damping_ratio = numberOrNaN(m.at("damping_ratio"));
+      mode.damping_ratio_known = true;
+    }
     if (m.contains("defective")) mode.defective = m.at("defective").get<bool>();  // journals before it: false
     if (m.contains("periodic_condition_number")) mode.periodic_condition_number = numberOrNaN(m.at("periodic_condition_number"));
     if (m.contains("eigenvector_range")) mode.eigenvector_range = numberOrNaN(m.at("eigenvector_range"));
@@ -199,11 +204,16 @@ std::string tracksCsv(const SweepRequest& request, const std::vector<SweepPointR
     for (size_t t = 0; t < tracks.at[i].size(); ++t) {
       const auto& tm = tracks.at[i][t];
       const Complex z = tm.exponent;
+      // The point's own ratio on its branch (null for a root that is zero to the integration's
+      // accuracy, where −Re λ/|λ| is the sign of round-off); shifted branches have their own.
+      const study::SweepMode& at_point = point.modes[tm.mode];
+      const double damping_ratio =
+          tm.branch_shift == 0 && at_point.damping_ratio_known ? at_point.damping_ratio : -z.real() / std::abs(z);
       std::string row = prefix + "," + std::to_string(t) + "," + csvText(tracks.labels[t]) + "," +
                         csvText(point.modes[tm.mode].label) + "," + std::to_string(tm.mode) + "," +
                         csvNumber(z.real()) + "," + csvNumber(z.imag()) + "," +
                         csvNumber(frequencyPerRev(z, request.period)) + "," + csvNumber(-z.real()) + "," +
-                        csvNumber(-z.real() / std::abs(z)) + "," + (tm.locked ? "1" : "0") + "," +
+                        csvNumber(damping_ratio) + "," + (tm.locked ? "1" : "0") + "," +
                         std::to_string(tm.branch_shift) + "," + csvNumber(-tm.least_damped.real());
       for (size_t p = 0; p < request.analysis.parameters.size(); ++p)
         row += first ? "," + csvNumber(first->d_exponent(tm.mode, p).real()) + "," + csvNumber(first->d_exponent(tm.mode, p).imag())

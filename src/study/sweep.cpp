@@ -6,6 +6,7 @@
 #include <mutex>
 #include <thread>
 
+#include "rotorsens/damping_ratio.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 
 namespace rotorsens::study {
@@ -38,6 +39,8 @@ SweepPointResult analyzeSweepPoint(const SweepRequest& request, int index) {
                      floquet.eigenvectors.col(k).normalized(), m.periodic_condition_number, m.eigenvector_range,
                      // only the dominant branch rule measures it (the principal one leaves the default)
                      request.analysis.floquet.branch == BranchRule::Dominant ? m.dominant_harmonic_fraction : NAN};
+      mode.damping_ratio = dampingRatio(floquet, static_cast<int>(k));
+      mode.damping_ratio_known = true;
       for (const auto& pair : floquet.locked_pairs)
         if (pair.first == static_cast<int>(k) || pair.second == static_cast<int>(k)) mode.locked = true;
       for (const auto& cluster : defectiveClusters(floquet))

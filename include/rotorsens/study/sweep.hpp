@@ -42,6 +42,11 @@ struct SweepMode {
   /// (docs/models.md D-7), are a set shared by the cluster's modes, in an arbitrary order, so the
   /// tracking does not take this mode's own as its slope.
   bool defective = false;
+  /// dampingRatio at the point (damping_ratio.hpp): NaN where the root is zero to the
+  /// integration's accuracy and the ratio undefined; also NaN when not known (a journal written
+  /// before it was recorded: `damping_ratio_known` false).
+  double damping_ratio = NAN;
+  bool damping_ratio_known = false;
 };
 
 /// One method's exponent derivatives at a point: d_exponent(mode, parameter), or why not.
