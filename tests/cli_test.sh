@@ -7,6 +7,9 @@ passed=0; failed=0
 check() {  # name, condition exit status
   if [ "$2" = 0 ]; then passed=$((passed+1)); else failed=$((failed+1)); echo "FAIL: $1"; fi
 }
+check_exit() {  # expected exit code, actual exit code, name
+  [ "$2" = "$1" ]; check "$3 (got $2)" $?
+}
 
 "$bin" analyze "$problems/flapping_blade.json" -o "$work/blade.json" > "$work/out.txt"; rc=$?
 check "flapping_blade runs" $rc
@@ -21,26 +24,26 @@ check "hover has 10 modes" $?
 
 printf '{"model": {"type": "flapping_blade", "parameters": {"lock_numbr": 6}}}' > "$work/bad.json"
 "$bin" analyze "$work/bad.json" -o "$work/bad_result.json" 2> "$work/err.txt"; rc=$?
-[ $rc = 2 ]; check "bad spec exits 2 (got $rc)" $?
+check_exit 2 $rc "bad spec exits 2"
 grep -q "/model/parameters/lock_numbr" "$work/err.txt"; check "message names the JSON path" $?
 [ ! -e "$work/bad_result.json" ]; check "no partial output file" $?
 
 printf '{"model": {"type": "flapping_blade", "parameters": {"lock_number": 6, "lock_number": 12}}}' > "$work/repeated.json"
 "$bin" analyze "$work/repeated.json" -o "$work/repeated_result.json" 2> "$work/err.txt"; rc=$?
-[ $rc = 2 ]; check "a repeated key exits 2 (got $rc)" $?
+check_exit 2 $rc "a repeated key exits 2"
 grep -q "/model/parameters/lock_number: found the key \"lock_number\" a second time" "$work/err.txt"; check "the repeated key is named at its path" $?
 [ ! -e "$work/repeated_result.json" ]; check "no output for a repeated key" $?
 
 printf '{"model": ' > "$work/broken.json"
 "$bin" analyze "$work/broken.json" 2>/dev/null; rc=$?
-[ $rc = 2 ]; check "syntax error exits 2" $?
+check_exit 2 $rc "syntax error exits 2"
 "$bin" analyze "$work/missing.json" 2>/dev/null; rc=$?
-[ $rc = 2 ]; check "missing file exits 2" $?
+check_exit 2 $rc "missing file exits 2"
 "$bin" frobnicate 2>/dev/null; rc=$?
-[ $rc = 2 ]; check "unknown command exits 2" $?
+check_exit 2 $rc "unknown command exits 2"
 printf '{"model": {"type": "flapping_blade"}, "floquet": {"integrator": {"max_steps": 10}}}' > "$work/tiny.json"
 "$bin" analyze "$work/tiny.json" -o "$work/tiny_result.json" 2> "$work/err2.txt"; rc=$?
-[ $rc = 1 ]; check "integrator failure exits 1 (got $rc)" $?
+check_exit 1 $rc "integrator failure exits 1"
 grep -q "CV_TOO_MUCH_WORK" "$work/err2.txt"; check "integrator failure is named" $?
 
 "$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" -o "$work/opt" > "$work/opt.txt"; rc=$?
@@ -58,27 +61,27 @@ grep -q '"pass": true' "$work/cg.json"; check "check-gradients JSON says pass" $
 check "check-gradients passes on the trimmed rotor problem (got $rc)" $rc
 printf '{"model": {"type": "flapping_blade"}, "design": {"variables": [{"name": "k_beta", "lower": 1, "upper": 0}]}}' > "$work/badopt.json"
 "$bin" optimize "$work/badopt.json" -o "$work/badopt" 2> "$work/err3.txt"; rc=$?
-[ $rc = 2 ]; check "bad design spec exits 2 (got $rc)" $?
+check_exit 2 $rc "bad design spec exits 2"
 grep -q "/design/variables/0/upper" "$work/err3.txt"; check "bad design spec names the path" $?
 
 # -o that cannot be written is bad input, found before any work
 : > "$work/a_file"
 "$bin" analyze "$problems/flapping_blade.json" -o "$work/a_file/r.json" 2> "$work/err4.txt"; rc=$?
-[ $rc = 2 ]; check "-o under a file exits 2 (got $rc)" $?
+check_exit 2 $rc "-o under a file exits 2"
 grep -q -- "-o $work/a_file/r.json" "$work/err4.txt"; check "-o problem is named" $?
 "$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" -o "$work/a_file" 2>/dev/null; rc=$?
-[ $rc = 2 ]; check "optimize -o an existing file exits 2 (got $rc)" $?
+check_exit 2 $rc "optimize -o an existing file exits 2"
 # an infeasible design problem is not a success
 printf '{"model": {"type": "flapping_blade", "parameters": {"lock_number": 6, "advance_ratio": 0}}, "floquet": {"azimuth_steps": 32},
  "design": {"variables": [{"name": "k_beta", "lower": -0.5, "upper": 0.5, "initial": 0}], "objective": {"mode": "flap"},
             "constraints": {"frequencies": [{"mode": "flap", "at_least": 1.5}]}}}' > "$work/infeasible.json"
 "$bin" optimize "$work/infeasible.json" -o "$work/infeasible" > /dev/null; rc=$?
-[ $rc = 1 ]; check "an infeasible optimization exits 1 (got $rc)" $?
+check_exit 1 $rc "an infeasible optimization exits 1"
 grep -q '"feasible": false' "$work/infeasible/result.json"; check "its result says feasible: false" $?
 # a mode the model does not have is bad input, named by its path
 sed 's/"objective": {"mode": "flap"}/"objective": {"mode": "lag"}/' "$work/infeasible.json" > "$work/nomode.json"
 "$bin" optimize "$work/nomode.json" -o "$work/nomode" > /dev/null 2> "$work/err5.txt"; rc=$?
-[ $rc = 2 ]; check "an unknown objective mode exits 2 (got $rc)" $?
+check_exit 2 $rc "an unknown objective mode exits 2"
 grep -q "/design/objective/mode" "$work/err5.txt"; check "the unknown mode is named by its path" $?
 
 # sweep: a failing point is recorded and the study goes on; figures are made
@@ -91,10 +94,10 @@ grep -q '^2,60,failed,.*CV_TOO_MUCH_WORK' "$work/sw_fail/points.csv"; check "the
 [ "$(grep -c ',ok,' "$work/sw_fail/points.csv")" = 12 ]; check "the other points are in points.csv" $?
 for f in root_locus.png modes_vs_frequency_1.png; do [ -s "$work/sw_fail/plots/$f" ]; check "sweep plotted $f" $?; done
 "$bin" plot "$work/sw_fail" --mode lagg -o "$work/sw_fail_plots" 2> "$work/err6.txt"; rc=$?
-[ $rc = 2 ]; check "plot --mode with a label no track has exits 2 (got $rc)" $?
+check_exit 2 $rc "plot --mode with a label no track has exits 2"
 grep -q -- "--mode lagg" "$work/err6.txt"; check "the unknown plot mode is named" $?
 "$bin" plot "$work/sw_fail" --optimum "$work/opt/result.json" -o "$work/sw_fail_plots" 2> "$work/err7.txt"; rc=$?
-[ $rc = 2 ]; check "plot --optimum on a one-parameter study exits 2 (got $rc)" $?
+check_exit 2 $rc "plot --optimum on a one-parameter study exits 2"
 # a method failing at points that are otherwise analysed is reported, not only left empty in points.csv
 printf '{"model": {"type": "flapping_blade"}, "floquet": {"azimuth_steps": 8, "integrator": {"max_steps": 100}},
  "sensitivity": {"methods": ["adjoint", "chain_rule"]},
@@ -139,7 +142,7 @@ for i, r in enumerate(rows):
 assert locked >= 5 and hidden >= 1, (locked, hidden)
 "; check "the map of a split pair shows its least damped root" $?
 "$bin" sweep "$work/sw_fail.json" -o "$work/sw_fail" 2> "$work/sw_again.err"; rc=$?
-[ $rc = 2 ]; check "a second sweep into a study's directory exits 2 (got $rc)" $?
+check_exit 2 $rc "a second sweep into a study's directory exits 2"
 grep -q -- "--resume" "$work/sw_fail.err" "$work/sw_again.err"; check "the message points to --resume" $?
 
 # sweep: killed (SIGKILL) in the middle and resumed = uninterrupted, byte for byte
@@ -164,7 +167,7 @@ check "an interrupted sweep writes sweep.json marked incomplete (exit $rc)" $?
 # sweep spec errors and plot of a two-parameter map with an optimum
 printf '{"model": {"type": "flapping_blade"}, "sweep": {"parameters": [{"name": "lock_numbr", "values": [4]}]}}' > "$work/sw_bad.json"
 "$bin" sweep "$work/sw_bad.json" -o "$work/sw_bad" 2> "$work/sw_bad.err"; rc=$?
-[ $rc = 2 ]; check "bad sweep spec exits 2 (got $rc)" $?
+check_exit 2 $rc "bad sweep spec exits 2"
 grep -q '/sweep/parameters/0/name.*did you mean "lock_number"' "$work/sw_bad.err"; check "bad sweep parameter named with a did-you-mean" $?
 [ ! -e "$work/sw_bad" ]; check "a bad sweep spec leaves no directory" $?
 printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 32},
@@ -172,11 +175,11 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0
 "$bin" sweep "$work/sw_map.json" -o "$work/sw_map" --mode flap > /dev/null; check "two-parameter sweep runs" $?
 [ -s "$work/sw_map/plots/contour_flap_decay_rate.png" ]; check "contour map plotted" $?
 "$bin" plot "$work/sw_map/sweep.json" -o "$work/sw_map_plots" --optimum "$work/opt/result.json" --mode flap > /dev/null 2> "$work/plot.err"; rc=$?
-[ $rc = 2 ]; check "an optimum without the study's parameters exits 2 (got $rc)" $?
+check_exit 2 $rc "an optimum without the study's parameters exits 2"
 grep -q "k_beta" "$work/plot.err"; check "the message names the missing parameter" $?
 [ ! -e "$work/sw_map_plots" ]; check "a bad --optimum is found before any figure is written" $?
 "$bin" plot "$work/blade.json" 2> /dev/null; rc=$?
-[ $rc = 2 ]; check "plot of a non-sweep result exits 2 (got $rc)" $?
+check_exit 2 $rc "plot of a non-sweep result exits 2"
 
 # optimize --resume: a run cut after two evaluations (and a torn line) ends at the same optimum
 mkdir -p "$work/opt_cut"; cp "$work/opt/spec.json" "$work/opt_cut/"
@@ -189,14 +192,14 @@ grep "^optimum" "$work/opt.txt" > "$work/opt_a"; grep "^optimum" "$work/opt_cut.
 cmp -s "$work/opt_a" "$work/opt_b"; check "resumed optimum equals the uninterrupted one" $?
 printf '{"model": {"type": "flapping_blade"}}' > "$work/other.json"
 "$bin" optimize "$work/other.json" --resume -o "$work/opt_cut" 2> "$work/opt_other.err"; rc=$?
-[ $rc = 2 ]; check "optimize --resume with another spec exits 2 (got $rc)" $?
+check_exit 2 $rc "optimize --resume with another spec exits 2"
 
 # a trim whose first blade integration fails: exit 1, written with nulls for what was never computed
 printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005}},
  "trim": {"integrator": {"max_steps": 10}}}' > "$work/trim_fail.json"
 for command in trim analyze; do
   "$bin" $command "$work/trim_fail.json" -o "$work/trim_fail_$command.json" > "$work/trim_fail.txt" 2>&1; rc=$?
-  [ $rc = 1 ]; check "$command: a trim failing in the integrator exits 1 (got $rc)" $?
+  check_exit 1 $rc "$command: a trim failing in the integrator exits 1"
   python3 - "$work/trim_fail_$command.json" <<'PY'; check "$command: the failed trim has null controls, loads and residual, its reason and 0 iterations" $?
 import json, sys
 t = json.load(open(sys.argv[1]))["trim"]
@@ -211,7 +214,7 @@ done
 printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.3, "thrust_coefficient": 0.005}},
  "floquet": {"integrator": {"max_steps": 10}}}' > "$work/floquet_fail.json"
 "$bin" analyze "$work/floquet_fail.json" -o "$work/floquet_fail_result.json" > /dev/null 2> "$work/floquet_fail.err"; rc=$?
-[ $rc = 1 ]; check "a Floquet integrator failure after the trim exits 1 (got $rc)" $?
+check_exit 1 $rc "a Floquet integrator failure after the trim exits 1"
 python3 - "$work/floquet_fail_result.json" <<'PY'; check "its result keeps the converged trim and reports the failure" $?
 import json, sys
 d = json.load(open(sys.argv[1]))
@@ -224,28 +227,28 @@ PY
 for pair in analyze:forward_flight_rotor trim:forward_flight_rotor check-gradients:optimize_flapping_blade_closed_form; do
   command=${pair%%:*}
   "$bin" $command "$problems/${pair#*:}.json" -o /proc/rotorsens_x.json 2> "$work/err8.txt"; rc=$?
-  [ $rc = 2 ]; check "$command -o in an unwritable directory exits 2 (got $rc)" $?
+  check_exit 2 $rc "$command -o in an unwritable directory exits 2"
   grep -q -- "-o /proc/rotorsens_x.json: found '/proc', where no file can be created" "$work/err8.txt"; check "$command: the unwritable -o is named" $?
 done
 for pair in optimize:optimize_flapping_blade_closed_form sweep:sweep_advance_ratio; do
   command=${pair%%:*}
   "$bin" $command "$problems/${pair#*:}.json" -o /proc/rotorsens_dir 2> "$work/err9.txt"; rc=$?
-  [ $rc = 2 ]; check "$command -o under an unwritable directory exits 2 (got $rc)" $?
+  check_exit 2 $rc "$command -o under an unwritable directory exits 2"
   grep -q -- "-o /proc/rotorsens_dir: found '/proc'" "$work/err9.txt"; check "$command: the unwritable -o is named" $?
 done
 "$bin" plot "$work/sw_map" -o /proc/rotorsens_dir 2> "$work/err9.txt"; rc=$?
-[ $rc = 2 ]; check "plot -o under an unwritable directory exits 2 (got $rc)" $?
+check_exit 2 $rc "plot -o under an unwritable directory exits 2"
 
 # spec checks: a root cutout outboard of the tip loss; check_gradients steps; a design variable
 # without initial; a non-string description; a sweep with no method
 printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"tip_loss": 0.3, "root_cutout": 0.4, "hinge_offset": 0.1}}}' > "$work/cutout.json"
 "$bin" trim "$work/cutout.json" 2> "$work/err10.txt"; rc=$?
-[ $rc = 2 ]; check "a root cutout outboard of the tip loss exits 2 (got $rc)" $?
+check_exit 2 $rc "a root cutout outboard of the tip loss exits 2"
 grep -q "/model/parameters/root_cutout: found 0.4, expected a root cutout < tip_loss" "$work/err10.txt"; check "the cutout is named by its path" $?
 printf '{"model": {"type": "flapping_blade"}, "description": 5,
  "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16}]}, "check_gradients": {"steps": [-1e-3, 0]}}' > "$work/badcheck.json"
 "$bin" check-gradients "$work/badcheck.json" 2> "$work/err11.txt"; rc=$?
-[ $rc = 2 ]; check "bad check_gradients steps, a missing initial, a numeric description exit 2 (got $rc)" $?
+check_exit 2 $rc "bad check_gradients steps, a missing initial, a numeric description exit 2"
 for path in /check_gradients/steps/0 /check_gradients/steps/1 /design/variables/0/initial /description; do
   grep -q "  $path: found" "$work/err11.txt"; check "$path is named" $?
 done
@@ -253,7 +256,7 @@ done
 printf '{"model": {"type": "flapping_blade"}, "sensitivity": {"methods": []},
  "sweep": {"parameters": [{"name": "advance_ratio", "from": 0, "to": 0.5, "count": 3}]}}' > "$work/sw_nomethod.json"
 "$bin" sweep "$work/sw_nomethod.json" -o "$work/sw_nomethod" 2> "$work/err12.txt"; rc=$?
-[ $rc = 2 ]; check "a sweep with an empty method list exits 2, as analyze does (got $rc)" $?
+check_exit 2 $rc "a sweep with an empty method list exits 2, as analyze does"
 grep -q "/sensitivity/methods: found \[\]" "$work/err12.txt"; check "the empty method list is named" $?
 
 # a zero derivative is checked against the finite differences' noise, not against itself
@@ -297,7 +300,7 @@ printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_rat
  "optimizer": {"gradient": "finite_difference"},
  "check_gradients": {"steps": [1e-3, 1e-4]}}' > "$work/cg_ill.json"
 "$bin" check-gradients "$work/cg_ill.json" -o "$work/cg_ill_result.json" > "$work/cg_ill.txt" 2> "$work/cg_ill.err"; rc=$?
-[ $rc = 1 ]; check "check-gradients where the chain rule is refused exits 1 (got $rc)" $?
+check_exit 1 $rc "check-gradients where the chain rule is refused exits 1"
 grep -q "chain rule cannot be evaluated at the initial design.*eigenvector range of mode" "$work/cg_ill.err"
 check "the refused chain rule is named on stderr" $?
 python3 -c "
@@ -360,7 +363,7 @@ for a, b in zip(loose, tight):
 # the way through (finite-difference gradients), exit 1
 sed 's/"gradient": "finite_difference"/"gradient": "adjoint"/' "$work/cg_ill.json" > "$work/opt_ill.json"
 "$bin" optimize "$work/opt_ill.json" -o "$work/opt_ill" > "$work/opt_ill.txt" 2>&1; rc=$?
-[ $rc = 1 ]; check "optimize where the adjoint is refused exits 1 (got $rc)" $?
+check_exit 1 $rc "optimize where the adjoint is refused exits 1"
 python3 -c "
 import json; d = json.load(open('$work/opt_ill/result.json')); o = d['optimizer']
 assert o['status'] == 'initial_point_failed' and 'eigenvector range' in o['message'] and '\"gradient\": \"finite_difference\"' in o['message'], o" ; check "its message names the refusal and the finite-difference gradient" $?
@@ -389,7 +392,7 @@ grep -q "warning: mode .* eigenvector range .*no derivatives were requested" "$w
 ! grep -q "are refused" "$work/an_ill.txt"; check "the N-8 warning does not claim a refusal that did not happen" $?
 sed 's/"floquet"/"sensitivity": {"parameters": ["precone"], "methods": ["adjoint", "finite_difference"]}, "floquet"/' "$work/an_ill.json" > "$work/an_ill_d.json"
 "$bin" analyze "$work/an_ill_d.json" > "$work/an_ill_d.txt" 2>&1; rc=$?
-[ $rc = 1 ]; check "analyze at the ill-conditioned design with adjoint derivatives exits 1 (got $rc)" $?
+check_exit 1 $rc "analyze at the ill-conditioned design with adjoint derivatives exits 1"
 grep -q "warning: mode .*finite_difference derivatives are written null; adjoint derivatives are refused for every mode" "$work/an_ill_d.txt"
 check "with derivatives requested the N-8 warning names the refused and the nulled ones" $?
 
@@ -417,7 +420,7 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.21, "adv
   "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}},
  "optimizer": {"algorithm": "nlopt_slsqp", "max_evaluations": 40, "relative_tolerance": 1e-10}}' > "$work/opt_stall.json"
 "$bin" optimize "$work/opt_stall.json" -o "$work/opt_stall" > "$work/opt_stall.txt"; rc=$?
-[ $rc = 1 ]; check "a stalled optimization that is not first-order optimal exits 1 (got $rc)" $?
+check_exit 1 $rc "a stalled optimization that is not first-order optimal exits 1"
 python3 -c "
 import json; d = json.load(open('$work/opt_stall/result.json'))
 o = d['optimizer']; assert o['success'] is False and 'not a first-order optimum' in o['message'], o
@@ -476,11 +479,11 @@ for m in d['modes']:
 
 # an option the command does not take is bad input, not silently ignored
 "$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" --json -o "$work/opt_json" > /dev/null 2> "$work/err_opt.txt"; rc=$?
-[ $rc = 2 ]; check "optimize --json exits 2 (got $rc)" $?
+check_exit 2 $rc "optimize --json exits 2"
 grep -q -- "'optimize' takes no --json option" "$work/err_opt.txt"; check "the inapplicable option is named" $?
 [ ! -e "$work/opt_json" ]; check "nothing is written for an inapplicable option" $?
 "$bin" analyze "$problems/flapping_blade.json" --threads 2 > /dev/null 2>&1; rc=$?
-[ $rc = 2 ]; check "analyze --threads exits 2 (got $rc)" $?
+check_exit 2 $rc "analyze --threads exits 2"
 # --threads 0 means all cores, as sweep.threads 0 does; a negative count is bad input
 "$bin" sweep "$work/sw_notes.json" -o "$work/sw_threads0" --threads 0 > /dev/null 2>&1; rc=$?
 check "sweep --threads 0 (all cores) runs (got $rc)" $rc
@@ -491,7 +494,7 @@ check "sweep --threads 0 (all cores) runs (got $rc)" $rc
 # --resume without a spec reads DIR/spec.json: a message about it names that file, not "default spec"
 cp "$work/opt_stall/history.jsonl" "$work/cwd/run/history.jsonl"  # three design variables, not one
 (cd "$work/cwd" && "$bin" optimize --resume -o run/ > /dev/null 2> "$work/err_label.txt"); rc=$?
-[ $rc = 2 ]; check "resume with another run's history exits 2 (got $rc)" $?
+check_exit 2 $rc "resume with another run's history exits 2"
 grep -q "^rotorsens: run/spec.json: " "$work/err_label.txt"; check "the message names run/spec.json" $?
 
 # the default problem's free-body roots are zero to the integration's accuracy (1.4e-16 or 0):
@@ -546,7 +549,7 @@ printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"thrust_coef
 : > "$work/ct_result.modes.csv"
 for command in analyze trim; do
   "$bin" $command "$work/ct.json" -o "$work/ct_result.json" > /dev/null 2>&1; rc=$?
-  [ $rc = 1 ]; check "$command: a trim that fails exits 1 (got $rc)" $?
+  check_exit 1 $rc "$command: a trim that fails exits 1"
   python3 -c "
 import json; d = json.load(open('$work/ct_result.json'))
 assert d['rotorsens']['command'] == '$command', d['rotorsens']
@@ -559,7 +562,7 @@ done
 # eigenvector derivatives by the chain rule alone: it gives none, so the spec is bad input
 printf '{"model": {"type": "flapping_blade"}, "sensitivity": {"parameters": ["lock_number"], "methods": ["chain_rule"], "eigenvectors": true}}' > "$work/cr_ev.json"
 "$bin" analyze "$work/cr_ev.json" -o "$work/cr_ev_result.json" 2> "$work/err_cr_ev.txt"; rc=$?
-[ $rc = 2 ]; check "chain_rule with eigenvectors exits 2 (got $rc)" $?
+check_exit 2 $rc "chain_rule with eigenvectors exits 2"
 grep -q "/sensitivity/eigenvectors: .*the chain rule gives no eigenvector derivatives" "$work/err_cr_ev.txt"; check "the message names the path and why" $?
 [ ! -e "$work/cr_ev_result.json" ]; check "no result for chain_rule with eigenvectors" $?
 
