@@ -559,6 +559,12 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
   // kAdjointEigenvectorTolerance of its largest (per parameter), else aliasing is not negligible
   // and the panels below take over (a small N, or a system that says it is smooth and is not).
   bool on_panels = !system.azimuthallySmooth();
+  auto congruentInA = [&](int r, int k) {
+    for (const auto& pair : analysis.locked_pairs)
+      if ((pair.first == r && pair.second == k) || (pair.first == k && pair.second == r))
+        return distinctSystemEigenvalues(analysis, r, k);
+    return false;
+  };
   if (!on_panels && P > 0) {
     const auto G = modalForcing(system, analysis, parameters);
     out.rhs_evaluations = N;
@@ -588,7 +594,13 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
           } else {
             // Periodic solution of dη_rk' + (λ_k − λ_r) dη_rk = g_rk (Eq. 27a) harmonic by harmonic.
             const Complex shift = lambda_k - analysis.modes[r].exponent;
-            for (int q = 0; q < N; ++q) spectrum[q] /= kI * (harmonic(q) * omega) + shift;
+            // A time-invariant pair congruent modulo i with distinct eigenvalues μ of A: g_rk is the
+            // single harmonic of e^((μ_k−λ_k−μ_r+λ_r)ψ), nothing at the resonant one (where
+            // iqω + λ_k − λ_r vanishes), so that harmonic of dη_rk is zero, not round-off over
+            // the lock distance (docs/models.md N-9).
+            const int resonant = congruentInA(r, k) ? static_cast<int>(std::lround(-shift.imag() / omega)) : N;
+            for (int q = 0; q < N; ++q)
+              spectrum[q] = harmonic(q) == resonant ? Complex(0.0) : spectrum[q] / (kI * (harmonic(q) * omega) + shift);
           }
           fft.inv(series, spectrum);
           for (int j = 0; j < N; ++j) eta[i][j](r, k) = series[j];
@@ -603,6 +615,15 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
     // on adaptive panels.
     for (auto& per_parameter : eta)
       for (auto& at_sample : per_parameter) at_sample.setZero();  // the unresolved DFT's, if any
+    // A congruent pair's variation of constants divides by 1 − e^(−cT) ≈ 0 (N-9): unavailable here.
+    for (const auto& pair : analysis.locked_pairs)
+      if (congruentInA(pair.first, pair.second))
+        for (int mode : {pair.first, pair.second}) {
+          out.available[mode] = false;
+          out.unavailable_reason[mode] = "congruent modulo i with mode " +
+                                         std::to_string(mode == pair.first ? pair.second : pair.first) +
+                                         ": its forcing was not resolved on the samples, and the panels cannot separate it";
+        }
     SampleIntervalForcing forcing(system, analysis, parameters);
     const double T = analysis.period;
     std::vector<SampleIntervalForcing::Panel> panels;

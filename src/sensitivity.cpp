@@ -52,6 +52,8 @@ std::vector<std::vector<int>> linkedGroups(int n, const std::vector<std::pair<in
   return groups;
 }
 
+}  // namespace
+
 // Whether modes a and b of a time-invariant system are eigenvectors of distinct eigenvalues of A
 // (FloquetMode::system_eigenvalue), congruent modulo i·2π/T: one multiplier, but two modes of A,
 // each with its own derivative w_kᵀ(∂A/∂p)s_k, which the cluster block has on its diagonal (its
@@ -63,8 +65,6 @@ bool distinctSystemEigenvalues(const FloquetAnalysis& analysis, int a, int b) {
   const Complex x = analysis.modes[a].system_eigenvalue, y = analysis.modes[b].system_eigenvalue;
   return std::isfinite(x.real()) && std::isfinite(y.real()) && std::abs(x - y) > 0.5 * kTwoPi / analysis.period;
 }
-
-}  // namespace
 
 std::vector<std::vector<int>> repeatedMultiplierClusters(const FloquetAnalysis& analysis) {
   // Degenerate perturbation theory is right only for a multiplier repeated to the integration's
@@ -225,15 +225,23 @@ void markUnavailableEigenvectors(const FloquetAnalysis& analysis, EigenvectorSen
       for (auto& sample : parameter)
         if (mode < sample.cols()) sample.col(mode).setConstant(Complex(NAN, NAN));
   };
-  for (const auto& pair : analysis.locked_pairs)
+  for (const auto& pair : analysis.locked_pairs) {
+    const bool congruent_in_A = distinctSystemEigenvalues(analysis, pair.first, pair.second);
+    if (congruent_in_A && eigenvectors.method == SensitivityMethod::Adjoint) continue;
     for (int mode : {pair.first, pair.second}) {
       const int other = mode == pair.first ? pair.second : pair.first;
       std::ostringstream why;
-      why << (pair.harmonic == 0 ? "repeated root with mode " : "frequency-locked with mode ")
-          << other << " (exponents differ by " << pair.harmonic << "i per rev, to "
-          << pair.distance << "): Eq. 27a has no unique periodic solution";
+      if (congruent_in_A)
+        why << "congruent modulo i with mode " << other << " (distinct eigenvalues of A, one multiplier): "
+            << "a step splits the multiplier by O(h), and the eigenvectors either side are not accurate "
+               "enough to difference (the adjoint gives them)";
+      else
+        why << (pair.harmonic == 0 ? "repeated root with mode " : "frequency-locked with mode ")
+            << other << " (exponents differ by " << pair.harmonic << "i per rev, to "
+            << pair.distance << "): Eq. 27a has no unique periodic solution";
       mark(mode, why.str());
     }
+  }
   for (const auto& cluster : defectiveClusters(analysis))
     for (int mode : cluster)
       mark(mode, "a defective repeated root (its eigenvectors coincide with another mode's): no eigenvector derivative");

@@ -443,9 +443,10 @@ why=$(head -c 200 "$work/err_nested.txt")
 [ $rc = 0 ]; check "sweep -o new/sub (relative, parent missing) exits 0 (got $rc: $why)" $?
 [ -s "$work/cwd/new/sub/sweep.json" ]; check "sweep -o new/sub wrote new/sub/sweep.json" $?
 
-# a frequency-locked pair (undamped oscillators at 0.5 and 1.5 per rev share the multiplier -1): its
-# eigenvector derivatives are {"unavailable": reason} for every method, finite differences too
-# (their differences of non-unique eigenvectors were written as numbers ~1e5)
+# a frequency-locked pair (undamped oscillators at 0.5 and 1.5 per rev share the multiplier -1): a
+# time-invariant system's modes are A's eigenvectors, whose derivatives the adjoint gives
+# (docs/models.md N-9); finite differences' are {"unavailable": reason} (their differences of
+# eigenvectors either side of a split multiplier were written as numbers ~1e5)
 printf '{"model": {"type": "constant_oscillators", "parameters": {"frequency_1": 0.5, "frequency_2": 1.5, "damping_1": 0, "damping_2": 0}},
  "floquet": {"azimuth_steps": 16}, "sensitivity": {"parameters": ["coupling"], "methods": ["adjoint", "finite_difference"], "eigenvectors": true}}' > "$work/locked.json"
 "$bin" analyze "$work/locked.json" -o "$work/locked_result.json" > /dev/null; rc=$?
@@ -454,8 +455,8 @@ python3 -c "
 import json; d = json.load(open('$work/locked_result.json'))
 assert len(d['floquet']['locked_pairs']) == 6, d['floquet']['locked_pairs']
 for m in d['modes']:
-    for method in ('adjoint', 'finite_difference'):
-        assert 'frequency-locked with mode' in m['d_eigenvector'][method]['unavailable'], (m['index'], method)" ; check "every locked mode's d_eigenvector is unavailable by adjoint and finite differences" $?
+    assert 'congruent modulo i with mode' in m['d_eigenvector']['finite_difference']['unavailable'], m['index']
+    assert 'unavailable' not in m['d_eigenvector']['adjoint'], m['index']" ; check "a congruent time-invariant mode's d_eigenvector: the adjoint's, unavailable by finite differences" $?
 
 # equation_28 forced on the rotating hover: the six cyclic modes have ∫uᵀu ≈ 0 (Σ e^{2iψ_m} = 0 over
 # the blades), and dividing by it wrote max|u| ~ 4e6 and d_eigenvector ~ 1e10 silently; they are

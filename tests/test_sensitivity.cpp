@@ -499,6 +499,73 @@ TEST(RepeatedRoot, ATimeInvariantSystemsCongruentRootsHaveTheDerivativesOfTheirE
   }
 }
 
+// A time-invariant system's congruent pair has unique eigenvectors (A's) and eigenvector
+// derivatives (docs/models.md N-9): the adjoint's, against A's own eigenvectors at p ± h
+// normalized as the analysis normalizes u_k (Eq. 28, or Hermitian with the phase reference; an
+// eigendecomposition of A, no Floquet analysis). They were reported unavailable as a locked pair.
+TEST(RepeatedRoot, ATimeInvariantSystemsCongruentPairHasTheEigenvectorDerivativesOfA) {
+  for (const auto& system : testing::congruentTimeInvariantSystems()) {
+    const auto all = selectParameters(*system, system->parameterNames());
+    const double T = system->period();
+    for (BranchRule branch : {BranchRule::Dominant, BranchRule::Principal}) {
+      FloquetOptions options = tightOptions();
+      options.branch = branch;
+      const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+      const EigenvectorSensitivity adjoint = adjointEigenvectorSensitivity(*system, analysis, all);
+      EigenvectorSensitivity differenced;
+      finiteDifferenceExponentSensitivity(*system, analysis, all, options, FiniteDifferenceOptions{}, &differenced);
+      int checked = 0;
+      for (const auto& pair : analysis.locked_pairs) {
+        if (!distinctSystemEigenvalues(analysis, pair.first, pair.second)) continue;
+        for (int k : {pair.first, pair.second}) {
+          const std::string where = system->parameterNames()[0] + " system, mode " + std::to_string(k) +
+                                    (branch == BranchRule::Dominant ? " (dominant)" : " (principal)");
+          ASSERT_TRUE(adjoint.available[k]) << where << ": " << adjoint.unavailable_reason[k];
+          EXPECT_FALSE(differenced.available[k]) << where;
+          EXPECT_NE(differenced.unavailable_reason[k].find("congruent modulo i"), std::string::npos) << where;
+          const EigenvectorNormalization& rule = analysis.modes[k].normalization;
+          const ComplexVector u0 = analysis.U[0].col(k);
+          int largest = 0;
+          u0.cwiseAbs().maxCoeff(&largest);
+          // A's eigenvector nearest μ_k, normalized as u_k(0) is.
+          auto normalized = [&](const PeriodicSystem& at) {
+            const Eigen::EigenSolver<Matrix> eigen(testing::systemMatrixOf(at));
+            Eigen::Index j = 0;
+            (eigen.eigenvalues().array() - analysis.modes[k].system_eigenvalue).abs().minCoeff(&j);
+            ComplexVector s = eigen.eigenvectors().col(j);
+            if (rule.kind == EigenvectorNormalization::Kind::Transpose) {
+              s /= std::sqrt(T * Complex(s.transpose() * s));
+              if ((s + u0).norm() < (s - u0).norm()) s = -s;
+            } else {
+              s /= s.norm() * std::sqrt(T);
+              s *= std::conj(s(rule.phase_state)) / std::abs(s(rule.phase_state));
+            }
+            return s;
+          };
+          ASSERT_LE((normalized(*system) - u0).norm(), 1e-9 * u0.norm()) << where << ": the reference's normalization is not the analysis's";
+          for (int i = 0; i < all.size(); ++i) {
+            const double p = system->parameter(all.names[i]), h = 1e-5 * std::max(1.0, std::abs(p));
+            auto copy = system->clone();
+            copy->setParameter(all.names[i], p + h);
+            const ComplexVector plus = normalized(*copy);
+            copy->setParameter(all.names[i], p - h);
+            const ComplexVector ds = (plus - normalized(*copy)) / (2 * h);
+            for (size_t j = 0; j < analysis.U.size(); j += 7) {
+              // u_k(ψ) = s_k e^{i m ω ψ} (m = 0 on the dominant branch): the same factor on du_k
+              const Complex factor = analysis.U[j](largest, k) / u0(largest);
+              const ComplexVector want = ds * factor, got = adjoint.dU[i][j].col(k);
+              EXPECT_LE((got - want).norm(), 1e-6 * std::max(1.0, want.norm()))
+                  << where << ", d/d" << all.names[i] << ", sample " << j << ": |du| " << got.norm() << " for " << want.norm();
+            }
+            ++checked;
+          }
+        }
+      }
+      EXPECT_GE(checked, 2 * all.size()) << system->parameterNames()[0];
+    }
+  }
+}
+
 // The same hover case in the rotating frame: a periodic system, whose repeated multiplier of the
 // cyclic pair (−0.1976 ± 2.5i on the dominant branch, 5i apart) is genuine (no A to tell its
 // modes apart): degenerate perturbation theory, as documented. The cluster's derivatives, as a
@@ -1282,6 +1349,8 @@ TEST(FrequencyLock, ADegenerateBlockWhoseEigenvaluesFailGivesNaNNotGarbage) {
   EXPECT_NEAR(std::abs(d_exponent(2, 0) - Complex(-2.0, 0.0)), 0.0, 1e-14);
 }
 
+// Eigenvector derivatives of a locked pair: unavailable where the pair is one eigenspace (a
+// periodic system), the adjoint's where it is two eigenvalues of A (time invariant, N-9).
 TEST(FrequencyLock, EigenvectorDerivativesUnavailableEigenvalueDerivativesGiven) {
   AutoDiffSystem<ConstantOscillators> system;
   system.setParameter("damping_1", 0.05);
@@ -1297,13 +1366,22 @@ TEST(FrequencyLock, EigenvectorDerivativesUnavailableEigenvalueDerivativesGiven)
   ASSERT_FALSE(analysis.locked_pairs.empty());
   const auto all = selectParameters(system, {"frequency_1", "coupling"});
   const auto eigenvectors = adjointEigenvectorSensitivity(system, analysis, all);
-  int unavailable = 0;
   for (size_t k = 0; k < analysis.modes.size(); ++k)
-    if (!eigenvectors.available[k]) {
-      ++unavailable;
-      EXPECT_NE(eigenvectors.unavailable_reason[k].find("frequency-locked"), std::string::npos);
-    }
-  EXPECT_EQ(unavailable, 4);
+    EXPECT_TRUE(eigenvectors.available[k]) << "mode " << k << " (A's eigenvector): " << eigenvectors.unavailable_reason[k];
+  {
+    const testing::ObservedFrom periodic(system, 0.0, true);
+    FloquetOptions modal = tightOptions();
+    const FloquetAnalysis seen = analyzeFloquet(periodic, modal);
+    ASSERT_FALSE(seen.locked_pairs.empty());
+    const auto periodic_eigenvectors = adjointEigenvectorSensitivity(periodic, seen, all);
+    int unavailable = 0;
+    for (size_t k = 0; k < seen.modes.size(); ++k)
+      if (!periodic_eigenvectors.available[k]) {
+        ++unavailable;
+        EXPECT_NE(periodic_eigenvectors.unavailable_reason[k].find("frequency-locked"), std::string::npos);
+      }
+    EXPECT_EQ(unavailable, 4);
+  }
   // The closed form: ω₁ moves only oscillator 1, dλ/dω₁ = −ζ₁ ± i√(1−ζ₁²) for its roots, 0 for
   // oscillator 2's. A time-invariant system's repeated multiplier of λ₁ and λ₂ = λ₁ + i is two
   // eigenvalues of A, each mode with its own derivative (no degenerate cluster, no note), by every
@@ -1345,9 +1423,10 @@ TEST(FrequencyLock, EigenvectorDerivativesUnavailableEigenvalueDerivativesGiven)
 
 TEST(FrequencyLock, FiniteDifferenceEigenvectorDerivativesOfALockedPairAreUnavailableNotNumbers) {
   // Undamped oscillators at 0.5 and 1.5 per rev: ±0.5i and ±1.5i share one multiplier (−1), so
-  // every mode is locked with the others and its eigenvector is any combination within the
-  // eigenspace. The differences of U across ±h were written as numbers of order 1e5 (the unit
-  // eigenvectors' derivative is O(1)): they must be refused, with the reason, as the adjoint does.
+  // every mode is locked with the others. The differences of U across ±h were written as numbers
+  // of order 1e5 (the unit eigenvectors' derivative is O(1)): they must be refused, with the
+  // reason: as a periodic system's the eigenvectors are any combination within the eigenspace;
+  // as a time-invariant one's they are A's, but a step splits the multiplier by O(h) (N-9).
   AutoDiffSystem<ConstantOscillators> system;
   system.setParameter("frequency_1", 0.5);
   system.setParameter("frequency_2", 1.5);
@@ -1363,8 +1442,18 @@ TEST(FrequencyLock, FiniteDifferenceEigenvectorDerivativesOfALockedPairAreUnavai
   ASSERT_EQ(eigenvectors.available.size(), 4u);
   for (size_t k = 0; k < 4; ++k) {
     EXPECT_FALSE(eigenvectors.available[k]) << "mode " << k;
-    EXPECT_NE(eigenvectors.unavailable_reason[k].find("frequency-locked with mode"), std::string::npos)
+    EXPECT_NE(eigenvectors.unavailable_reason[k].find("congruent modulo i with mode"), std::string::npos)
         << eigenvectors.unavailable_reason[k];
+  }
+  const testing::ObservedFrom periodic(system, 0.0, true);
+  const FloquetAnalysis seen = analyzeFloquet(periodic, options);
+  EigenvectorSensitivity periodic_eigenvectors;
+  finiteDifferenceExponentSensitivity(periodic, seen, coupling, options, {}, &periodic_eigenvectors);
+  ASSERT_EQ(periodic_eigenvectors.available.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) {
+    EXPECT_FALSE(periodic_eigenvectors.available[k]) << "mode " << k;
+    EXPECT_NE(periodic_eigenvectors.unavailable_reason[k].find("frequency-locked with mode"), std::string::npos)
+        << periodic_eigenvectors.unavailable_reason[k];
   }
 }
 

@@ -125,7 +125,15 @@ void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* me
 /// unique periodic solution, and a finite difference of the eigenvectors the solver happens to pick
 /// on either side is of order 1/h) and a defective root (its eigenvectors coalesce). They become
 /// unavailable with the reason, their columns of dU NaN.
+/// A time-invariant system's pair congruent modulo i (distinctSystemEigenvalues) is no such pair
+/// for the adjoint: its eigenvectors are A's, unique, and Eq. 27a's forcing between them has
+/// nothing at the resonant harmonic (docs/models.md N-9). Finite differences still cannot
+/// difference them (eigenvectors of a multiplier the step splits by O(h)).
 void markUnavailableEigenvectors(const FloquetAnalysis& analysis, EigenvectorSensitivity& eigenvectors);
+
+/// Whether modes a and b of a time-invariant system are eigenvectors of distinct eigenvalues of A
+/// (FloquetMode::system_eigenvalue) although their exponents are congruent modulo i·2π/T.
+bool distinctSystemEigenvalues(const FloquetAnalysis& analysis, int a, int b);
 
 /// Finite differences: the derivatives of such a mode (its exponent itself is that inaccurate)
 /// become NaN with a note, and the mode is listed in `undefined_modes`; the others are kept.
