@@ -453,6 +453,39 @@ struct AerodynamicLoads {
   Vector3<S> moment;
 };
 
+/// The relative wind at one strip-theory station (FF-10, FF-11): the section's axes (pretwist,
+/// FF-3) and aerodynamic centre, and the air's velocity relative to the 3/4-chord point resolved
+/// into U_T (towards the leading edge) and U_P (positive for positive incidence). One function
+/// for the loads (accumulateStripLoads) and for where a station meets reverse flow
+/// (spanRelativeWind: the quadrature of Eq. 24 is told of the azimuths where U_T vanishes).
+template <class S>
+struct StationWind {
+  Vector3<S> chordwise;           ///< towards the leading edge
+  Vector3<S> normal;              ///< spanwise x chordwise
+  Vector3<S> aerodynamic_centre;  ///< from the hinge, blade axes
+  S tangential;                   ///< U_T: air arriving at the leading edge
+  S perpendicular;                ///< U_P: positive for positive incidence
+};
+
+/// three_quarter_chord_offset = e_ac - c/2 (computed once per span by the caller).
+template <class S>
+StationWind<S> stationWind(const SpanStation<S>& station, const S& three_quarter_chord_offset,
+                           const Vector3<S>& hinge_velocity_blade, const Vector3<S>& air_velocity_blade,
+                           const Vector3<S>& omega_blade, const FlapLagTorsionParameters<S>& p) {
+  const Vector3<S> spanwise(S(1), S(0), S(0));
+  StationWind<S> wind;
+  wind.chordwise = Vector3<S>(S(0), station.cos_twist, station.sin_twist);
+  wind.normal = Vector3<S>(S(0), -station.sin_twist, station.cos_twist);
+  // Lift acts at the ac; the angle of attack is taken at the 3/4-chord point (FF-10).
+  wind.aerodynamic_centre = station.xi * spanwise + p.ac_offset * wind.chordwise;
+  const Vector3<S> three_quarter_chord = station.xi * spanwise + three_quarter_chord_offset * wind.chordwise;
+  const Vector3<S> section_velocity = hinge_velocity_blade + cross(omega_blade, three_quarter_chord);
+  const Vector3<S> relative_air = air_velocity_blade - section_velocity;  // FF-11
+  wind.tangential = -relative_air.dot(wind.chordwise);
+  wind.perpendicular = relative_air.dot(wind.normal);
+  return wind;
+}
+
 /// Adds the strip-theory loads of the span xi in [xi_begin, xi_end] (FF-10..FF-14).
 /// lift_factor = 1 on the lifting span, 0 on the tip-loss region where only drag acts.
 template <class S, int N>
@@ -470,17 +503,14 @@ void accumulateStripLoads(const SpanStation<S> (&stations)[N], double lift_facto
   const S three_quarter_chord_offset = p.ac_offset - product(S(0.5), p.chord);
   const Vector3<S> spanwise(S(1), S(0), S(0));
   for (int g = 0; g < N; ++g) {
-    const S& xi = stations[g].xi;
     const S& weight = stations[g].weight;
-    const Vector3<S> chordwise(S(0), stations[g].cos_twist, stations[g].sin_twist);  // towards the leading edge
-    const Vector3<S> normal(S(0), -stations[g].sin_twist, stations[g].cos_twist);    // spanwise x chordwise
-    // Lift acts at the ac; the angle of attack is taken at the 3/4-chord point (FF-10).
-    const Vector3<S> aerodynamic_centre = xi * spanwise + p.ac_offset * chordwise;
-    const Vector3<S> three_quarter_chord = xi * spanwise + three_quarter_chord_offset * chordwise;
-    const Vector3<S> section_velocity = hinge_velocity_blade + cross(omega_blade, three_quarter_chord);
-    const Vector3<S> relative_air = air_velocity_blade - section_velocity;  // FF-11
-    const S tangential = -relative_air.dot(chordwise);  // U_T: air arriving at the leading edge
-    const S perpendicular = relative_air.dot(normal);   // U_P: positive for positive incidence
+    const StationWind<S> wind =
+        stationWind(stations[g], three_quarter_chord_offset, hinge_velocity_blade, air_velocity_blade, omega_blade, p);
+    const Vector3<S>& chordwise = wind.chordwise;
+    const Vector3<S>& normal = wind.normal;
+    const Vector3<S>& aerodynamic_centre = wind.aerodynamic_centre;
+    const S& tangential = wind.tangential;
+    const S& perpendicular = wind.perpendicular;
     const S speed_squared = product(tangential, tangential) + product(perpendicular, perpendicular);
     const S speed = sqrt(speed_squared);
     const S inverse_speed = quotient(S(1), speed);
@@ -509,17 +539,33 @@ struct BladeEvaluation {
   HubLoads<S> hub_loads;
 };
 
+/// The blade's rotations, angular velocity and hinge motion at one instant (FF-1..FF-6), in hub
+/// rotating components: shared by the equations (evaluateBlade) and the stations' relative wind
+/// (spanRelativeWind), so that both see the same kinematics.
 template <class S>
-BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
-                                 const BladeControls<S>& controls, const S& inflow_ratio,
-                                 const FlapLagTorsionParameters<S>& p, const BladeProperties<S>& properties,
-                                 bool with_hub_loads) {
+struct BladeKinematics {
+  S cos_psi, sin_psi;
+  Vector3<S> flap_axis, pitch_axis, lag_axis;  ///< unit hinge axes in hub components
+  Matrix3<S> hub_from_blade, blade_from_hub;
+  Vector3<S> omega;                        ///< angular velocity (Omega = 1 plus the hinge rates)
+  Vector3<S> alpha_without_accelerations;  ///< angular acceleration less the generalized accelerations' part
+  Vector3<S> hinge_position, hinge_velocity, hinge_acceleration;  ///< hinge point P on the rotating hub
+  Vector3<S> omega_blade, hinge_velocity_blade;                   ///< omega and the hinge velocity in blade axes
+};
+
+template <class S>
+BladeKinematics<S> bladeKinematics(const S& psi, const Eigen::Matrix<S, 6, 1>& x, const BladeControls<S>& controls,
+                                   const FlapLagTorsionParameters<S>& p) {
   using std::cos;
   using std::sin;
+  BladeKinematics<S> k;
   const S flap_rate = x(0), flap_deflection = x(1);
   const S lag_rate = x(2), lag_deflection = x(3);
   const S elastic_pitch_rate = x(4), elastic_pitch = x(5);
-  const S cos_psi = cos(psi), sin_psi = sin(psi);
+  k.cos_psi = cos(psi);
+  k.sin_psi = sin(psi);
+  const S& cos_psi = k.cos_psi;
+  const S& sin_psi = k.sin_psi;
 
   // Prescribed swashplate pitch and its rates (FF-3).
   const S cyclic_cosine_part = product(controls.cosine_cyclic, cos_psi);
@@ -534,14 +580,16 @@ BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
   const S pitch_rate = control_pitch_rate + elastic_pitch_rate;
   const S lag = p.presweep + lag_deflection;
   const S cf = cos(flap), sf = sin(flap), cp = cos(pitch), sp = sin(pitch), cl = cos(lag), sl = sin(lag);
-  const Vector3<S> flap_axis(S(0), S(-1), S(0));  // positive flap up
+  k.flap_axis = Vector3<S>(S(0), S(-1), S(0));  // positive flap up
+  const Vector3<S>& flap_axis = k.flap_axis;
   const Vector3<S> flapped_x(cf, S(0), sf);
   const Vector3<S> flapped_y(S(0), S(1), S(0));
   const Vector3<S> flapped_z(-sf, S(0), cf);
-  Vector3<S> pitch_axis, lag_axis;     // unit hinge axes in hub components
+  Vector3<S>& pitch_axis = k.pitch_axis;
+  Vector3<S>& lag_axis = k.lag_axis;
   Vector3<S> second_axis, third_axis;  // the 2nd and 3rd rotation axes of the sequence
   S second_rate, third_rate;
-  Matrix3<S> hub_from_blade;
+  Matrix3<S>& hub_from_blade = k.hub_from_blade;
   if (p.hinge_sequence == HingeSequence::kFlapLagPitch) {
     // flap -> lag about -flapped_z -> pitch about the lagged (deformed) blade axis.
     const Vector3<S> lagged_x = cl * flapped_x - sl * flapped_y;
@@ -569,7 +617,7 @@ BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
     third_axis = lag_axis;
     third_rate = lag_rate;
   }
-  const Matrix3<S> blade_from_hub = hub_from_blade.transpose();
+  k.blade_from_hub = hub_from_blade.transpose();
 
   // Angular velocity and the rate-dependent part of the angular acceleration (FF-4, FF-5): the
   // second axis turns with the first rotation, the third axis with the first two.
@@ -577,20 +625,54 @@ BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
   const Vector3<S> flap_omega = flap_rate * flap_axis;
   const Vector3<S> second_frame_omega = flap_omega + second_rate * second_axis;
   const Vector3<S> relative_omega = second_frame_omega + third_rate * third_axis;
-  const Vector3<S> omega = shaft + relative_omega;
+  k.omega = shaft + relative_omega;
   const Vector3<S> second_axis_rate = cross(flap_omega, second_axis);
   const Vector3<S> third_axis_rate = cross(second_frame_omega, third_axis);
-  const Vector3<S> alpha_without_accelerations = control_pitch_acceleration * pitch_axis +
-                                                 second_rate * second_axis_rate + third_rate * third_axis_rate +
-                                                 cross(shaft, relative_omega);
+  k.alpha_without_accelerations = control_pitch_acceleration * pitch_axis + second_rate * second_axis_rate +
+                                  third_rate * third_axis_rate + cross(shaft, relative_omega);
 
   // Hinge point P on the rotating hub, with its (centripetal) acceleration (FF-6).
-  const Vector3<S> hinge_position(p.hinge_offset, p.torque_offset, S(0));
-  const Vector3<S> hinge_velocity = cross(shaft, hinge_position);
-  const Vector3<S> hinge_acceleration = cross(shaft, hinge_velocity);
+  k.hinge_position = Vector3<S>(p.hinge_offset, p.torque_offset, S(0));
+  k.hinge_velocity = cross(shaft, k.hinge_position);
+  k.hinge_acceleration = cross(shaft, k.hinge_velocity);
+  // In blade axes, as the strip theory and the moment equation use them (FF-11, FF-15).
+  k.omega_blade = k.blade_from_hub * k.omega;
+  k.hinge_velocity_blade = k.blade_from_hub * k.hinge_velocity;
+  return k;
+}
+
+/// The free stream and inflow relative to the hub, (mu cos psi, -mu sin psi, -lambda) in hub
+/// rotating components (FF-10), in blade axes.
+template <class S>
+Vector3<S> airVelocityBlade(const BladeKinematics<S>& kinematics, const S& inflow_ratio,
+                            const FlapLagTorsionParameters<S>& p) {
+  const Vector3<S> air_velocity_hub(product(p.advance_ratio, kinematics.cos_psi),
+                                    -product(p.advance_ratio, kinematics.sin_psi), -inflow_ratio);
+  return kinematics.blade_from_hub * air_velocity_hub;
+}
+
+template <class S>
+BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
+                                 const BladeControls<S>& controls, const S& inflow_ratio,
+                                 const FlapLagTorsionParameters<S>& p, const BladeProperties<S>& properties,
+                                 bool with_hub_loads) {
+  const S flap_rate = x(0), flap_deflection = x(1);
+  const S lag_rate = x(2), lag_deflection = x(3);
+  const S elastic_pitch_rate = x(4), elastic_pitch = x(5);
+  const BladeKinematics<S> kinematics = bladeKinematics(psi, x, controls, p);
+  const S& cos_psi = kinematics.cos_psi;
+  const S& sin_psi = kinematics.sin_psi;
+  const Vector3<S>& flap_axis = kinematics.flap_axis;
+  const Vector3<S>& pitch_axis = kinematics.pitch_axis;
+  const Vector3<S>& lag_axis = kinematics.lag_axis;
+  const Matrix3<S>& hub_from_blade = kinematics.hub_from_blade;
+  const Matrix3<S>& blade_from_hub = kinematics.blade_from_hub;
+  const Vector3<S>& alpha_without_accelerations = kinematics.alpha_without_accelerations;
+  const Vector3<S>& hinge_position = kinematics.hinge_position;
+  const Vector3<S>& hinge_acceleration = kinematics.hinge_acceleration;
 
   const BladeInertia<S>& mass = properties.inertia;
-  const Vector3<S> omega_b = blade_from_hub * omega;
+  const Vector3<S>& omega_b = kinematics.omega_blade;
   const Vector3<S> alpha0_b = blade_from_hub * alpha_without_accelerations;
   const Vector3<S> hinge_acceleration_b = blade_from_hub * hinge_acceleration;
   Matrix3<S> axes_b;  // hinge axes of (flap, lag, pitch) in blade components
@@ -599,10 +681,8 @@ BladeEvaluation<S> evaluateBlade(const S& psi, const Eigen::Matrix<S, 6, 1>& x,
   axes_b.col(2) = blade_from_hub * pitch_axis;
 
   // Aerodynamic loads (FF-10..FF-14): air velocity relative to the hub, in blade axes.
-  const Vector3<S> air_velocity_hub(product(p.advance_ratio, cos_psi), -product(p.advance_ratio, sin_psi),
-                                    -inflow_ratio);
-  const Vector3<S> air_velocity_b = blade_from_hub * air_velocity_hub;
-  const Vector3<S> hinge_velocity_b = blade_from_hub * hinge_velocity;
+  const Vector3<S> air_velocity_b = airVelocityBlade(kinematics, inflow_ratio, p);
+  const Vector3<S>& hinge_velocity_b = kinematics.hinge_velocity_blade;
   AerodynamicLoads<S> aero{Vector3<S>::Zero(), Vector3<S>::Zero()};
   accumulateStripLoads(properties.lifting_span, 1.0, hinge_velocity_b, air_velocity_b, omega_b, p, aero);
   accumulateStripLoads(properties.tip_span, 0.0, hinge_velocity_b, air_velocity_b, omega_b, p, aero);
@@ -704,6 +784,39 @@ Eigen::Matrix<S, 6, 1> bladeStateDerivativeAndHubLoads(const S& psi, const Eigen
       detail::evaluateBlade(psi, x, controls, inflow_ratio, p, properties, true);
   loads = evaluation.hub_loads;
   return detail::stateDerivativeOf(x, evaluation);
+}
+
+/// U_T and U_P (FF-11) of every strip-theory station at one instant: the lifting span's stations
+/// (BladeProperties::lifting_span) first, then the tip region's (tip_span). The kinematics and the
+/// relative wind are those of the equations (bladeKinematics, stationWind); a station is in
+/// reverse flow where U_T < 0. `properties` = bladeProperties(p).
+template <class S>
+struct SpanRelativeWind {
+  static constexpr int kStations = detail::kSpanPoints + detail::kTipPoints;
+  S tangential[kStations];
+  S perpendicular[kStations];
+};
+
+template <class S>
+SpanRelativeWind<S> spanRelativeWind(const S& psi, const Eigen::Matrix<S, 6, 1>& x, const BladeControls<S>& controls,
+                                     const S& inflow_ratio, const FlapLagTorsionParameters<S>& p,
+                                     const BladeProperties<S>& properties) {
+  const detail::BladeKinematics<S> kinematics = detail::bladeKinematics(psi, x, controls, p);
+  const detail::Vector3<S> air_velocity_b = detail::airVelocityBlade(kinematics, inflow_ratio, p);
+  const S three_quarter_chord_offset = p.ac_offset - detail::product(S(0.5), p.chord);
+  SpanRelativeWind<S> out;
+  int station = 0;
+  auto add = [&](const detail::SpanStation<S>& section) {
+    const detail::StationWind<S> wind = detail::stationWind(section, three_quarter_chord_offset,
+                                                            kinematics.hinge_velocity_blade, air_velocity_b,
+                                                            kinematics.omega_blade, p);
+    out.tangential[station] = wind.tangential;
+    out.perpendicular[station] = wind.perpendicular;
+    ++station;
+  };
+  for (const auto& section : properties.lifting_span) add(section);
+  for (const auto& section : properties.tip_span) add(section);
+  return out;
 }
 
 /// Loads of ONE blade on the hub at azimuth psi (see HubLoads for axes and normalization; FF-17..19).
