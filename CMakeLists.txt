@@ -48,6 +48,7 @@ add_library(rotorsens
   src/io/design_spec.cpp
   src/analysis.cpp
   src/periodic_interpolant.cpp
+  src/panel_map.cpp
   src/trim/trim.cpp
   src/trim/trimmed_blade_system.cpp
   src/design/design_problem.cpp

@@ -148,6 +148,7 @@ class FrozenTrimSystem final : public PeriodicSystem {
   int dimension() const override { return trim::kStates; }
   bool isTimeInvariant() const override { return false; }
   bool azimuthallySmooth() const override { return system_->azimuthallySmooth(); }
+  std::vector<IntegrandFeature> integrandFeatures() const override { return system_->integrandFeatures(); }
   std::vector<std::string> stateNames() const override { return system_->stateNames(); }
   std::vector<std::string> parameterNames() const override { return trim::rotorParameterNames(); }
   double parameter(const std::string& name) const override {

@@ -10,6 +10,7 @@
 #include <unsupported/Eigen/FFT>
 
 #include "rotorsens/gauss_kronrod.hpp"
+#include "rotorsens/panel_map.hpp"
 #include "rotorsens/transition_matrix.hpp"
 
 namespace rotorsens {
@@ -218,6 +219,7 @@ class ModalMatricesBetweenSamples {
 // or kAdjointMaxPanels are in use. Panels narrower than 1e-10 T are bisected no further (a kink or
 // a singularity, not a resolvable feature); once their error alone exceeds the tolerance,
 // refining the others cannot help. Returns the error of those panels (each one's own is zeroed).
+// A panel is bisected in the variable of its map (in s beside a feature, panel_map.hpp).
 template <class Panel, class Evaluate>
 Vector refineWorstPanels(std::vector<Panel>& panels, const Vector& size, double T, double tolerance,
                          Evaluate&& evaluate) {
@@ -234,13 +236,14 @@ Vector refineWorstPanels(std::vector<Panel>& panels, const Vector& size, double 
       if (e > worst_error) worst = int(p), worst_error = e;
     }
     if (worst < 0) break;
-    const double a = panels[worst].begin, b = panels[worst].end, middle = 0.5 * (a + b);
-    if (b - a <= narrowest) {
+    const PanelMap& map = panels[worst].map;
+    if (map.end - map.begin <= narrowest) {
       stuck += panels[worst].error;  // still in `total`
       panels[worst].error.setZero();
       continue;
     }
-    Panel left = evaluate(a, middle), right = evaluate(middle, b);
+    const auto halves = map.bisect();
+    Panel left = evaluate(halves.first), right = evaluate(halves.second);
     total += left.error + right.error - panels[worst].error;
     panels[worst] = std::move(left);
     panels.push_back(std::move(right));
@@ -258,7 +261,7 @@ class AdaptivePanels {
   using Rule = GaussKronrodRule<kAdjointPanelGaussNodes>;
 
   struct Panel {
-    double begin, end;
+    PanelMap map;
     ModalIntegrals high;  // the integral over the panel by the Kronrod rule
     Vector error;         // per parameter: the largest entry of |Kronrod − Gauss|
     Vector magnitude;     // per parameter: ∫ max_k |integrand| over the panel (Kronrod rule)
@@ -269,18 +272,20 @@ class AdaptivePanels {
       : analysis_(analysis), parameters_(parameters), clusters_(clusters),
         integrand_(system, analysis, parameters, clusters), modal_(system, analysis) {}
 
-  // The panel [begin, end].
-  Panel evaluate(double begin, double end) {
+  // The panel `map` covers, its rule applied in the map's variable (panel_map.hpp).
+  Panel evaluate(const PanelMap& map) {
     const int n = analysis_.dimension, P = parameters_.size();
     const Rule& rule = gaussKronrod<kAdjointPanelGaussNodes>();
-    Panel panel{begin, end, ModalIntegrals(n, P, clusters_), Vector(), Vector::Zero(P)};
+    Panel panel{map, ModalIntegrals(n, P, clusters_), Vector(), Vector::Zero(P)};
     ModalIntegrals low(n, P, clusters_);
     ComplexMatrix U(n, n), V(n, n);
     ModalIntegrals value(n, P, clusters_);  // the integrand at one node
     Vector largest(P);
-    const double middle = 0.5 * (begin + end), half = 0.5 * (end - begin);
+    const double middle = 0.5 * (map.s_begin + map.s_end), half = 0.5 * (map.s_end - map.s_begin);
     for (int g = 0; g < Rule::size; ++g) {
-      const double psi = middle + half * rule.node[g];
+      const double s = middle + half * rule.node[g];
+      const double psi = map.psi(s);
+      const double scale = map.mapped() ? half * map.jacobian(s) : half;  // dψ = (dψ/ds) ds
       modal_.floquetForms(psi, U, V);
       for (int k = 0; k < n; ++k) {
         const Complex decay = std::exp(-analysis_.modes[k].exponent * psi);
@@ -290,9 +295,9 @@ class AdaptivePanels {
       value.setZero();
       largest.setZero();
       integrand_.add(psi, U, V, 1.0, value, &largest);
-      panel.high.addScaled(value, half * rule.weight[g]);
-      low.addScaled(value, half * rule.gauss_weight[g]);
-      panel.magnitude += half * rule.weight[g] * largest;
+      panel.high.addScaled(value, scale * rule.weight[g]);
+      low.addScaled(value, scale * rule.gauss_weight[g]);
+      panel.magnitude += scale * rule.weight[g] * largest;
     }
     panel.error = panel.high.largestEntry(&low);
     nodes_ += Rule::size;
@@ -324,7 +329,7 @@ class SampleIntervalForcing {
   using Rule = GaussKronrodRule<kAdjointPanelGaussNodes>;
 
   struct Panel {
-    double begin, end;
+    PanelMap map;
     std::vector<ComplexMatrix> integral;  // per parameter: ∫ H over the panel (Kronrod)
     Vector error;                         // per parameter: max_rk |Kronrod − Gauss| at the periodic scale
     Vector magnitude;                     // per parameter: ∫ max_rk |g_rk| (Kronrod)
@@ -339,11 +344,14 @@ class SampleIntervalForcing {
     for (int k = 0; k < n_; ++k) decay_rate_(k) = analysis.modes[k].exponent.real();
   }
 
-  Panel evaluate(double begin, double end) {
+  // The panel `map` covers, its rule applied in the map's variable (panel_map.hpp); the integral
+  // up to a sample inside it is that of the interpolant in the same variable.
+  Panel evaluate(const PanelMap& map) {
     const int n = n_, P = parameters_.size();
     const Rule& rule = gaussKronrod<kAdjointPanelGaussNodes>();
-    const double middle = 0.5 * (begin + end), half = 0.5 * (end - begin);
-    Panel panel{begin, end, std::vector<ComplexMatrix>(P, ComplexMatrix::Zero(n, n)), Vector::Zero(P),
+    const double begin = map.begin, end = map.end;
+    const double middle = 0.5 * (map.s_begin + map.s_end), half = 0.5 * (map.s_end - map.s_begin);
+    Panel panel{map, std::vector<ComplexMatrix>(P, ComplexMatrix::Zero(n, n)), Vector::Zero(P),
                 Vector::Zero(P), {}, {}};
     std::vector<ComplexMatrix> low(P, ComplexMatrix::Zero(n, n));
     std::vector<std::vector<ComplexMatrix>> at_node(Rule::size, std::vector<ComplexMatrix>(P));
@@ -358,7 +366,8 @@ class SampleIntervalForcing {
       return scale;
     };
     for (int g = 0; g < Rule::size; ++g) {
-      const double psi = middle + half * rule.node[g];
+      const double s = middle + half * rule.node[g];
+      const double psi = map.psi(s);
       modal_.floquetForms(psi, U, V);
       system_.systemMatrixDerivatives(psi, parameters_.indices, A, dA);
       const Matrix scale = periodicScale(psi);
@@ -366,19 +375,20 @@ class SampleIntervalForcing {
         dAU.real().noalias() = dA[i] * U.real();
         dAU.imag().noalias() = dA[i] * U.imag();
         at_node[g][i] = V.transpose() * dAU;
+        if (map.mapped()) at_node[g][i] *= map.jacobian(s);  // the integrand in s: H dψ/ds
         panel.integral[i] += (half * rule.weight[g]) * at_node[g][i];
         low[i] += (half * rule.gauss_weight[g]) * at_node[g][i];
         panel.magnitude(i) += half * rule.weight[g] * at_node[g][i].cwiseAbs().cwiseProduct(scale).maxCoeff();
       }
     }
-    const Matrix scale = periodicScale(middle);
+    const Matrix scale = periodicScale(0.5 * (begin + end));
     for (int i = 0; i < P; ++i)
       panel.error(i) = (panel.integral[i] - low[i]).cwiseAbs().cwiseProduct(scale).maxCoeff();
     const std::vector<double>& azimuths = analysis_.azimuths;
     double weights[Rule::size];
     for (int m = 0; m < static_cast<int>(azimuths.size()); ++m) {
       if (!(azimuths[m] > begin && azimuths[m] < end)) continue;
-      partialIntegralWeights(rule, (azimuths[m] - middle) / half, weights);
+      partialIntegralWeights(rule, (map.toS(azimuths[m]) - middle) / half, weights);
       std::vector<ComplexMatrix> partial(P, ComplexMatrix::Zero(n, n));
       for (int g = 0; g < Rule::size; ++g)
         for (int i = 0; i < P; ++i) partial[i] += (half * weights[g]) * at_node[g][i];
@@ -405,7 +415,7 @@ class SampleIntervalForcing {
 // J[i][m] = ∫ H_i over [ψ_m, ψ_m+1] (ψ_N = T) from converged panels, which tile the period.
 std::vector<std::vector<ComplexMatrix>> sampleIntervalIntegrals(std::vector<SampleIntervalForcing::Panel> panels,
                                                                 const std::vector<double>& azimuths, int P, int n) {
-  std::sort(panels.begin(), panels.end(), [](const auto& a, const auto& b) { return a.begin < b.begin; });
+  std::sort(panels.begin(), panels.end(), [](const auto& a, const auto& b) { return a.map.begin < b.map.begin; });
   const int N = static_cast<int>(azimuths.size());
   std::vector<std::vector<ComplexMatrix>> J(P, std::vector<ComplexMatrix>(N, ComplexMatrix::Zero(n, n)));
   // The sample interval holding a piece of a panel, found from the piece's middle.
@@ -415,11 +425,11 @@ std::vector<std::vector<ComplexMatrix>> sampleIntervalIntegrals(std::vector<Samp
     return std::max(0, static_cast<int>(above - azimuths.begin()) - 1);
   };
   for (const auto& panel : panels) {
-    double from = panel.begin;
+    double from = panel.map.begin;
     std::vector<ComplexMatrix> previous(P, ComplexMatrix::Zero(n, n));
     for (size_t s = 0; s <= panel.samples.size(); ++s) {
       const bool last = s == panel.samples.size();
-      const double to = last ? panel.end : azimuths[panel.samples[s]];
+      const double to = last ? panel.map.end : azimuths[panel.samples[s]];
       const auto& upto = last ? panel.integral : panel.partial[s];
       const int m = interval(from, to);
       for (int i = 0; i < P; ++i) J[i][m] += upto[i] - previous[i];
@@ -431,6 +441,11 @@ std::vector<std::vector<ComplexMatrix>> sampleIntervalIntegrals(std::vector<Samp
 }
 
 }  // namespace
+
+std::vector<PanelMap> adjointStartingPanels(const PeriodicSystem& system) {
+  return startingPanels(system.period(), kAdjointInitialPanels, kAdjointInitialPanelsWithFeatures,
+                        system.integrandFeatures());
+}
 
 ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
                                                const FloquetAnalysis& analysis,
@@ -485,13 +500,12 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   out.rhs_evaluations = nodes;  // one AD evaluation of A and ∂A/∂p per node
 
   // Not resolved on the analysis's nodes (a sharp feature, or N too small or odd to check):
-  // adaptive panels over the period, started from equal ones.
+  // adaptive panels over the period, started from equal ones broken at the system's features.
   if (!(change <= kAdjointQuadratureTolerance) && P > 0) {
     AdaptivePanels adaptive(system, analysis, parameters, clusters);
     const double T = analysis.period;
     std::vector<AdaptivePanels::Panel> panels;
-    for (int p = 0; p < kAdjointInitialPanels; ++p)
-      panels.push_back(adaptive.evaluate(T * p / kAdjointInitialPanels, T * (p + 1) / kAdjointInitialPanels));
+    for (const PanelMap& map : adjointStartingPanels(system)) panels.push_back(adaptive.evaluate(map));
     // Each parameter's size from the first panels (the trapezoid estimate may be far off).
     ModalIntegrals first(n, P, clusters);
     Vector first_magnitude = Vector::Zero(P);
@@ -501,7 +515,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
     }
     const Vector size = parameterSizes(first.scaled(1.0 / T), first_magnitude / T);
     const Vector stuck = refineWorstPanels(panels, size, T, kAdjointAdaptiveTolerance,
-                                           [&](double a, double b) { return adaptive.evaluate(a, b); });
+                                           [&](const PanelMap& map) { return adaptive.evaluate(map); });
     ModalIntegrals integral(n, P, clusters);
     Vector error = stuck, panel_magnitude = Vector::Zero(P);
     for (const auto& panel : panels) {
@@ -606,13 +620,12 @@ EigenvectorSensitivity adjointEigenvectorSensitivity(const PeriodicSystem& syste
     SampleIntervalForcing forcing(system, analysis, parameters);
     const double T = analysis.period;
     std::vector<SampleIntervalForcing::Panel> panels;
-    for (int p = 0; p < kAdjointInitialPanels; ++p)
-      panels.push_back(forcing.evaluate(T * p / kAdjointInitialPanels, T * (p + 1) / kAdjointInitialPanels));
+    for (const PanelMap& map : adjointStartingPanels(system)) panels.push_back(forcing.evaluate(map));
     Vector magnitude = Vector::Zero(P);
     for (const auto& panel : panels) magnitude += panel.magnitude;
     const Vector size = (magnitude / T).cwiseMax(1e-300);
     Vector error = refineWorstPanels(panels, size, T, kAdjointEigenvectorTolerance,
-                                     [&](double a, double b) { return forcing.evaluate(a, b); });
+                                     [&](const PanelMap& map) { return forcing.evaluate(map); });
     for (const auto& panel : panels) error += panel.error;
     out.quadrature_error = largestRelative(error / T, size);
     out.quadrature_nodes = forcing.nodes();

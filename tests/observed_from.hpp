@@ -1,6 +1,6 @@
 #pragma once
 // For tests only: a periodic system seen from another azimuth, and with its smoothness hint
-// overridden; and the eigenvector-derivative reference built on it. A_s(ψ) = A(ψ + shift), so the Floquet eigenvectors of the observed system at ψ = 0
+// overridden (and, if asked, its integrand features hidden: the panels then start from equal ones); and the eigenvector-derivative reference built on it. A_s(ψ) = A(ψ + shift), so the Floquet eigenvectors of the observed system at ψ = 0
 // are the original's at `shift` (up to scale); the hint selects how the adjoint integrates
 // (docs/models.md N-5, N-6), never what it should get.
 
@@ -18,18 +18,25 @@ namespace rotorsens::testing {
 class ObservedFrom final : public PeriodicSystem {
  public:
   // Owns a copy of `system`, so that its parameters can be set (finite differences clone and set them).
-  ObservedFrom(const PeriodicSystem& system, double shift, bool smooth)
-      : system_(system.clone()), shift_(shift), smooth_(smooth) {}
+  ObservedFrom(const PeriodicSystem& system, double shift, bool smooth, bool features = true)
+      : system_(system.clone()), shift_(shift), smooth_(smooth), features_(features) {}
   int dimension() const override { return system_->dimension(); }
   double period() const override { return system_->period(); }
   bool isTimeInvariant() const override { return false; }
   bool azimuthallySmooth() const override { return smooth_; }
+  // The original's features seen from the shifted azimuth: A_s(ψ) = A(ψ + shift).
+  std::vector<IntegrandFeature> integrandFeatures() const override {
+    if (!features_) return {};
+    std::vector<IntegrandFeature> shifted = system_->integrandFeatures();
+    for (auto& f : shifted) f.centre = std::fmod(f.centre - shift_ + system_->period(), system_->period());
+    return shifted;
+  }
   std::vector<std::string> stateNames() const override { return system_->stateNames(); }
   std::vector<std::string> parameterNames() const override { return system_->parameterNames(); }
   double parameter(const std::string& name) const override { return system_->parameter(name); }
   void setParameter(const std::string& name, double value) override { system_->setParameter(name, value); }
   std::unique_ptr<PeriodicSystem> clone() const override {
-    return std::make_unique<ObservedFrom>(*system_, shift_, smooth_);
+    return std::make_unique<ObservedFrom>(*system_, shift_, smooth_, features_);
   }
   void systemMatrix(double psi, Eigen::Ref<Matrix> A) const override {
     system_->systemMatrix(std::fmod(psi + shift_, system_->period()), A);
@@ -43,6 +50,7 @@ class ObservedFrom final : public PeriodicSystem {
   std::unique_ptr<PeriodicSystem> system_;
   double shift_;
   bool smooth_;
+  bool features_;
 };
 
 // Largest error, relative to the reference's size, of du_k/dp at ψ_j with its component along u_k

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -18,6 +19,7 @@
 #include "rotorsens/models/constant_oscillators.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
+#include "rotorsens/panel_map.hpp"
 #include "rotorsens/transition_matrix.hpp"
 
 namespace rotorsens {
@@ -726,6 +728,114 @@ TEST(GaussKronrod, PartialIntegralWeightsIntegrateTheInterpolantUpToAnyPoint) {
   double sum = 0;
   for (int g = 0; g < rule.size; ++g) sum += w[g] * std::pow(rule.node[g], 15);
   EXPECT_GT(std::abs(sum - (std::pow(0.31, 16) - 1.0) / 16), 1e-10);
+}
+
+// The Kronrod sum of f over a panel, its rule applied in the panel's variable (as the adjoint's panels do).
+template <class F>
+double kronrodOnPanel(const PanelMap& map, F&& f) {
+  const GaussKronrodRule<7>& rule = gaussKronrod<7>();
+  const double middle = 0.5 * (map.s_begin + map.s_end), half = 0.5 * (map.s_end - map.s_begin);
+  double sum = 0;
+  for (int g = 0; g < rule.size; ++g) {
+    const double s = middle + half * rule.node[g];
+    sum += half * rule.weight[g] * map.jacobian(s) * f(map.psi(s));
+  }
+  return sum;
+}
+
+TEST(PanelMap, StartingPanelsTileThePeriodAndBreakAtEachFeature) {
+  const double T = kTwoPi;
+  // Without features: the equal panels, exactly.
+  const auto equal = startingPanels(T, 16, 8, {});
+  ASSERT_EQ(equal.size(), 16u);
+  for (int p = 0; p < 16; ++p) {
+    EXPECT_EQ(equal[p].begin, T * p / 16);
+    EXPECT_EQ(equal[p].end, T * (p + 1) / 16);
+    EXPECT_FALSE(equal[p].mapped());
+  }
+  // Features (one given twice, one beyond T, one beside a grid point): the panels tile [0, T],
+  // each centre is a break with sinh-mapped panels on both sides, and the grid point within a
+  // quarter panel of a centre is gone.
+  const std::vector<IntegrandFeature> features{{3.4, 0.004}, {3.41, 0.01}, {3.4, 0.002}, {T + 1.0, 0.1},
+                                               {T / 8 + 0.01, 0.05}};
+  const auto panels = startingPanels(T, 16, 8, features);
+  EXPECT_EQ(panels.front().begin, 0.0);
+  EXPECT_EQ(panels.back().end, T);
+  for (size_t p = 0; p + 1 < panels.size(); ++p) EXPECT_EQ(panels[p].end, panels[p + 1].begin) << p;
+  for (const auto& panel : panels) {
+    EXPECT_LT(panel.begin, panel.end);
+    EXPECT_NEAR(panel.psi(panel.s_begin), panel.begin, 1e-14);
+    EXPECT_NEAR(panel.psi(panel.s_end), panel.end, 1e-14);
+    EXPECT_NEAR(panel.toS(panel.psi(0.3 * panel.s_begin + 0.7 * panel.s_end)), 0.3 * panel.s_begin + 0.7 * panel.s_end,
+                1e-12);
+  }
+  for (double centre : {3.4, 3.41, 1.0, T / 8 + 0.01}) {
+    int beside = 0;
+    for (const auto& panel : panels)
+      if ((panel.begin == centre || panel.end == centre) && panel.mapped() && panel.centre == centre) ++beside;
+    EXPECT_EQ(beside, 2) << centre;
+  }
+  for (const auto& panel : panels)
+    if (panel.mapped() && panel.centre == 3.4) EXPECT_EQ(panel.width, 0.002);  // the narrowest of a centre's
+  bool kept_half = false;  // 0.26 from 3.4: more than a quarter panel (0.196)
+  for (const auto& panel : panels) {
+    EXPECT_NE(panel.begin, T / 8) << "a sliver beside the centre at T/8 + 0.01";
+    kept_half = kept_half || panel.begin == T / 2;
+  }
+  EXPECT_TRUE(kept_half);
+  // 9 grid points less the one dropped (T/8), 4 centres: 12 breaks, 11 intervals, of which the two
+  // between adjacent centres (T/8 + 0.01 and 1.0, 3.4 and 3.41) are split at their middles.
+  EXPECT_EQ(panels.size(), 13u);
+  // Bisection in s: the halves share the middle and tile the panel.
+  for (const auto& panel : panels) {
+    const auto halves = panel.bisect();
+    EXPECT_EQ(halves.first.begin, panel.begin);
+    EXPECT_EQ(halves.second.end, panel.end);
+    EXPECT_EQ(halves.first.end, halves.second.begin);
+    EXPECT_EQ(halves.first.s_end, 0.5 * (panel.s_begin + panel.s_end));
+  }
+}
+
+TEST(PanelMap, TheSinhMapIntegratesANearlySingularPeakToRoundOffWhateverItsWidth) {
+  // f(ψ) = w/((ψ − c)² + w²), poles at c ± iw: ∫_a^b f = atan((b − c)/w) − atan((a − c)/w). In
+  // ψ = c + w sinh(s) the poles are at s = ±iπ/2 for any w (the integrand in s is 1/cosh s), so
+  // pieces of the same length in s converge alike; the panel's length in s grows only as
+  // asinh(L/w). Bisected in s into pieces no longer than 1.5, each mapped panel of startingPanels
+  // is exact to round-off; the same number of nodes on equal pieces in ψ are far off. Round-off
+  // here is that of ψ itself: a node holds ψ − c only to ε·c, a relative error ε·c/w of the
+  // integrand beside the centre (7e-8 at w = 1e-8; a system evaluated at ψ has the same limit),
+  // which left errors of 0.06 ε·c/w at most.
+  const double c = 3.4;
+  for (double w : {1e-2, 4e-3, 1e-3, 1e-5, 1e-8}) {
+    auto f = [&](double psi) { return w / ((psi - c) * (psi - c) + w * w); };
+    int mapped_panels = 0;
+    for (const auto& panel : startingPanels(kTwoPi, 16, 16, {{c, w}})) {
+      if (!panel.mapped()) continue;
+      ++mapped_panels;
+      const double exact = std::atan((panel.end - c) / w) - std::atan((panel.begin - c) / w);
+      std::vector<PanelMap> in_s{panel};
+      for (;;) {  // bisect the longest in s until none is longer than 1.5
+        auto longest = std::max_element(in_s.begin(), in_s.end(), [](const PanelMap& a, const PanelMap& b) {
+          return a.s_end - a.s_begin < b.s_end - b.s_begin;
+        });
+        if (longest->s_end - longest->s_begin <= 1.5) break;
+        const auto halves = longest->bisect();
+        *longest = halves.first;
+        in_s.push_back(halves.second);
+      }
+      double mapped = 0, plain = 0;
+      for (const auto& piece : in_s) mapped += kronrodOnPanel(piece, f);
+      for (size_t k = 0; k < in_s.size(); ++k) {
+        const double a = panel.begin + (panel.end - panel.begin) * k / in_s.size();
+        const double b = panel.begin + (panel.end - panel.begin) * (k + 1) / in_s.size();
+        plain += kronrodOnPanel(plainPanel(a, b), f);
+      }
+      const double representable = std::numeric_limits<double>::epsilon() * c / w;
+      EXPECT_NEAR(mapped, exact, (1e-13 + 0.1 * representable) * std::abs(exact)) << "w " << w << " pieces " << in_s.size();
+      if (w <= 1e-3) EXPECT_GT(std::abs(plain - exact), 1e-4 * std::abs(exact)) << "w " << w;
+    }
+    EXPECT_EQ(mapped_panels, 2);
+  }
 }
 
 TEST(TransitionInterpolant, IsTheMatrixExponentialOfAConstantSystemAndMatchesSamplesItDidNotProduce) {

@@ -13,6 +13,7 @@
 #include "rotorsens/floquet_sensitivity.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/memoized_system.hpp"
+#include "rotorsens/periodic_interpolant.hpp"
 #include "rotorsens/transition_matrix.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 #include "observed_from.hpp"
@@ -647,7 +648,8 @@ TEST(Stability, BelowTheRootCutoutsAdvanceRatioTheTrapezoidLevelsSuffice) {
   const auto fast = adjointExponentSensitivity(reverse, analyzeFloquet(reverse), selection);
   EXPECT_GT(fast.quadrature_panels, 0);
   // Each bisection evaluates two panels and keeps them instead of one: no node left for a trapezoid level.
-  EXPECT_EQ(fast.quadrature_nodes, (2 * fast.quadrature_panels - kAdjointInitialPanels) * (2 * kAdjointPanelGaussNodes + 1));
+  const int starting = static_cast<int>(adjointStartingPanels(reverse).size());
+  EXPECT_EQ(fast.quadrature_nodes, (2 * fast.quadrature_panels - starting) * (2 * kAdjointPanelGaussNodes + 1));
 }
 
 // The blade count cancels from the isolated blade at a given solidity: its loads carry
@@ -731,6 +733,146 @@ TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample
     EXPECT_GT(tried.quadrature_panels, kAdjointInitialPanels);
     EXPECT_GT(tried.rhs_evaluations, tried.quadrature_nodes);  // the N samples first
     EXPECT_LE(testing::largestShiftedMonodromyError(system, analysis, tried, selection, N / 2), c.bound);
+  }
+}
+
+// U_T and U_P of strip-theory station `station` (lifting span, then tip: models::spanRelativeWind's
+// order) of the trimmed flap-pitch-lag blade, computed without the model's velocity kinematics: the
+// 3/4-chord point's position in the nonrotating frame, P(ψ) = R_z(ψ)(hinge + H(ψ)ρ), differentiated
+// in ψ by a fourth-order central difference, with H(ψ) the hub-from-blade rotation composed from
+// the hinge angles of the trimmed response (flap about −y, pitch about the flapped x, lag about
+// the pitched −z, FF-2) and the air (μ, 0, −λ) in the nonrotating frame (FF-10).
+struct IndependentWind {
+  double tangential, perpendicular;
+};
+
+IndependentWind independentWind(const TrimmedBladeSystem& system, const PeriodicInterpolant& response, int station,
+                                double psi) {
+  const RotorParameters& p = system.rotorParameters();
+  const models::BladeProperties<double> properties = models::bladeProperties(p);
+  const auto& section = station < models::detail::kSpanPoints
+                            ? properties.lifting_span[station]
+                            : properties.tip_span[station - models::detail::kSpanPoints];
+  const auto u = system.trim().controls();
+  const double offset = p.ac_offset - 0.5 * p.chord;
+  const Eigen::Vector3d rho(section.xi, offset * section.cos_twist, offset * section.sin_twist);
+  auto frame = [&](double at) {  // nonrotating-from-blade rotation R_z(ψ) H(ψ)
+    const Vector x = response(at);
+    const double pitch = u.collective + u.cosine_cyclic * std::cos(at) + u.sine_cyclic * std::sin(at) + x(5);
+    const Eigen::Matrix3d H = (Eigen::AngleAxisd(p.precone + x(1), -Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+                               Eigen::AngleAxisd(p.presweep + x(3), -Eigen::Vector3d::UnitZ()))
+                                  .toRotationMatrix();
+    return Eigen::Matrix3d(Eigen::AngleAxisd(at, Eigen::Vector3d::UnitZ()).toRotationMatrix() * H);
+  };
+  auto position = [&](double at) {
+    const Eigen::Vector3d hinge(p.hinge_offset, p.torque_offset, 0.0);
+    return Eigen::Vector3d(Eigen::AngleAxisd(at, Eigen::Vector3d::UnitZ()).toRotationMatrix() * hinge + frame(at) * rho);
+  };
+  const double h = 1e-4;
+  const Eigen::Vector3d velocity =
+      (-position(psi + 2 * h) + 8 * position(psi + h) - 8 * position(psi - h) + position(psi - 2 * h)) / (12 * h);
+  const Eigen::Vector3d relative = Eigen::Vector3d(p.advance_ratio, 0.0, -system.trim().inflow_ratio) - velocity;
+  const Eigen::Matrix3d R = frame(psi);
+  return {-relative.dot(R * Eigen::Vector3d(0.0, section.cos_twist, section.sin_twist)),
+          relative.dot(R * Eigen::Vector3d(0.0, -section.sin_twist, section.cos_twist))};
+}
+
+TEST(ReverseFlow, TheFeaturesAreWhereAStationsTangentialVelocityChangesSign) {
+  // docs/models.md N-5: the system reports every azimuth where a station's U_T vanishes, with the
+  // width |U_P|/|dU_T/dψ| there; checked against the independent relative wind above.
+  for (double mu : {0.3, 0.6}) {
+    TrimmedBladeSystem system(rotorAt(mu), TrimOptions{});
+    const PeriodicInterpolant response(system.trim().response, kTwoPi);
+    const std::vector<IntegrandFeature> features = system.integrandFeatures();
+    constexpr int kStations = models::SpanRelativeWind<double>::kStations;
+    // Every sign change of the independent U_T on a grid has a feature within the grid's step.
+    const int M = 1000;
+    int crossings = 0;
+    for (int station = 0; station < kStations; ++station) {
+      double previous = independentWind(system, response, station, 0.0).tangential;
+      for (int j = 1; j <= M; ++j) {
+        const double psi = kTwoPi * j / M, here = independentWind(system, response, station, psi).tangential;
+        if ((here < 0) != (previous < 0)) {
+          ++crossings;
+          EXPECT_TRUE(std::any_of(features.begin(), features.end(), [&](const IntegrandFeature& f) {
+            return f.centre > psi - kTwoPi / M && f.centre < psi;
+          })) << "mu " << mu << " station " << station << " psi " << psi;
+        }
+        previous = here;
+      }
+    }
+    EXPECT_GE(crossings, mu == 0.3 ? 6 : 10) << "the stations inboard of mu enter and leave reverse flow";
+    EXPECT_EQ(static_cast<int>(features.size()), crossings) << "mu " << mu;
+    for (const IntegrandFeature& f : features) {
+      // On the retreating side, at a station whose U_T vanishes there and changes sign across it.
+      EXPECT_GT(f.centre, kPi);
+      int station = 0;
+      for (int s = 1; s < kStations; ++s)
+        if (std::abs(independentWind(system, response, s, f.centre).tangential) <
+            std::abs(independentWind(system, response, station, f.centre).tangential))
+          station = s;
+      const IndependentWind at = independentWind(system, response, station, f.centre);
+      // The two computations agree to about 5e-8 (the trimmed rates against the derivative of the
+      // interpolated displacements): U_T(c) is zero to that, and U_T(c ± 1e-5) differ by ~5e-6.
+      EXPECT_LT(std::abs(at.tangential), 1e-6) << "mu " << mu << " psi " << f.centre;
+      const double before = independentWind(system, response, station, f.centre - 1e-5).tangential;
+      const double after = independentWind(system, response, station, f.centre + 1e-5).tangential;
+      EXPECT_LT(before * after, 0.0) << "mu " << mu << " psi " << f.centre;
+      const double slope = (independentWind(system, response, station, f.centre + 1e-3).tangential -
+                            independentWind(system, response, station, f.centre - 1e-3).tangential) / 2e-3;
+      EXPECT_NEAR(f.width, std::abs(at.perpendicular / slope), 1e-4 * f.width) << "mu " << mu << " psi " << f.centre;
+    }
+  }
+}
+
+TEST(ReverseFlow, PanelsStartedAtTheFeaturesGiveTheEqualStartsResultWithFewerNodes) {
+  // The same error control from a start broken at the features, sinh-mapped beside them
+  // (panel_map.hpp), against the equal start (the system with its features hidden): the same
+  // derivatives, Eq. 24 and the eigenvector derivatives, with fewer nodes. Each Eq. 24 result is
+  // within about 1.5e-10 of the chain rule relative to itself (the equal start's torque-offset
+  // derivative of the lag decay at μ = 0.3 is 1.4e-10 off it), so they agree to 5e-10.
+  struct Case {
+    models::HingeSequence sequence;
+    double advance_ratio;
+  };
+  for (const Case& c : {Case{models::HingeSequence::kFlapPitchLag, 0.3}, Case{models::HingeSequence::kFlapLagPitch, 0.3},
+                        Case{models::HingeSequence::kFlapPitchLag, 0.6}}) {
+    RotorParameters p = rotorAt(c.advance_ratio);
+    p.hinge_sequence = c.sequence;
+    TrimmedBladeSystem system(p, TrimOptions{});
+    FloquetOptions options;
+    options.azimuth_steps = 128;
+    const FloquetAnalysis analysis = analyzeFloquet(system, options);
+    const auto selection = selectParameters(system, {"precone", "torque_offset", "lock_number", "cg_offset"});
+    const testing::ObservedFrom equal_start(system, 0.0, false, false);
+    ASSERT_FALSE(system.integrandFeatures().empty());
+    ASSERT_TRUE(equal_start.integrandFeatures().empty());
+    const auto with = adjointExponentSensitivity(system, analysis, selection);
+    const auto without = adjointExponentSensitivity(equal_start, analysis, selection);
+    EXPECT_LE(with.quadrature_error, kAdjointAdaptiveTolerance);
+    EXPECT_LT(with.quadrature_nodes, without.quadrature_nodes) << "mu " << c.advance_ratio;
+    for (Eigen::Index k = 0; k < with.d_exponent.rows(); ++k)
+      for (int i = 0; i < selection.size(); ++i)
+        EXPECT_LE(std::abs(with.d_exponent(k, i) - without.d_exponent(k, i)), 5e-10 * std::abs(without.d_exponent(k, i)))
+            << "mu " << c.advance_ratio << " " << selection.names[i] << " mode " << k;
+    const auto chain = chainRuleExponentSensitivity(system, analysis, selection, options.integrator);
+    for (Eigen::Index k = 0; k < with.d_exponent.rows(); ++k)
+      for (int i = 0; i < selection.size(); ++i)
+        EXPECT_LE(std::abs(with.d_exponent(k, i) - chain.d_exponent(k, i)), 1e-8 * std::abs(chain.d_exponent(k, i)))
+            << "mu " << c.advance_ratio << " " << selection.names[i] << " mode " << k;
+    const auto vectors_with = adjointEigenvectorSensitivity(system, analysis, selection);
+    const auto vectors_without = adjointEigenvectorSensitivity(equal_start, analysis, selection);
+    EXPECT_LE(vectors_with.quadrature_error, kAdjointEigenvectorTolerance);
+    EXPECT_LT(vectors_with.quadrature_nodes, vectors_without.quadrature_nodes) << "mu " << c.advance_ratio;
+    for (int i = 0; i < selection.size(); ++i) {
+      double size = 0, difference = 0;
+      for (size_t j = 0; j < analysis.azimuths.size(); ++j) {
+        size = std::max(size, vectors_without.dU[i][j].cwiseAbs().maxCoeff());
+        difference = std::max(difference, (vectors_with.dU[i][j] - vectors_without.dU[i][j]).cwiseAbs().maxCoeff());
+      }
+      EXPECT_LE(difference, 1e-8 * size) << "mu " << c.advance_ratio << " " << selection.names[i];
+    }
   }
 }
 

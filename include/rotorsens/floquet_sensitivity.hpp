@@ -5,6 +5,9 @@
 /// 26–31) with the exact, time-varying dη_kk (ERRATA item 10). One Floquet analysis serves any
 /// number of parameters: the extra cost is one evaluation of ∂A/∂p per quadrature node.
 
+#include <vector>
+
+#include "rotorsens/panel_map.hpp"
 #include "rotorsens/sensitivity.hpp"
 
 namespace rotorsens {
@@ -26,6 +29,10 @@ constexpr double kAdjointQuadratureTolerance = 1e-13;
 constexpr int kAdjointTrapezoidMaxNodes = 128;
 constexpr int kAdjointPanelGaussNodes = 7;  ///< the 7-point Gauss rule and its 15-point Kronrod extension
 constexpr int kAdjointInitialPanels = 16;
+/// The equal grid the panels start from where the system reports integrand features
+/// (PeriodicSystem::integrandFeatures): broken at every feature's centre, the panels beside it
+/// sinh-mapped (panel_map.hpp). The same error control then decides.
+constexpr int kAdjointInitialPanelsWithFeatures = 16;
 constexpr double kAdjointAdaptiveTolerance = 1e-8;
 constexpr int kAdjointMaxPanels = 2048;
 /// The eigenvector derivatives' panels (docs/models.md N-6) stop at this instead: they need the
@@ -33,6 +40,12 @@ constexpr int kAdjointMaxPanels = 2048;
 /// interpolant, about the Gauss rule's error, not the Kronrod sum's. At 1e-8 the forward blade
 /// (flap-pitch-lag, μ = 0.3) kept errors of 7e-7 in du/dp; at 1e-10, 4e-9.
 constexpr double kAdjointEigenvectorTolerance = 1e-10;
+
+/// The panels the adaptive quadratures of Eq. 24 and of the eigenvector derivatives start from
+/// on `system`: kAdjointInitialPanels equal ones, or with the system's integrand features a grid
+/// of kAdjointInitialPanelsWithFeatures broken at each feature's centre, the panels beside it
+/// sinh-mapped (startingPanels, panel_map.hpp).
+std::vector<PanelMap> adjointStartingPanels(const PeriodicSystem& system);
 
 /// dλ_k/dp = (1/T) ∫₀ᵀ v_kᵀ (∂A/∂p) u_k dψ (Eq. 24) by the periodic trapezoid rule on nested
 /// subsets of the analysis azimuths (16, 32, … up to N nodes, stopping when two levels agree

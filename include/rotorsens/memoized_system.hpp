@@ -26,6 +26,7 @@ class MemoizedSystem final : public PeriodicSystem {
   double period() const override { return system_.period(); }
   bool isTimeInvariant() const override { return system_.isTimeInvariant(); }
   bool azimuthallySmooth() const override { return system_.azimuthallySmooth(); }
+  std::vector<IntegrandFeature> integrandFeatures() const override { return system_.integrandFeatures(); }
   std::vector<std::string> stateNames() const override { return system_.stateNames(); }
   std::vector<std::string> parameterNames() const override { return system_.parameterNames(); }
   double parameter(const std::string& name) const override { return system_.parameter(name); }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "rotorsens/integrand_feature.hpp"
 #include "rotorsens/types.hpp"
 
 namespace rotorsens {
@@ -30,6 +31,10 @@ class PeriodicSystem {
   /// correctness: Eq. 24 then goes to its adaptive panels without trying the trapezoid levels
   /// first, and modal Floquet analyses keep Φ between the samples for them.
   virtual bool azimuthallySmooth() const { return true; }
+  /// Where A(ψ) (and so the integrands of Eqs. 24 and 27a) has near-singular features, for the
+  /// adaptive panels to start at (integrand_feature.hpp); none by default. A wrong or missing
+  /// feature costs quadrature nodes, never accuracy.
+  virtual std::vector<IntegrandFeature> integrandFeatures() const { return {}; }
 
   /// Names of the states, e.g. "beta", "beta_dot" (dim n).
   virtual std::vector<std::string> stateNames() const = 0;

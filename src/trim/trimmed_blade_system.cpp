@@ -1,6 +1,7 @@
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 
 namespace rotorsens::trim {
@@ -102,6 +103,7 @@ void TrimmedBladeSystem::adopt(TrimResult trim) {
   state_properties_ = models::castProperties<StateAutoDiff>(models::bladeProperties(parameters_));
   response_ = PeriodicInterpolant(trim_.response, kTwoPi);
   sensitivities_.clear();
+  features_.reset();
 }
 
 double TrimmedBladeSystem::definitionAccuracy() const {
@@ -191,6 +193,47 @@ void TrimmedBladeSystem::systemMatrixDerivatives(double psi, const std::vector<i
     });
     for (int i = 0; i < width; ++i) dA[first + i] = std::move(group_dA[i]);
   }
+}
+
+std::vector<IntegrandFeature> TrimmedBladeSystem::integrandFeatures() const {
+  if (features_) return *features_;
+  using Wind = models::SpanRelativeWind<double>;
+  const models::BladeProperties<double> properties = models::bladeProperties(parameters_);
+  const auto u = trim_.controls();
+  // Every station's U_T and U_P on the trimmed response, by the equations' own kinematics.
+  auto wind = [&](double psi) {
+    const Eigen::Matrix<double, kStates, 1> x = response_(psi);
+    return models::spanRelativeWind<double>(psi, x, u, trim_.inflow_ratio, parameters_, properties);
+  };
+  const int M = kFeatureScanPoints;
+  const double step = kTwoPi / M;
+  std::vector<Wind> grid;
+  grid.reserve(M + 1);
+  for (int j = 0; j <= M; ++j) grid.push_back(wind(j == M ? 0.0 : j * step));  // periodic: ψ_M = ψ_0
+  std::vector<IntegrandFeature> features;
+  for (int station = 0; station < Wind::kStations; ++station)
+    for (int j = 0; j < M; ++j) {
+      double a = j * step, b = (j + 1) * step;
+      double fa = grid[j].tangential[station];
+      const double fb = grid[j + 1].tangential[station];
+      if ((fa < 0) == (fb < 0)) continue;
+      // Bisection to round-off (the bracket is 0.0087 rad: 50 halvings reach 1e-17).
+      for (int iteration = 0; iteration < 50 && b - a > 1e-15; ++iteration) {
+        const double m = 0.5 * (a + b), fm = wind(m).tangential[station];
+        if ((fm < 0) == (fa < 0)) a = m, fa = fm;
+        else b = m;
+      }
+      const double centre = 0.5 * (a + b), h = 1e-6;
+      const double slope = (wind(centre + h).tangential[station] - wind(centre - h).tangential[station]) / (2 * h);
+      const double width = std::abs(wind(centre).perpendicular[station]) / std::abs(slope);
+      if (!std::isfinite(width)) continue;  // U_T tangent to zero: no width to map by
+      // A width of round-off (U_P = 0 at the crossing: a kink, not a feature) still grades the panels.
+      features.push_back({centre, std::max(width, 1e-10)});
+    }
+  std::sort(features.begin(), features.end(),
+            [](const IntegrandFeature& a, const IntegrandFeature& b) { return a.centre < b.centre; });
+  features_ = std::make_shared<const std::vector<IntegrandFeature>>(std::move(features));
+  return *features_;
 }
 
 std::string TrimmedBladeSystem::modeLabel(const Vector& participation) const {

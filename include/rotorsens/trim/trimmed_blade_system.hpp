@@ -27,6 +27,13 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   bool isTimeInvariant() const override { return false; }
   /// No section of the lifting span [e_rc, 1] meets reverse flow (r + μ sin ψ > 0) when μ < e_rc.
   bool azimuthallySmooth() const override { return parameters_.advance_ratio < parameters_.root_cutout; }
+  /// Where a strip-theory station (lifting span and tip region, models::spanRelativeWind) of the
+  /// trimmed blade crosses the reverse-flow boundary U_T = 0: there U = √(U_T² + U_P²) nearly
+  /// vanishes and D(ψ) has singularities at ψ ≈ c ± i|U_P|/|dU_T/dψ| (docs/models.md N-5). From
+  /// the trimmed response in double, the crossings bracketed on a grid of kFeatureScanPoints
+  /// azimuths and bisected; the width |U_P|/|dU_T/dψ| at the crossing. Computed once per trim.
+  std::vector<IntegrandFeature> integrandFeatures() const override;
+  static constexpr int kFeatureScanPoints = 720;
   std::vector<std::string> stateNames() const override { return bladeStateNames(); }
   /// (β̇, β, ζ̇, ζ, θ̇_e, θ_e): the states of every trimmed blade, known before any trim.
   static std::vector<std::string> bladeStateNames();
@@ -86,6 +93,7 @@ class TrimmedBladeSystem final : public PeriodicSystem {
     PeriodicInterpolant response;  // dx₀(ψ)/dp, 6·P stacked
   };
   mutable std::map<std::vector<int>, std::shared_ptr<const Sensitivity>> sensitivities_;
+  mutable std::shared_ptr<const std::vector<IntegrandFeature>> features_;  // of this trim, once asked for
 };
 
 }  // namespace rotorsens::trim
