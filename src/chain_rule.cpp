@@ -23,7 +23,10 @@ ExponentSensitivity chainRuleExponentSensitivity(const PeriodicSystem& system,
   out.parameters = parameters.names;
   out.d_exponent.resize(n, parameters.size());
   const ComplexMatrix& S = analysis.eigenvectors;
-  const ComplexMatrix W = segments == 1 ? ComplexMatrix(S.inverse()) : ComplexMatrix();  // rows: left eigenvectors, w_kᵀ s_k = 1
+  // Rows: left eigenvectors, w_kᵀ s_k = 1, formed around a defective cluster's Jordan basis
+  // (docs/models.md D-10): S⁻¹ itself is as inaccurate there as S is ill-conditioned.
+  const AdaptedLeftEigenvectors left = adaptedLeftEigenvectors(analysis);
+  const ComplexMatrix W = segments == 1 ? left.rows : ComplexMatrix();
   const auto clusters = repeatedMultiplierClusters(analysis);
   // Segmented: the roots z_k of the cyclic matrix C (blocks G_s) with eigenvectors X_k and dual
   // rows Y_k; dz = Y dC X, and dλ = (m/T) dz/z.
@@ -60,6 +63,7 @@ ExponentSensitivity chainRuleExponentSensitivity(const PeriodicSystem& system,
   }
   for (const auto& cluster : clusters) out.notes.push_back(degenerateClusterNote(cluster));
   markDefectiveRoots(analysis, out);
+  noteLeftEigenvectorAccuracy(analysis, left, out);
   // A defective root whose chains' starts stay eigenvectors moves linearly: W_c dΦ(T)/dp [X T] on
   // the cluster's Jordan basis (docs/models.md D-9; the basis exists only unsegmented).
   out.rhs_evaluations += resolveDefectiveRoots(

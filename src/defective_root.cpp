@@ -351,4 +351,77 @@ long resolveDefectiveRoots(const PeriodicSystem& system, const FloquetAnalysis& 
   return evaluations;
 }
 
+AdaptedLeftEigenvectors adaptedLeftEigenvectors(const FloquetAnalysis& analysis) {
+  AdaptedLeftEigenvectors out;
+  const ComplexMatrix& S = analysis.eigenvectors;
+  const int n = static_cast<int>(S.cols());
+  out.rows = S.inverse();
+  out.condition = analysis.diagnostics.modal_matrix_condition;
+  if (defectiveClusters(analysis).empty()) return out;
+  // The other modes' left eigenvectors vanish on the cluster's invariant subspace, and S⁻¹ makes
+  // them vanish on the span of its computed columns instead, which tilts from that subspace by
+  // O(√ε) (the coalescing eigenvectors' error): the multiblade hover rotor at ν_β = 1, γ = 8,
+  // I_p = 2, I_q = 6, rtol 1e-12 (cond S = 1.1e17) had its cyclic root −0.5 + 0.134i's dλ/dν_β at
+  // 1.865196 (adjoint) and 1.863414 (chain rule) in the real part, for 1 + √3/2. The Jordan basis
+  // spans the subspace to O(ε) and is orthonormal (cond S_c = 6.4 there: both to 1e-11).
+  ComplexMatrix adapted = S;
+  for (const auto& group : defectiveMultiplierGroups(analysis)) {
+    const DefectiveJordanBasis basis = defectiveJordanBasis(analysis, group);
+    if (!basis.usable) continue;  // its columns stay, and so does their conditioning (the note says)
+    const ComplexMatrix B = basis.basis();
+    for (size_t c = 0; c < group.size(); ++c) adapted.col(group[c]) = B.col(c);
+    out.replaced.insert(out.replaced.end(), group.begin(), group.end());
+  }
+  if (out.replaced.empty()) return out;
+  std::sort(out.replaced.begin(), out.replaced.end());
+  const ComplexMatrix inverse = adapted.inverse();
+  for (int k = 0; k < n; ++k)
+    if (!std::binary_search(out.replaced.begin(), out.replaced.end(), k)) out.rows.row(k) = inverse.row(k);
+  const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(adapted).singularValues();
+  out.condition = sigma(n - 1) > 0 ? sigma(0) / sigma(n - 1) : INFINITY;
+  return out;
+}
+
+FloquetAnalysis withAdaptedLeftEigenvectors(const FloquetAnalysis& analysis, const AdaptedLeftEigenvectors& left) {
+  FloquetAnalysis out = analysis;
+  if (left.replaced.empty() || analysis.V.empty()) return out;
+  const int n = analysis.dimension;
+  std::vector<int> kept;
+  for (int k = 0; k < n; ++k)
+    if (!std::binary_search(left.replaced.begin(), left.replaced.end(), k)) kept.push_back(k);
+  const int K = static_cast<int>(kept.size());
+  Matrix rows_re(n, K), rows_im(n, K);  // w_kᵀ as columns
+  for (int c = 0; c < K; ++c) {
+    rows_re.col(c) = left.rows.row(kept[c]).transpose().real();
+    rows_im.col(c) = left.rows.row(kept[c]).transpose().imag();
+  }
+  // Unsegmented (a basis exists only then): Φ(ψ_j) is the analysis's own, and v_k(ψ_j) is
+  // Φ(ψ_j)⁻ᵀw_kᵀ over c_k e^{−λ_kψ_j}, the scale of u_k(ψ_j) = Φ(ψ_j)s_k c_k e^{−λ_kψ_j}, that is
+  // over yᵀu_k(ψ_j) with y = Φ(ψ_j)⁻ᵀw_kᵀ (w_k s_k = 1).
+  for (size_t j = 0; j < analysis.V.size(); ++j) {
+    const Eigen::PartialPivLU<Matrix> lu(Matrix(analysis.phi[j].transpose()));
+    ComplexMatrix y(n, K);
+    y.real() = lu.solve(rows_re);
+    y.imag() = lu.solve(rows_im);
+    for (int c = 0; c < K; ++c) {
+      const int k = kept[c];
+      out.V[j].col(k) = y.col(c) / y.col(c).cwiseProduct(analysis.U[j].col(k)).sum();
+    }
+  }
+  return out;
+}
+
+void noteLeftEigenvectorAccuracy(const FloquetAnalysis& analysis, const AdaptedLeftEigenvectors& left,
+                                 ExponentSensitivity& sensitivity) {
+  constexpr double kConditionNoted = 1e8;  // the rows' relative error cond·ε above 1e-8
+  if (defectiveClusters(analysis).empty() || !(left.condition > kConditionNoted)) return;
+  std::ostringstream note;
+  note << std::setprecision(2) << "the eigenvector matrix S has condition number " << left.condition
+       << (left.replaced.empty() ? "" : " with the defective clusters' Jordan bases in it")
+       << " (a defective cluster's coinciding eigenvectors, without a Jordan basis: docs/models.md D-10): the other "
+          "modes' derivatives, formed with its inverse, may be off by up to that times 1e-16 relative; finite "
+          "differences do not use it";
+  sensitivity.notes.push_back(note.str());
+}
+
 }  // namespace rotorsens

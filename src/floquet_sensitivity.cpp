@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include <unsupported/Eigen/FFT>
@@ -446,10 +447,15 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   out.method = SensitivityMethod::Adjoint;
   out.parameters = parameters.names;
   const auto clusters = repeatedMultiplierClusters(analysis);
-  Eq24Integrand integrand(system, analysis, parameters, clusters);
+  // Eq. 24's left vectors: around a defective cluster's Jordan basis (docs/models.md D-10).
+  const AdaptedLeftEigenvectors left = adaptedLeftEigenvectors(analysis);
+  const std::optional<FloquetAnalysis> adapted =
+      left.replaced.empty() ? std::nullopt : std::optional<FloquetAnalysis>(withAdaptedLeftEigenvectors(analysis, left));
+  const FloquetAnalysis& modal = adapted ? *adapted : analysis;
+  Eq24Integrand integrand(system, modal, parameters, clusters);
   ModalIntegrals sum(n, P, clusters);
   Vector magnitude = Vector::Zero(P);  // Σ_j max_k |integrand|: the size round-off is relative to
-  auto addNode = [&](int j) { integrand.add(analysis.azimuths[j], analysis.U[j], analysis.V[j], 1.0, sum, &magnitude); };
+  auto addNode = [&](int j) { integrand.add(modal.azimuths[j], modal.U[j], modal.V[j], 1.0, sum, &magnitude); };
   // (1/T)∫₀ᵀ f dψ by the periodic trapezoid rule, which converges exponentially for a smooth
   // periodic integrand: nested node sets M = 16, 32, …, N (every N/M-th node; each level adds
   // the nodes between the previous ones), stopping once two levels agree to
@@ -487,7 +493,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   // Not resolved on the analysis's nodes (a sharp feature, or N too small or odd to check):
   // adaptive panels over the period, started from equal ones.
   if (!(change <= kAdjointQuadratureTolerance) && P > 0) {
-    AdaptivePanels adaptive(system, analysis, parameters, clusters);
+    AdaptivePanels adaptive(system, modal, parameters, clusters);
     const double T = analysis.period;
     std::vector<AdaptivePanels::Panel> panels;
     for (int p = 0; p < kAdjointInitialPanels; ++p)
@@ -521,6 +527,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
     out.notes.push_back(degenerateClusterNote(clusters[c]));
   }
   markDefectiveRoots(analysis, out);
+  noteLeftEigenvectorAccuracy(analysis, left, out);
   // A defective root whose chains' starts stay eigenvectors moves linearly: Eq. 24 on the cluster's
   // Jordan basis (docs/models.md D-8).
   out.rhs_evaluations += resolveDefectiveRoots(

@@ -164,8 +164,8 @@ std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis)
     }
   // Roots that coincide to that accuracy and whose eigenvectors together span fewer dimensions
   // than there are of them, though no two coincide: the multiblade hover rotor at ν_β = 1 with
-  // I_p = 6, I_q = 2 has four zero roots of which one pair's eigenvectors coincide and the other's
-  // overlap 0.9997 (condition numbers 5.7e16): that pair got adjoint derivatives 0 and −1.5 where
+  // I_p = 2, I_q = 6 (roll_inertia, pitch_inertia) has four zero roots of which one pair's
+  // eigenvectors coincide and the other's overlap 0.9997 (condition numbers 5.7e16): that pair got adjoint derivatives 0 and −1.5 where
   // the roots move at −2.5 and −1.5.
   for (const auto& group : linkedGroups(n, near))
     if (group.size() > 2 && smallestSingularValue(group) < independent)
@@ -174,23 +174,9 @@ std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis)
 }
 
 void markDefectiveRoots(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {
+  // The other modes' left eigenvectors, which S⁻¹ gives inaccurately when S holds a defective
+  // cluster's coinciding columns, are the analytic methods' (adaptedLeftEigenvectors, D-10).
   const auto clusters = defectiveClusters(analysis);
-  // The analytic methods form every mode's left eigenvector from S⁻¹, and a defective cluster's
-  // coinciding columns make S nearly singular, which costs the other modes' derivatives accuracy
-  // too: the multiblade hover rotor at ν_β = 1, I_p = 6, I_q = 2 (cond S = 5.7e16) had its cyclic
-  // root's dλ/dν_β at 1.865196 (adjoint) and 1.863414 (chain rule) for 1 + √3/2 = 1.866025, which
-  // finite differences (no S⁻¹) give. Not repaired (that needs the cluster's Jordan basis in S);
-  // said, with the bound.
-  constexpr double kConditionNoted = 1e8;  // S⁻¹'s relative error cond·ε above 1e-8
-  if (!clusters.empty() && sensitivity.method != SensitivityMethod::FiniteDifference &&
-      analysis.diagnostics.modal_matrix_condition > kConditionNoted) {
-    std::ostringstream note;
-    note << std::setprecision(2) << "the eigenvector matrix S has condition number "
-         << analysis.diagnostics.modal_matrix_condition
-         << " (a defective cluster's coinciding eigenvectors): the other modes' derivatives, formed with S⁻¹, "
-            "may be off by up to that times 1e-16 relative; finite differences do not use S⁻¹";
-    sensitivity.notes.push_back(note.str());
-  }
   for (const auto& cluster : clusters) {
     std::ostringstream note;
     note << "modes";

@@ -272,7 +272,7 @@ TEST(DefectiveRoot, ALooseToleranceDoesNotMakeDistinctRootsDefective) {
         << "mode " << k << ": " << adjoint.d_exponent(match[k], 0) << " for " << reference.d_exponent(k, 0);
 }
 
-// The multiblade hover rotor at ν_β = 1 with I_p = 6, I_q = 2: four zero roots, of which one
+// The multiblade hover rotor at ν_β = 1 with I_p = 2, I_q = 6 (roll, pitch): four zero roots, of which one
 // pair's eigenvectors coincide and the other's overlap 0.9997 (no two within 10√rtol, but together
 // they span fewer dimensions than four; condition numbers 5.7e16). Only the first pair was called
 // defective: the adjoint and the chain rule wrote 0 and −1.5 on the other, where the roots move at
@@ -311,12 +311,6 @@ TEST(DefectiveRoot, ZeroRootsWhoseEigenvectorsSpanTooFewDimensionsAreOneDefectiv
   const auto adjoint = adjointExponentSensitivity(rotor, analysis, nu);
   const auto chain = chainRuleExponentSensitivity(rotor, analysis, nu, tightOptions().integrator);
   const auto differences = finiteDifferenceExponentSensitivity(rotor, analysis, nu, tightOptions());
-  // The other modes' analytic derivatives went through S⁻¹ (cond 5.7e16): a note says so.
-  for (const auto* analytic : {&adjoint, &chain}) {
-    bool noted = false;
-    for (const auto& note : analytic->notes) noted |= note.find("formed with S⁻¹") != std::string::npos;
-    EXPECT_TRUE(noted);
-  }
   std::sort(reference.begin(), reference.end());
   const std::pair<const char*, const ExponentSensitivity*> methods[] = {
       {"adjoint", &adjoint}, {"chain rule", &chain}, {"finite differences", &differences}};
@@ -328,6 +322,108 @@ TEST(DefectiveRoot, ZeroRootsWhoseEigenvectorsSpanTooFewDimensionsAreOneDefectiv
     }
     std::sort(found.begin(), found.end());
     for (size_t j = 0; j < 4; ++j) EXPECT_NEAR(found[j], reference[j], 1e-4) << method << ", " << j;
+  }
+}
+
+// The left eigenvectors of the modes outside a defective cluster vanish on its invariant
+// subspace; formed from S⁻¹ they vanished on the span of the eigensolver's coalescing columns
+// instead, which is tilted from it by O(√ε): at ν_β = 1, γ = 8 with the default tolerances
+// (rtol 1e-12; cond S = 1.1e17) the multiblade rotor's cyclic root −0.5 + 0.134i had
+// dλ/dν_β = 1.865196 − 0.076758i (adjoint) and 1.863414 − 0.054190i (chain rule) at I_p = 2,
+// I_q = 6, and 1.863536 − 0.075573i and 1.858191 − 0.007870i at I_p = 6, I_q = 2, for
+// 1 + √3/2 − (1/√3 − 1/2)i. With the cluster's Jordan basis in S (docs/models.md D-10) every other
+// mode's derivative is its eigenvalue's of A, w_jᵀ(∂A/∂ν_β)s_j/(w_jᵀs_j) with w_j an eigenvector of
+// Aᵀ (not a row of the inverse of A's own eigenvector matrix, which the same Jordan blocks make
+// singular) and ∂A/∂ν_β a central difference of A (quadratic in ν_β: exact to round-off); that
+// reference is checked against central differences of A's eigenvalues. The rotating form (cond S
+// 1.7e15, not visibly affected) is held to the same: its blade roots are three at each multiplier
+// (at ν_β = 1 the body feels no blade moment), the multiblade roots congruent to them modulo i,
+// and their derivatives are those roots' as a set.
+TEST(DefectiveRoot, TheOtherModesDerivativesAreTheirEigenvaluesOfABesideADefectiveCluster) {
+  for (const auto& [roll, pitch] : {std::pair{2.0, 6.0}, std::pair{6.0, 2.0}}) {
+    auto configure = [roll = roll, pitch = pitch](PeriodicSystem& system) {
+      system.setParameter("lock_number", 8.0);
+      system.setParameter("roll_inertia", roll);    // I_p
+      system.setParameter("pitch_inertia", pitch);  // I_q
+      system.setParameter("nu_beta", 1.0);
+    };
+    // The reference: the multiblade A's simple eigenvalues and their derivatives.
+    std::vector<Complex> values, rates;
+    {
+      AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+      configure(constant);
+      auto at = [&](double nu) {
+        auto copy = constant.clone();
+        copy->setParameter("nu_beta", nu);
+        return testing::systemMatrixOf(*copy);
+      };
+      const Matrix A = at(1.0);
+      const double h = 1e-4, delta = 1e-6;
+      const ComplexMatrix dA = ((at(1.0 + h) - at(1.0 - h)) / (2 * h)).cast<Complex>();
+      const Eigen::EigenSolver<Matrix> right(A), left(Matrix(A.transpose()));
+      const ComplexVector plus = Eigen::EigenSolver<Matrix>(at(1.0 + delta), false).eigenvalues();
+      const ComplexVector minus = Eigen::EigenSolver<Matrix>(at(1.0 - delta), false).eigenvalues();
+      auto nearest = [](const ComplexVector& set, Complex value) {
+        Eigen::Index best = 0;
+        (set.array() - value).abs().minCoeff(&best);
+        return best;
+      };
+      for (Eigen::Index j = 0; j < A.rows(); ++j) {
+        const Complex lambda = right.eigenvalues()(j);
+        if (std::abs(lambda) < 1e-3) continue;  // the free body's four zero roots: the cluster
+        const ComplexVector s = right.eigenvectors().col(j);
+        const ComplexVector w = left.eigenvectors().col(nearest(left.eigenvalues(), lambda));
+        const Complex rate = (w.transpose() * dA * s)(0) / (w.transpose() * s)(0);
+        const Complex differenced = (plus(nearest(plus, lambda)) - minus(nearest(minus, lambda))) / (2 * delta);
+        EXPECT_LE(std::abs(rate - differenced), 1e-7) << lambda;
+        values.push_back(lambda);
+        rates.push_back(rate);
+      }
+      ASSERT_EQ(values.size(), 6u);
+      // The cyclic root nearest 0 (the one the note named): 1 + √3/2 in its real part.
+      const Eigen::Index cyclic =
+          nearest(Eigen::Map<ComplexVector>(values.data(), values.size()), Complex(-0.5, 1 - std::sqrt(3.0) / 2));
+      EXPECT_NEAR(rates[cyclic].real(), 1 + std::sqrt(3.0) / 2, 1e-8);
+      EXPECT_NEAR(std::abs(rates[cyclic].imag()), 1 / std::sqrt(3.0) - 0.5, 1e-8);
+    }
+    std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>(),
+                                               std::make_unique<AutoDiffSystem<RotorBodyHover>>()};
+    for (auto& system : forms) {
+      configure(*system);
+      const std::string form = std::string(system->isTimeInvariant() ? "multiblade" : "rotating") + ", I_p = " +
+                               std::to_string(roll) + ", I_q = " + std::to_string(pitch);
+      const FloquetAnalysis analysis = analyzeFloquet(*system, FloquetOptions());
+      const auto clusters = defectiveClusters(analysis);
+      ASSERT_EQ(clusters.size(), 1u) << form;
+      ASSERT_GT(analysis.diagnostics.modal_matrix_condition, 1e12) << form;  // the case's premise
+      const auto nu = selectParameters(*system, {"nu_beta"});
+      const auto adjoint = adjointExponentSensitivity(*system, analysis, nu);
+      const auto chain = chainRuleExponentSensitivity(*system, analysis, nu, analysis.integrator);
+      for (const auto* method : {&adjoint, &chain}) {
+        const std::string what = form + ", " + methodName(method->method);
+        for (const auto& note : method->notes) EXPECT_EQ(note.find("condition number"), std::string::npos) << what << ": " << note;
+        // Per mode outside the cluster: the multiblade roots congruent to it modulo i (one in the
+        // multiblade form, whose modes' eigenvalues of A pick it; three in the rotating form), and
+        // its derivative must be one of theirs, each taken once per multiplier.
+        std::vector<bool> taken(values.size(), false);
+        for (int k = 0; k < static_cast<int>(analysis.modes.size()); ++k) {
+          if (std::find(clusters[0].begin(), clusters[0].end(), k) != clusters[0].end()) continue;
+          const Complex lambda = analysis.modes[k].exponent;
+          const Complex d = method->d_exponent(k, 0);
+          int best = -1;
+          double distance = INFINITY;
+          for (size_t j = 0; j < values.size(); ++j) {
+            const bool congruent = system->isTimeInvariant()
+                                       ? std::abs(values[j] - analysis.modes[k].system_eigenvalue) < 1e-6
+                                       : distanceModuloHarmonics(values[j], lambda, analysis.period) < 1e-6;
+            if (congruent && !taken[j] && std::abs(d - rates[j]) < distance) best = int(j), distance = std::abs(d - rates[j]);
+          }
+          ASSERT_GE(best, 0) << what << ", mode " << k << " (λ = " << lambda << ")";
+          taken[best] = true;
+          EXPECT_LE(distance, 1e-7) << what << ", mode " << k << " (λ = " << lambda << "): " << d << " for " << rates[best];
+        }
+      }
+    }
   }
 }
 

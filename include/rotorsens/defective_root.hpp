@@ -1,7 +1,7 @@
 #pragma once
 /// \file defective_root.hpp
 /// Exponent derivatives at a defective repeated multiplier (a Jordan block of Φ(T)), for the
-/// analytic methods (docs/models.md, "Defective repeated roots", Eqs. D-1 to D-9). A Jordan
+/// analytic methods (docs/models.md, "Defective repeated roots", Eqs. D-1 to D-10). A Jordan
 /// chain perturbed by ε splits like √ε unless the coupling of its top's left vector to its start
 /// vanishes (Eq. D-4); even then first-order data fix the linear rate only when the chain's
 /// starts stay eigenvectors of the perturbed system to second order (Eq. D-6). This header finds
@@ -93,5 +93,33 @@ using DefectiveBlockFunction = std::function<DefectiveBlock(const DefectiveJorda
 long resolveDefectiveRoots(const PeriodicSystem& system, const FloquetAnalysis& analysis,
                            const ParameterSelection& parameters, const DefectiveBlockFunction& block,
                            ExponentSensitivity& sensitivity);
+
+/// The left eigenvectors the analytic methods build the other modes' derivatives from, when a
+/// defective cluster makes S nearly singular (docs/models.md D-10): the rows of the inverse of S
+/// with each defective group's columns replaced by its Jordan basis [X T] (which spans the same
+/// invariant subspace to Φ(T)'s accuracy, where the eigensolver's coalescing columns span it only
+/// to O(√ε)), so that w_k, dual to s_k and vanishing on every other invariant subspace, is
+/// accurate for every mode outside the groups. Without a defective cluster (or a usable basis)
+/// they are S⁻¹'s rows.
+struct AdaptedLeftEigenvectors {
+  /// n × n, row k = w_k with w_k s_k = 1. The rows of the replaced groups' own modes stay those
+  /// of S⁻¹: their derivatives come from the Jordan basis (resolveDefectiveRoots), not from these.
+  ComplexMatrix rows;
+  std::vector<int> replaced;  ///< the modes of the groups whose columns were replaced (increasing)
+  double condition = 1;       ///< of the matrix inverted: the other modes' rows lose about this times 1e-16
+};
+AdaptedLeftEigenvectors adaptedLeftEigenvectors(const FloquetAnalysis& analysis);
+
+/// The analysis with the columns of V(ψ_j) of every mode outside `left.replaced` formed from
+/// `left.rows` (v_k(ψ_j) = Φ(ψ_j)⁻ᵀw_kᵀ scaled to v_kᵀu_k = 1, Eq. 20), the replaced groups' left as
+/// they are: Eq. 24's left vectors (the adjoint's eigenvector derivatives, Eq. 27a, which also need
+/// the groups' own, still take the analysis's). A copy of `analysis` when nothing was replaced.
+FloquetAnalysis withAdaptedLeftEigenvectors(const FloquetAnalysis& analysis, const AdaptedLeftEigenvectors& left);
+
+/// The analytic methods' note where a defective cluster leaves the left eigenvectors formed from a
+/// matrix of condition above 1e8 (no usable Jordan basis: a segmented analysis, chains longer than
+/// two): the other modes' derivatives may be off by up to that times 1e-16 relative.
+void noteLeftEigenvectorAccuracy(const FloquetAnalysis& analysis, const AdaptedLeftEigenvectors& left,
+                                 ExponentSensitivity& sensitivity);
 
 }  // namespace rotorsens

@@ -100,7 +100,7 @@ std::string degenerateClusterNote(const std::vector<int>& cluster);
 /// the integration's error split it by more than lock_tolerance): there λ(p) has a square-root
 /// branch point and dλ/dp does not exist, unless the coupling of its Jordan chains' tops to their
 /// starts vanishes; the roots then move linearly, and finite differences, or the adjoint and the
-/// chain rule where the chains' starts persist, give the rates (defective_root.hpp, docs/models.md D-1 to D-9).
+/// chain rule where the chains' starts persist, give the rates (defective_root.hpp, docs/models.md D-1 to D-10).
 std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis);
 
 /// Every method: the derivatives of the modes of a defective cluster become NaN (written null),
