@@ -154,10 +154,21 @@ std::vector<std::vector<int>> defectiveClusters(const FloquetAnalysis& analysis)
     const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(unit).singularValues();
     return sigma(sigma.size() - 1);
   };
+  // Of two unit vectors, the smallest singular value of [s_a s_b] in closed form (the Gram
+  // matrix's eigenvalues are 1 ± |s_bᴴs_a|): √(1 − cos θ) = sin θ / √(1 + cos θ), with sin θ the
+  // distance of s_a from s_b's line, accurate where they nearly coincide. (An SVD per pair was
+  // most of the adjoint derivative's time on the 10-state hover rotor, called for every mark.)
+  std::vector<ComplexVector> unit(n);
+  for (int k = 0; k < n; ++k) unit[k] = analysis.eigenvectors.col(k).normalized();
+  auto pairSingularValue = [&](int a, int b) {
+    const Complex overlap = unit[b].dot(unit[a]);
+    const double sine = (unit[a] - overlap * unit[b]).norm();
+    return sine / std::sqrt(1.0 + std::min(1.0, std::abs(overlap)));
+  };
   std::vector<std::pair<int, int>> links, near;
   for (int a = 0; a < n; ++a)
     for (int b = a + 1; b < n; ++b) {
-      if (smallestSingularValue({a, b}) < independent) links.emplace_back(a, b);
+      if (pairSingularValue(a, b) < independent) links.emplace_back(a, b);
       const Complex lambda = analysis.modes[a].exponent;
       if (distanceModuloHarmonics(analysis.modes[b].exponent, lambda, analysis.period) <= independent * (1.0 + std::abs(lambda)))
         near.emplace_back(a, b);
