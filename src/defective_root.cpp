@@ -221,6 +221,32 @@ std::vector<std::vector<int>> defectiveMultiplierGroups(const FloquetAnalysis& a
   return groups;
 }
 
+void orderDefectiveRates(std::vector<Complex>& rates) {
+  double largest = 0;
+  for (const Complex& rate : rates) largest = std::max(largest, std::abs(rate));
+  const double tie = kDefectiveRateTie * largest;
+  // One key after another, each sorting only within the runs the previous keys left tied (a
+  // comparison with a tolerance is not transitive, so the runs are formed from sorted values).
+  using Key = double (*)(const Complex&);
+  const Key keys[] = {[](const Complex& z) { return std::abs(z); }, [](const Complex& z) { return z.imag(); },
+                      [](const Complex& z) { return z.real(); }};
+  std::vector<std::pair<size_t, size_t>> runs{{0, rates.size()}};
+  for (const Key key : keys) {
+    std::vector<std::pair<size_t, size_t>> tied;
+    for (const auto& [first, last] : runs) {
+      std::stable_sort(rates.begin() + first, rates.begin() + last,
+                       [key](const Complex& a, const Complex& b) { return key(a) > key(b); });
+      for (size_t start = first; start < last;) {
+        size_t end = start + 1;
+        while (end < last && key(rates[start]) - key(rates[end]) <= tie) ++end;
+        if (end - start > 1) tied.emplace_back(start, end);
+        start = end;
+      }
+    }
+    runs = std::move(tied);
+  }
+}
+
 long resolveDefectiveRoots(const PeriodicSystem& system, const FloquetAnalysis& analysis,
                            const ParameterSelection& parameters, const DefectiveBlockFunction& block,
                            ExponentSensitivity& sensitivity) {
@@ -290,9 +316,8 @@ long resolveDefectiveRoots(const PeriodicSystem& system, const FloquetAnalysis& 
           continue;
         }
         std::vector<Complex> values(tops.eigenvalues().data(), tops.eigenvalues().data() + (m - r));
-        std::stable_sort(values.begin(), values.end(),
-                         [](const Complex& a, const Complex& b) { return a.imag() > b.imag(); });
         values.resize(m, Complex(0, 0));  // the starts' roots stay
+        orderDefectiveRates(values);
         for (int a = 0; a < m; ++a) sensitivity.d_exponent(cluster[a], i) = values[a];
         linear.push_back(name);
       }

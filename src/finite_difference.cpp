@@ -10,6 +10,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "rotorsens/defective_root.hpp"
 #include "rotorsens/nearest_matching.hpp"
 
 namespace rotorsens {
@@ -532,6 +533,17 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
                " (central differences at h and h/2 agree): those derivatives exist and are written" +
                (all ? "" : "; for the others they do not (a square-root branch point, or roots the integration does not resolve) and are null");
   }
+  // The analytic methods write a defective group's rates in one canonical order
+  // (orderDefectiveRates); these differences paired the perturbed roots with the base modes by
+  // eigenvectors that coincide, which puts them on arbitrary members of the group.
+  for (const auto& group : defectiveMultiplierGroups(base))
+    for (int i = 0; i < parameters.size(); ++i) {
+      std::vector<Complex> rates;
+      for (int k : group) rates.push_back(out.d_exponent(k, i));
+      if (!std::all_of(rates.begin(), rates.end(), [](const Complex& z) { return std::isfinite(z.real()); })) continue;
+      orderDefectiveRates(rates);
+      for (size_t a = 0; a < group.size(); ++a) out.d_exponent(group[a], i) = rates[a];
+    }
   markIllConditionedModes(base, out);
   if (eigenvectors) {
     // A repeated root's eigenvectors on either side are whichever basis of its eigenspace the

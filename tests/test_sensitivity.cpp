@@ -480,6 +480,61 @@ TEST(DefectiveRoot, TheAnalyticMethodsGiveTheFreeBodysLinearRatesAtUnitFlapFrequ
   }
 }
 
+// Which computed mode of the coalesced zero roots "is" the one that leaves is the integration's
+// accident, so every method writes the rates in one order (orderDefectiveRates: decreasing
+// modulus, then imaginary part). Finite differences paired the perturbed roots with the base modes
+// by their coinciding eigenvectors instead: at ν_β = 1 (periodic form) they wrote d̄, d on modes 8,
+// 9 and 0 on 6, 7, where the adjoint and the chain rule wrote d, d̄ on 6, 7 — the same set, on
+// other modes, which a user comparing the methods mode by mode reads as a disagreement.
+TEST(DefectiveRoot, EveryMethodWritesTheLinearRatesToTheSameModes) {
+  const Complex d = freeBodyLeavingRate();  // reference from A's eigenvalues at ν_β = 1 ± δ
+  ASSERT_GT(d.imag(), 0.1);
+  std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
+                                             std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>()};
+  for (auto& system : forms) {
+    system->setParameter("nu_beta", 1.0);
+    const FloquetAnalysis analysis = analyzeFloquet(*system, tightOptions());
+    const auto all = selectParameters(*system, {"nu_beta", "lock_number", "roll_inertia", "pitch_inertia"});
+    std::vector<int> zero_roots;
+    for (size_t k = 0; k < analysis.modes.size(); ++k)
+      if (std::abs(analysis.modes[k].exponent) < 1e-6) zero_roots.push_back(static_cast<int>(k));
+    ASSERT_EQ(zero_roots.size(), 4u);
+    const auto adjoint = adjointExponentSensitivity(*system, analysis, all);
+    const auto chain = chainRuleExponentSensitivity(*system, analysis, all, tightOptions().integrator);
+    const auto central = finiteDifferenceExponentSensitivity(*system, analysis, all, tightOptions());
+    const auto extrapolated = finiteDifferenceExponentSensitivity(*system, analysis, all, tightOptions(), richardson());
+    const std::string form = system->isTimeInvariant() ? "multiblade" : "rotating";
+    // The canonical order against the reference: d, d̄, 0, 0 for ν_β; zeros for the others.
+    const Complex expected[] = {d, std::conj(d), 0.0, 0.0};
+    for (int j = 0; j < 4; ++j)
+      EXPECT_LE(std::abs(adjoint.d_exponent(zero_roots[j], 0) - expected[j]), 1e-6 * std::abs(d)) << form << ", " << j;
+    const std::pair<const char*, const ExponentSensitivity*> others[] = {
+        {"chain rule", &chain}, {"central differences", &central}, {"Richardson", &extrapolated}};
+    for (const auto& [method, sensitivity] : others)
+      for (int i = 0; i < all.size(); ++i)
+        for (int k : zero_roots)
+          EXPECT_LE(std::abs(sensitivity->d_exponent(k, i) - adjoint.d_exponent(k, i)), 1e-5 * std::abs(d))
+              << form << ", " << method << ", " << all.names[i] << ", mode " << k << ": "
+              << sensitivity->d_exponent(k, i) << " against the adjoint's " << adjoint.d_exponent(k, i);
+  }
+}
+
+// orderDefectiveRates on its own: ties within kDefectiveRateTie of the largest modulus (a finite
+// difference's truncation error) neither reorder a conjugate pair nor two roots that stay.
+TEST(DefectiveRoot, TheCanonicalRateOrderIgnoresDifferencesBelowItsTie) {
+  const double e = 1e-6;
+  std::vector<Complex> rates = {{0.0, e}, {-2.8 + e, -0.77}, {e, -e}, {-2.8, 0.77 + e}};
+  orderDefectiveRates(rates);
+  const Complex expected[] = {{-2.8, 0.77 + e}, {-2.8 + e, -0.77}, {e, -e}, {0.0, e}};  // the last two by real part
+  for (int j = 0; j < 4; ++j) EXPECT_EQ(rates[j], expected[j]) << j;
+  // Real rates of one modulus: the larger real part first, whatever the imaginary round-off.
+  std::vector<Complex> real = {{-1.5, 1e-9}, {1.5, -1e-9}, {-2.5, 0.0}};
+  orderDefectiveRates(real);
+  EXPECT_EQ(real[0], Complex(-2.5, 0.0));
+  EXPECT_EQ(real[1], Complex(1.5, -1e-9));
+  EXPECT_EQ(real[2], Complex(-1.5, 1e-9));
+}
+
 // The critically damped blade (γ = 16, k_β = 0, μ = 0) is a Jordan chain whose coupling G_tx does
 // not vanish for γ and k_β (λ = −1 ± i√k_β: a square-root branch point), and vanishes for μ while
 // the roots still leave linearly, at a rate only the second order gives (docs/models.md D-5): the

@@ -79,12 +79,23 @@ DefectiveBlock chainRuleDefectiveBlock(const FloquetAnalysis& analysis, const De
 /// multiplier as two coinciding pairs), with any other mode at that multiplier.
 std::vector<std::vector<int>> defectiveMultiplierGroups(const FloquetAnalysis& analysis);
 
+/// The order in which every method writes one parameter's rates into a defective group's modes
+/// (increasing mode index). Which computed mode of a coalesced root "is" the one that leaves is
+/// the integration's accident (their split at the base is O(√ε)), and finite differences pair the
+/// perturbed roots with the base modes by eigenvectors that coincide; so the rates go in one
+/// canonical order, the same for every method: decreasing modulus (the roots that leave first,
+/// those that stay last), then decreasing imaginary part, then decreasing real part. Values within
+/// kDefectiveRateTie of the group's largest modulus compare equal at each step, so that finite
+/// differences' truncation error (about 1e-6 here) does not reorder a conjugate pair or two
+/// roots that stay.
+constexpr double kDefectiveRateTie = 1e-3;
+void orderDefectiveRates(std::vector<Complex>& rates);
+
 /// After markDefectiveRoots: for each such group and parameter, from the method's `block`: where
 /// the T×X block (Eq. D-4, the √ε term's coefficient) vanishes, the chain starts persist
 /// (chainStartResidual ≤ kDefectivePersistenceTolerance) and the X columns vanish, writes r zeros
-/// and the eigenvalues of the T×T block (Eq. D-7) into the group's modes: the rates first, by
-/// decreasing imaginary part, in the group's mode order (their split at the base is the
-/// integration's, so which computed mode "is" the one that leaves is arbitrary). Elsewhere the
+/// and the eigenvalues of the T×T block (Eq. D-7) into the group's modes, in the order of
+/// orderDefectiveRates. Elsewhere the
 /// derivatives stay null and the group's note says why, per parameter: a coupling that does not
 /// vanish is a square-root branch point; one that vanishes leaves a rate the second order decides,
 /// which first-order methods do not compute (finite differences do). A group defined for every
