@@ -16,6 +16,12 @@ double exponentResolution(const FloquetAnalysis& analysis, int k) {
   double growth = 1.0;  // ‖Φ(T)‖ / |Λ_k|: the error of Φ(T) relative to this multiplier
   if (analysis.monodromy.size() > 0 && std::abs(mode.multiplier) > 0)
     growth = std::max(growth, analysis.monodromy.norm() / std::abs(mode.multiplier));
+  // A segmented analysis (docs/models.md N-7) never integrates Φ(T): each segment G_s starts from
+  // Φ = I and the cyclic matrix's roots z_k (z_k^m = Λ_k) are resolved relative to the segments'
+  // own size, so λ_k = (m/T) ln z_k is off by κ_k·r·s·‖G‖/|z_k|, about the m-th root of the
+  // one-pass growth. Without the root a heavily damped root that the segments resolve (the
+  // hover blade's −6.05 at γ = 50, exact to 1e-11) read as zero: damping ratio null.
+  if (analysis.diagnostics.segments > 1) growth = std::pow(growth, 1.0 / analysis.diagnostics.segments);
   return mode.condition_number * tolerance * scale * growth;
 }
 

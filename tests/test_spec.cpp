@@ -231,6 +231,31 @@ TEST(ResultJson, ARootThatIsZeroToTheIntegrationsAccuracyHasNoDampingRatio) {
   }
 }
 
+// A heavily damped root that the segments resolve (N-7) is not zero: the hover blade at γ = 50,
+// k_β = 0.21 has the real roots −γ/16 ± √(γ²/256 − 1 − k_β) = −0.2 and −6.05 (Λ = 3e-17 beside
+// 0.28), both exactly, and damping ratio 1. The resolution took ‖Φ(T)‖/|Λ_k| ≈ 1e16 of one
+// unsegmented pass and called −6.05 zero to the integration's accuracy: null.
+TEST(ResultJson, AHeavilyDampedRootResolvedBySegmentsHasItsDampingRatio) {
+  AnalyzeSpec spec = parseAnalyzeSpec(parseJsonText(
+      R"({"model": {"type": "flapping_blade", "parameters": {"lock_number": 50, "k_beta": 0.21, "advance_ratio": 0}}})",
+      "t"));
+  const AnalysisReport report = runAnalysis(*spec.system, spec.request);
+  ASSERT_GT(report.floquet.diagnostics.segments, 1);
+  const Json result = analysisResultJson(spec.model_type, *spec.system, report, spec.request, false);
+  const double root = std::sqrt(50.0 * 50.0 / 256.0 - 1.21);
+  const double exact[2] = {-50.0 / 16.0 + root, -50.0 / 16.0 - root};
+  ASSERT_EQ(report.floquet.modes.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    const Complex lambda = report.floquet.modes[k].exponent;
+    const double nearest = std::abs(lambda - exact[0]) < std::abs(lambda - exact[1]) ? exact[0] : exact[1];
+    EXPECT_NEAR(std::abs(lambda - nearest), 0.0, 1e-9) << k << " " << lambda;
+    EXPECT_LT(exponentResolution(report.floquet, k), 1e-8 * std::abs(lambda)) << k;
+    EXPECT_NEAR(dampingRatio(report.floquet, k), 1.0, 1e-12) << k;
+    ASSERT_TRUE(result["modes"][k]["damping_ratio"].is_number()) << k;
+  }
+  EXPECT_NE(std::abs(report.floquet.modes[0].exponent - report.floquet.modes[1].exponent), 0.0);
+}
+
 // A failed trim has no system, but its result still names the model it ran: the rotor's
 // parameters as the spec gave them (C_T = 0.05 does not trim), its hinge sequence and states.
 TEST(ResultJson, AFailedTrimsResultNamesTheModelAndItsParameters) {

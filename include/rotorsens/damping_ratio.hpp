@@ -14,7 +14,9 @@ namespace rotorsens {
 /// the steps follow: max(2π/T, max_j |λ_j|), at least one per rev). The simple multiplier Λ_k
 /// moves by κ_k times that (κ_k its condition number) and λ_k = ln Λ_k / T by that over |Λ_k| T:
 ///   resolution = κ_k · r · s · max(1, ‖Φ(T)‖ / |Λ_k|),
-/// r no finer than the double precision ε. Infinite where κ_k is not finite (a defective root).
+/// r no finer than the double precision ε; for an analysis in m segments (N-7), each integrated
+/// from Φ = I, the growth factor is its m-th root (the segments' ratio, which resolves the root).
+/// Infinite where κ_k is not finite (a defective root).
 double exponentResolution(const FloquetAnalysis& analysis, int k);
 
 /// −Re λ_k / |λ_k| on the analysis's branch, NaN (written null) where |λ_k| ≤ exponentResolution:
