@@ -238,6 +238,7 @@ void printTrimSummary(const rotorsens::trim::TrimResult& trim, std::ostream& out
   out << "Trim " << (trim.converged ? "converged" : "FAILED (" + trim.reason + ")") << " in "
       << (trim.history.empty() ? 0 : trim.history.back().iteration) << " Newton iterations, "
       << trim.rhs_evaluations << " RHS evaluations\n";
+  if (!trim.start.empty()) out << "  (" << trim.start << "; the iterations below are the last trim's)\n";
   for (const auto& it : trim.history)
     out << "  iteration " << std::setw(2) << it.iteration << "  |R| = " << std::scientific << std::setprecision(3)
         << it.residual_norm << "  step fraction " << std::fixed << std::setprecision(3) << it.step_fraction << "\n";

@@ -124,6 +124,9 @@ TEST(Trim, AFailedLineSearchRecordsNoStepAndReturnsTheLastAcceptedIterate) {
   const TrimResult trim = trimRotor(p, options);
   ASSERT_FALSE(trim.converged);
   ASSERT_EQ(trim.reason.rfind("line search failed", 0), 0u) << trim.reason;
+  // The continuation from the default rotor (C_T = 0.005) fails on the way, and says how far it got.
+  EXPECT_NE(trim.reason.find("continuation from the default rotor also failed"), std::string::npos) << trim.reason;
+  EXPECT_GT(trim.continuation_trims, 1);
   ASSERT_GE(trim.history.size(), 2u);
   EXPECT_EQ(trim.history.back().step_fraction, 0.0);
   EXPECT_EQ(trim.history.back().step_norm, 0.0);
@@ -140,6 +143,47 @@ TEST(Trim, AFailedLineSearchRecordsNoStepAndReturnsTheLastAcceptedIterate) {
   EXPECT_LE((residual - trim.residual).lpNorm<Eigen::Infinity>(), 1e-8);
   EXPECT_NEAR(trim.history.back().residual_norm, residual.lpNorm<Eigen::Infinity>(), 1e-8);
   EXPECT_NEAR(trim.rotor_loads(0), check.loads(0), 1e-8);
+}
+
+// Near the pitch-flutter boundary (precone and shaft angle 0.08, torque offset 0.004, cg offset
+// −0.004: a pitch root −0.003 ± 2.36i) Newton from the blade-element guess (x₀ = 0) fails, its
+// first step taking the collective to −30°, though the rotor trims: from the trim at cg −0.0038
+// (which the blade-element start reaches) a warm start converges. The cold start now continues
+// from the default rotor and must reach that same trim, by another path.
+TEST(Trim, ABladeElementStartThatFailsIsTrimmedByContinuation) {
+  auto nearFlutter = [](double cg_offset) {
+    RotorParameters p = rotorAt(0.3);
+    p.precone = 0.08;
+    p.shaft_angle = 0.08;
+    p.torque_offset = 0.004;
+    p.cg_offset = cg_offset;
+    return p;
+  };
+  TrimOptions direct;
+  direct.continuation = false;
+  const TrimResult failed = trimRotor(nearFlutter(-0.004), direct);
+  ASSERT_FALSE(failed.converged) << "the case no longer needs the continuation";
+  EXPECT_EQ(failed.continuation_trims, 0);
+
+  const TrimOptions options;
+  const TrimResult continued = trimRotor(nearFlutter(-0.004), options);
+  ASSERT_TRUE(continued.converged) << continued.reason;
+  EXPECT_EQ(continued.reason, "converged");
+  EXPECT_GE(continued.continuation_trims, 2);
+  EXPECT_NE(continued.start.find("reached by continuation from the default rotor"), std::string::npos) << continued.start;
+  EXPECT_NE(continued.start.find(failed.reason), std::string::npos) << continued.start;
+  EXPECT_LE(continued.residual.lpNorm<Eigen::Infinity>(), options.tolerance);
+
+  const TrimResult neighbour = trimRotor(nearFlutter(-0.0038), direct);
+  ASSERT_TRUE(neighbour.converged) << neighbour.reason;
+  const TrimResult warm = trimRotor(nearFlutter(-0.004), direct, &neighbour.unknowns);
+  ASSERT_TRUE(warm.converged) << warm.reason;
+  EXPECT_LE((continued.unknowns - warm.unknowns).lpNorm<Eigen::Infinity>(), 1e-9);
+  // The loads it reports are an independent integration's (RK4).
+  const ReferenceRevolution check = integrateReference(nearFlutter(-0.004), continued, 20000);
+  EXPECT_NEAR(check.loads(0), 0.005, 1e-8);
+  EXPECT_NEAR(check.loads(1), 0.0, 1e-8);
+  EXPECT_NEAR(check.loads(2), 0.0, 1e-8);
 }
 
 TEST(Trim, WarmStartConvergesInFewerIterations) {

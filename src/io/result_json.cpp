@@ -73,7 +73,9 @@ Json trimResultJson(const trim::TrimResult& trim, const trim::TrimOptions& optio
               {"iterations", trim.history.empty() ? 0 : trim.history.back().iteration},
               {"history", history},
               {"rhs_evaluations", trim.rhs_evaluations},
+              {"continuation_trims", trim.continuation_trims},
               {"residual_norm", finiteOrNull(trim.residual.lpNorm<Eigen::Infinity>())}};
+  if (!trim.start.empty()) out["start"] = trim.start;
   out["controls"] = {{"collective", finiteOrNull(trim.unknowns(0))},
                      {"cosine_cyclic", finiteOrNull(trim.unknowns(1))},
                      {"sine_cyclic", finiteOrNull(trim.unknowns(2))},

@@ -119,9 +119,10 @@ RotorSpec readRotorSpec(JsonReader parameters, JsonReader trim) {
   }
   if (const std::string conflict = spanLayoutConflict(rotor.parameters); !conflict.empty())
     parameters.issue("root_cutout", conflict);
-  trim.rejectUnknownKeys({"tolerance", "max_iterations", "samples", "integrator"});
+  trim.rejectUnknownKeys({"tolerance", "max_iterations", "continuation", "samples", "integrator"});
   rotor.trim.tolerance = trim.number("tolerance", rotor.trim.tolerance, 1e-14, 1e-3);
   rotor.trim.max_iterations = static_cast<int>(trim.integer("max_iterations", rotor.trim.max_iterations, 1, 1000));
+  rotor.trim.continuation = trim.boolean("continuation", rotor.trim.continuation);
   rotor.trim.samples = static_cast<int>(trim.integer("samples", rotor.trim.samples, 8, 4096));
   JsonReader integrator = trim.object("integrator");
   integrator.rejectUnknownKeys({"relative_tolerance", "absolute_tolerance", "max_steps"});

@@ -297,11 +297,14 @@ TrimOptions differencingTrimOptions(TrimOptions options) {
   return options;
 }
 
-TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& options, const Vector9* warm_start) {
+namespace {
+
+// Newton–Raphson from z = `start` (the blade-element guess where null).
+TrimResult newtonTrim(const RotorParameters& parameters, const TrimOptions& options, const Vector9* start) {
   TrimResult result;
   result.inflow_ratio =
       models::momentumInflow(parameters.thrust_coefficient, parameters.advance_ratio, parameters.shaft_angle);
-  Vector9 z = warm_start ? *warm_start : firstGuess(parameters, result.inflow_ratio);
+  Vector9 z = start ? *start : firstGuess(parameters, result.inflow_ratio);
   const std::vector<int> none;
   auto fail = [&](const std::string& why) {
     result.converged = false;
@@ -410,6 +413,85 @@ TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& optio
   result.azimuths.resize(options.samples);
   for (int j = 0; j < options.samples; ++j) result.azimuths[j] = kTwoPi * j / options.samples;
   return result;
+}
+
+// The rotor a fraction s of the way from `from` to `to`: every real parameter interpolated
+// linearly (each one's valid range is an interval, so every point of the path is a valid rotor);
+// the hinge sequence is `to`'s throughout.
+RotorParameters alongPath(const RotorParameters& from, const RotorParameters& to, double s) {
+  RotorParameters p = to;
+  std::vector<double> start;
+  models::forEachParameter(from, [&](const char*, const double& value) { start.push_back(value); });
+  size_t i = 0;
+  models::forEachParameter(p, [&](const char*, double& value) {
+    value = start[i] + s * (value - start[i]);
+    ++i;
+  });
+  return p;
+}
+
+// Natural-parameter continuation from the default rotor (RotorParameters{}, which the
+// blade-element guess trims) to `target`: each trim warm-started from the previous one's z, the
+// step along the path doubled after a success and the failed increment halved after a failure. Returns the target's
+// trim, or the failure that stopped the path (with how far it got in `progress`).
+TrimResult continuationTrim(const RotorParameters& target, const TrimOptions& options, double& progress,
+                            int& trims, long& evaluations) {
+  RotorParameters start;
+  start.hinge_sequence = target.hinge_sequence;
+  TrimResult current = newtonTrim(start, options, nullptr);
+  ++trims;
+  evaluations += current.rhs_evaluations;
+  progress = 0;
+  if (!current.converged) return current;
+  double step = 0.25;
+  while (true) {
+    const double next = std::min(1.0, progress + step);
+    const Vector9 warm = current.unknowns;
+    TrimResult attempt = newtonTrim(alongPath(start, target, next), options, &warm);
+    ++trims;
+    evaluations += attempt.rhs_evaluations;
+    if (attempt.converged) {
+      progress = next;
+      current = std::move(attempt);
+      if (progress >= 1.0) return current;
+      step *= 2;
+    } else {
+      step = 0.5 * (next - progress);  // half the increment that failed
+      if (step < kMinimumContinuationStep || trims >= kMaximumContinuationTrims) return attempt;
+    }
+  }
+}
+
+}  // namespace
+
+TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& options, const Vector9* warm_start) {
+  TrimResult direct = newtonTrim(parameters, options, warm_start);
+  if (direct.converged || warm_start || !options.continuation) return direct;
+  // The blade-element start failed (its x₀ = 0 can be far from the periodic response, e.g. near
+  // the pitch-flutter boundary with cg and torque offsets, where Newton's first step went to a
+  // collective of −30°): continue from the default rotor instead.
+  double progress = 0;
+  int trims = 0;
+  long evaluations = direct.rhs_evaluations;
+  TrimResult continued = continuationTrim(parameters, options, progress, trims, evaluations);
+  std::ostringstream note;
+  note << std::setprecision(3);
+  if (continued.converged) {
+    note << "the blade-element start failed (" << direct.reason << "); reached by continuation from the default rotor in "
+         << trims << " trims";
+    continued.start = note.str();
+    continued.continuation_trims = trims;
+    continued.rhs_evaluations = evaluations;
+    return continued;
+  }
+  // Both failed: the blade-element start's record is returned, and the reason says how far the
+  // continuation got.
+  note << "; continuation from the default rotor also failed, " << 100.0 * progress
+       << "% of the way to this rotor, after " << trims << " trims (" << continued.reason << ")";
+  direct.reason += note.str();
+  direct.continuation_trims = trims;
+  direct.rhs_evaluations = evaluations;
+  return direct;
 }
 
 TrimSensitivity trimSensitivity(const RotorParameters& parameters, const TrimResult& trim,

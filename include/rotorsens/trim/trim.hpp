@@ -46,6 +46,10 @@ struct TrimOptions {
   /// finite-difference step was the derivative's error (1e-3 / 1e-4).
   double polish_tolerance = 0;
   int max_iterations = 30;
+  /// Where Newton from the blade-element guess fails, trim again by continuation from the default
+  /// rotor (RotorParameters{}) along the straight path of the parameters, warm-starting each trim
+  /// from the previous one (a cold start only; a warm start that fails is the caller's to retry).
+  bool continuation = true;
   int samples = 64;           ///< response samples over one revolution (interpolation nodes)
   /// CVODES settings; fewer steps per output interval than for Φ, so a diverging trial point of
   /// the Newton iteration fails fast (CV_TOO_MUCH_WORK) instead of grinding.
@@ -90,12 +94,20 @@ struct TrimResult {
   /// S_z(ψ_j) = ∂x(ψ_j)/∂z (6 × 9 each) at the returned z, from the same shooting as `jacobian`;
   /// trimSensitivity reuses it (and integrates all 9 + P directions when it is empty).
   std::vector<Matrix> response_sensitivities;
-  long rhs_evaluations = 0;
+  long rhs_evaluations = 0;               ///< every shooting's, the continuation's included
+  /// How the trim was reached where the blade-element start failed (empty: directly).
+  std::string start;
+  int continuation_trims = 0;             ///< trims along the continuation path (0: none was tried)
 
   models::BladeControls<double> controls() const { return {unknowns(0), unknowns(1), unknowns(2)}; }
 };
 
-/// Trims the rotor. `warm_start` (z from a nearby trim) replaces the blade-element first guess.
+/// The continuation's limits: its step along the path (a fraction of it) and its number of trims.
+constexpr double kMinimumContinuationStep = 1.0 / 64;
+constexpr int kMaximumContinuationTrims = 16;
+
+/// Trims the rotor. `warm_start` (z from a nearby trim) replaces the blade-element first guess;
+/// without one, a failed start is retried by continuation (TrimOptions::continuation).
 TrimResult trimRotor(const RotorParameters& parameters, const TrimOptions& options,
                      const Eigen::Matrix<double, kUnknowns, 1>* warm_start = nullptr);
 
