@@ -627,6 +627,21 @@ TEST(SweepSpec, GridValuesAreTheDecimalsBetweenFromAndTo) {
   ASSERT_EQ(thirds.size(), 4u);
   EXPECT_EQ(thirds[1], 1.0 / 3.0);
   EXPECT_EQ(thirds[2], 2.0 / 3.0);
+  // The round-off of from + (to − from)·v/(count − 1) is that of the axis' ends, not of the value:
+  // an axis across zero gave 2.8e-17 for 0 (printed so in points.csv) and 0.0020000000000000018
+  // for 0.002 (printed 0.002, where `analyze` then differs from the point).
+  EXPECT_EQ(values(R"({"name": "k_beta", "from": -0.2, "to": 0.1, "count": 4})"),
+            (std::vector<double>{-0.2, -0.1, 0.0, 0.1}));
+  EXPECT_EQ(values(R"({"name": "k_beta", "from": -0.03, "to": 0.05, "count": 6})"),
+            (std::vector<double>{-0.03, -0.014, 0.002, 0.018, 0.034, 0.05}));
+  // A value that is no short decimal stays as computed, also next to zero.
+  const auto small = values(R"({"name": "k_beta", "from": -0.1, "to": 0.2, "count": 4})");
+  ASSERT_EQ(small.size(), 4u);
+  EXPECT_EQ(small[1], 0.0);
+  const auto ninths = values(R"({"name": "k_beta", "from": -0.9, "to": 0.6, "count": 10})");
+  ASSERT_EQ(ninths.size(), 10u);
+  EXPECT_EQ(ninths[1], -0.9 + (0.6 - -0.9) * 1 / 9);  // -0.7333…: as computed
+  EXPECT_EQ(ninths[6], 0.1);                           // -0.9 + 1.5·6/9 = 0.1 within round-off
 }
 
 // A sweep always differentiates along its axes: an explicit empty method list is rejected, as

@@ -11,13 +11,19 @@ namespace {
 
 // from + (to − from)·v/(count − 1) in binary: 0.1 to 0.5 in 5 gives 0.30000000000000004, which
 // the study's CSVs print as 0.3, and `analyze` at 0.3 then differs from that point (by 7e-13). A
-// value within round-off (2 ulps) of a decimal of 12 significant digits is that decimal, the
-// number a user would type; any other (1/3) is left as computed.
-double decimalGridValue(double x) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.12g", x);
+// value within round-off of a decimal of 12 significant digits at the axis' scale is that
+// decimal, the number a user would type; any other (1/3) is left as computed. The round-off is
+// that of the axis' ends, a few ulps of scale = max(|from|, |to|), not of the value: an axis
+// across zero gave 2.8e-17 for 0 (−0.2 to 0.1 in 4) and 0.0020000000000000018 for 0.002 (−0.03
+// to 0.05 in 6), which a tolerance relative to the value itself kept.
+double decimalGridValue(double x, double scale) {
+  if (!(scale > 0) || !std::isfinite(scale) || !std::isfinite(x)) return x;
+  const int decimals = std::clamp(11 - static_cast<int>(std::floor(std::log10(scale))), 0, 330);
+  char text[400];  // %.330f of a value up to scale (or %.0f of 1.8e308) fits
+  std::snprintf(text, sizeof text, "%.*f", decimals, x);
   const double decimal = std::strtod(text, nullptr);
-  return std::abs(decimal - x) <= 2 * std::numeric_limits<double>::epsilon() * std::abs(x) ? decimal : x;
+  if (!(std::abs(decimal - x) <= 4 * std::numeric_limits<double>::epsilon() * scale)) return x;
+  return decimal == 0 ? 0.0 : decimal;  // not −0 from a round-off below zero
 }
 
 }  // namespace
@@ -97,8 +103,10 @@ SweepSpec parseSweepSpec(const Json& json) {
             const long count = p.integer("count", 0, 1, kMaxSweepPoints);
             if (!p.has("count")) p.issue("count", "the number of values from `from` to `to` (or give values)");
             if (count == 1 && axis.upper != axis.lower) p.issue("count", "at least 2 when from != to");
+            const double scale = std::max(std::abs(axis.lower), std::abs(axis.upper));
             for (long v = 0; v < count; ++v)
-              axis.values.push_back(count == 1 ? axis.lower : decimalGridValue(axis.lower + (axis.upper - axis.lower) * v / (count - 1)));
+              axis.values.push_back(count == 1 ? axis.lower
+                                               : decimalGridValue(axis.lower + (axis.upper - axis.lower) * v / (count - 1), scale));
             // A whole-number parameter (the blade count) checked at from and to only ran the
             // values between them as fractions of a blade (from 2 to 5 with count 3: 3.5 blades).
             if (!axis.name.empty() && parameterRange(rotor, axis.name).integer)
