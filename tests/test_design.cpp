@@ -270,6 +270,31 @@ TEST(ObjectiveMode, AnOverdampedPairIsMeasuredByItsLeastDampedRoot) {
   }
 }
 
+// The free body of rotor_body_hover has no stiffness: its roll and pitch roots are zero (to
+// round-off, −7e-17 here), and −Re λ/|λ| of round-off is ±1 or 0/0. Maximizing that "damping
+// ratio" measured 1 and stopped at the start as a converged success; the design fails instead,
+// with the reason, as `analyze` writes null for it. Its decay rate is defined: zero.
+TEST(ObjectiveMode, TheDampingRatioOfARootZeroToTheIntegrationsAccuracyIsUndefined) {
+  const auto problem = [](const std::string& measure) {
+    return io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "rotor_body_hover"},
+        "floquet": {"azimuth_steps": 64},
+        "design": {"variables": [{"name": "nu_beta", "lower": 1.0, "upper": 1.3, "initial": 1.2}],
+                   "objective": {"maximize": ")" + measure + R"(", "mode": "body roll"}}})", "t")).problem;
+  };
+  DesignEvaluator ratio(problem("damping_ratio"));
+  const auto& point = ratio.evaluate(Vector::Constant(1, 1.2));
+  EXPECT_FALSE(point.ok);
+  EXPECT_NE(point.failure.find("damping ratio of the 'body roll' mode is undefined"), std::string::npos) << point.failure;
+  EXPECT_NE(point.failure.find("decay_rate"), std::string::npos) << point.failure;
+  ASSERT_EQ(point.conditions.size(), 1u);  // its exponents and labels are kept
+  EXPECT_EQ(point.conditions[0].exponents.size(), 10);
+
+  DesignEvaluator decay(problem("decay_rate"));
+  const auto& neutral = decay.evaluate(Vector::Constant(1, 1.2));
+  ASSERT_TRUE(neutral.ok) << neutral.failure;
+  EXPECT_NEAR(neutral.objective, 0.0, 1e-12);
+}
+
 INSTANTIATE_TEST_SUITE_P(Optimizers, ClosedForm,
                          ::testing::Values(Algorithm::NloptSlsqp, Algorithm::NloptMma, Algorithm::NloptCcsaq,
                                            Algorithm::Ipopt));

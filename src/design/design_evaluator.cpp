@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "rotorsens/chain_rule.hpp"
+#include "rotorsens/damping_ratio.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 
@@ -223,6 +225,22 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
       };
       if (result.objective_mode < 0) return unknownMode(problem_.objective.mode, "/design/objective/mode");
       tracked_vectors[c] = analysis.eigenvectors.col(result.objective_mode).normalized();
+      // −Re λ/|λ| of a root that is zero to the integration's accuracy is the direction of
+      // round-off: the free body of rotor_body_hover (λ = −7e-17) measured 1, a "critically
+      // damped" neutral mode, and the optimizer stopped there as a success. `analyze` and `sweep`
+      // write null for it (damping_ratio.hpp); here the design fails with the reason.
+      if (problem_.objective.measure == DampingMeasure::DampingRatio &&
+          !std::isfinite(dampingRatio(analysis, result.objective_mode))) {
+        const Complex lambda = analysis.modes[result.objective_mode].exponent;
+        char numbers[160];
+        std::snprintf(numbers, sizeof numbers, "%.3g %+.3gi, |λ| below the resolution %.3g",
+                      lambda.real(), lambda.imag(), exponentResolution(analysis, result.objective_mode));
+        out.failure = "condition '" + problem_.conditions[c].name + "': the damping ratio of the '" +
+                      problem_.objective.mode + "' mode is undefined: its exponent (" + numbers +
+                      ") is zero to the integration's accuracy; maximize its decay_rate instead";
+        out.conditions.push_back(result);
+        return out;
+      }
 
       const std::string at_condition =
           problem_.conditions.size() > 1 ? "condition '" + problem_.conditions[c].name + "': " : "";
