@@ -497,12 +497,24 @@ int runOptimize(const Arguments& args) {
               << (h.replayed ? "  (replayed)" : "") << "\n" << std::flush;
   });
   history.reset();
+  int plotted = 0;
   {
     std::ofstream convergence(dir / "convergence.dat", std::ios::trunc);
     for (const auto& h : result.history)
-      if (h.ok) convergence << h.evaluation << ' ' << std::setprecision(12) << h.objective << ' ' << (h.feasible ? 1 : 0) << "\n";
+      if (h.ok) {
+        convergence << h.evaluation << ' ' << std::setprecision(12) << h.objective << ' ' << (h.feasible ? 1 : 0) << "\n";
+        ++plotted;
+      }
   }
-  plotConvergence(dir);
+  // Without a single evaluated design gnuplot has nothing to draw and fails: that said "gnuplot
+  // not available" and left an empty convergence.png (a failed initial design).
+  if (plotted > 0) {
+    plotConvergence(dir);
+  } else {
+    std::error_code ignored;
+    std::filesystem::remove(dir / "convergence.png", ignored);
+    std::cerr << "rotorsens: no design was evaluated successfully: no convergence.png\n";
+  }
   const auto optimality = rotorsens::design::checkOptimality(spec.problem, result, spec.optimizer.constraint_tolerance);
   rotorsens::design::rejectUnconfirmedConvergence(optimality, result);  // not converged where the check says so
   std::optional<rotorsens::io::ResumedRun> resumed;

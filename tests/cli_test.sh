@@ -359,6 +359,18 @@ for a, b in zip(loose, tight):
     assert abs(s['finite_difference'] - b['analytic']) <= 1e-5 * abs(b['analytic']) + 1e-9, (a['function'], s, b['analytic'])
 " ; check "check-gradients through a loose trim differences the trimmed rotor" $?
 
+# the damping ratio of the free body's zero root (-7e-17) is undefined: the initial design fails
+# with the reason, exit 1 (it measured 1 and "converged"); with nothing to plot, no empty
+# convergence.png and no "gnuplot not available"
+printf '{"model": {"type": "rotor_body_hover"}, "floquet": {"azimuth_steps": 64},
+ "design": {"variables": [{"name": "nu_beta", "lower": 1.0, "upper": 1.3, "initial": 1.2}],
+            "objective": {"maximize": "damping_ratio", "mode": "body roll"}}}' > "$work/ratio0.json"
+"$bin" optimize "$work/ratio0.json" -o "$work/ratio0" > "$work/ratio0.txt" 2> "$work/ratio0.err"; rc=$?
+check_exit 1 $rc "optimizing the damping ratio of a zero root exits 1"
+grep -q "the damping ratio of the 'body roll' mode is undefined" "$work/ratio0.txt"; check "its message says why" $?
+! grep -q "gnuplot not available" "$work/ratio0.err"; check "no design to plot is not 'gnuplot not available'" $?
+[ ! -e "$work/ratio0/convergence.png" ]; check "no design to plot leaves no empty convergence.png" $?
+
 # optimize with the (default) adjoint gradient there: the initial design fails with the refusal and
 # the way through (finite-difference gradients), exit 1
 sed 's/"gradient": "finite_difference"/"gradient": "adjoint"/' "$work/cg_ill.json" > "$work/opt_ill.json"
