@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numeric>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -17,6 +19,7 @@
 #include "rotorsens/io/sweep_spec.hpp"
 #include "rotorsens/io/sweep_study.hpp"
 #include "rotorsens/model_registry.hpp"
+#include "rotorsens/nearest_matching.hpp"
 #include "rotorsens/study/mode_tracking.hpp"
 #include "rotorsens/trim/trimmed_blade_system.hpp"
 
@@ -372,6 +375,84 @@ TEST(ModeTracking, AStudyStartingInsideALockEndsAtTheHoverFlapRoots) {
   EXPECT_LE(std::abs(ends[0] - std::conj(hover)), 1e-9) << ends[0];
   EXPECT_LE(std::abs(ends[1] - hover), 1e-9) << ends[1];
   for (size_t t = 0; t < 2; ++t) EXPECT_LT(worstTrapezoidMismatch(s, static_cast<int>(t)), 0.1) << "track " << t;
+}
+
+// The least-total assignment against every permutation (n ≤ 7), square and with more columns or
+// rows, costs spread over decades (as tracks' costs in their own units are) and some infinite.
+TEST(LeastTotalMatching, EqualsTheBestOfEveryAssignment) {
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> exponent(-3.0, 3.0);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int rows = 1 + trial % 6, columns = rows + (trial / 6) % 3 - 1;
+    if (columns < 1) continue;
+    std::vector<std::vector<double>> cost(rows, std::vector<double>(columns));
+    for (auto& row : cost)
+      for (double& c : row) c = trial % 5 == 0 && random() % 7 == 0 ? INFINITY : std::pow(10.0, exponent(random));
+    // Brute force over the assignments of min(rows, columns) pairs.
+    const bool by_rows = rows <= columns;
+    const int small = std::min(rows, columns), large = std::max(rows, columns);
+    std::vector<int> order(large);
+    std::iota(order.begin(), order.end(), 0);
+    auto at = [&](int a, int b) { return by_rows ? cost[a][b] : cost[b][a]; };
+    double best = INFINITY;
+    int best_infinite = small + 1;
+    do {
+      double total = 0;
+      int infinite = 0;
+      for (int a = 0; a < small; ++a) std::isfinite(at(a, order[a])) ? void(total += at(a, order[a])) : void(++infinite);
+      if (infinite < best_infinite || (infinite == best_infinite && total < best)) best = total, best_infinite = infinite;
+    } while (std::next_permutation(order.begin(), order.end()));
+    const std::vector<int> match = matchLeastTotal(cost);
+    ASSERT_EQ(match.size(), static_cast<size_t>(rows));
+    std::vector<bool> used(columns, false);
+    double total = 0;
+    int infinite = 0, assigned = 0;
+    for (int a = 0; a < rows; ++a) {
+      if (match[a] < 0) continue;
+      ASSERT_LT(match[a], columns);
+      ASSERT_FALSE(used[match[a]]) << "column " << match[a] << " twice";
+      used[match[a]] = true;
+      ++assigned;
+      std::isfinite(cost[a][match[a]]) ? void(total += cost[a][match[a]]) : void(++infinite);
+    }
+    EXPECT_EQ(assigned, small) << "trial " << trial;
+    EXPECT_EQ(infinite, best_infinite) << "trial " << trial;
+    EXPECT_LE(total, best * (1 + 1e-12)) << "trial " << trial << ": " << rows << " x " << columns;
+  }
+}
+
+// Into the pitch-flutter boundary of the flap-lag-pitch rotor (μ = 0.3): from cg_offset −0.003 to
+// −0.005 the pitch root goes unstable (−0.03 + 2.51i → +0.08 + 2.22i, |dλ/d cg_offset| = 150 there)
+// and the flap pair locks at 1/2 per rev (−0.03 and −1.65), while the lag root barely moves
+// (−0.023 ± 0.758i). Each track's costs are in units of its own predicted move; taking the cheapest
+// pair first let a flap track, entering the lock with a large move, take the lag root four
+// harmonics off and left the lag track the flap root −1.65 + 0.5i (precone 0.002); costs in units
+// of the trapezoid move, which holds the candidate's large derivative, made the unstable pitch
+// root the lag track's nearest (precone 0.018). Independent of the tracking: each point's own
+// labels (participations) and the lag root's continuity.
+TEST(ModeTracking, TracksIntoAPitchFlutterBoundaryKeepTheirOwnRoots) {
+  for (double precone : {0.002, 0.018}) {
+    Json json = io::readJsonFile(std::string(ROTORSENS_PROBLEMS_DIR) + "/forward_flight_rotor.json");
+    json["model"]["parameters"]["hinge_sequence"] = "flap_lag_pitch";
+    json["model"]["parameters"]["precone"] = precone;
+    json["floquet"]["azimuth_steps"] = 256;
+    json["sensitivity"] = {{"parameters", {"cg_offset"}}, {"methods", {"adjoint"}}};
+    json["sweep"] = {{"parameters", {{{"name", "cg_offset"}, {"values", {-0.003, -0.005}}}}}};
+    const TrackedStudy s = runTracked(json);
+    ASSERT_EQ(s.points.size(), 2u);
+    for (const auto& point : s.points) ASSERT_TRUE(point.ok) << point.failure;
+    const auto& unstable = s.points[1].modes;
+    ASSERT_TRUE(std::any_of(unstable.begin(), unstable.end(), [](const auto& m) { return m.exponent.real() > 0.05; }))
+        << "the pitch root is unstable at cg_offset -0.005";
+    for (size_t t = 0; t < s.tracks.labels.size(); ++t)
+      for (int i = 0; i < 2; ++i) {
+        const auto& tm = s.tracks.at[i][t];
+        EXPECT_EQ(s.tracks.labels[t], s.points[i].modes[tm.mode].label)
+            << "precone " << precone << ", track " << t << " at cg_offset " << s.points[i].values(0);
+        if (s.tracks.labels[t] == "lag")
+          EXPECT_LE(std::abs(tm.exponent - s.tracks.at[0][t].exponent), 0.01) << "precone " << precone << ", track " << t;
+      }
+  }
 }
 
 TEST(ModeTracking, AnUnlockedIntegerCrossingKeepsTheRootWhoseDerivativeContinuesTheTrack) {

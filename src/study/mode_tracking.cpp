@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "rotorsens/floquet.hpp"
+#include "rotorsens/nearest_matching.hpp"
 
 namespace rotorsens::study {
 namespace {
@@ -80,7 +81,7 @@ std::vector<TrackedMode> followTracks(const std::vector<TrackedMode>& tracked, c
     candidate_slope[j] = axisDerivatives(to, j, axis_columns);
     candidate_has[j] = predictedChange(candidate_slope[j], step, &candidate_change[j]);
   }
-  std::vector<std::tuple<double, int, int>> pairs;
+  std::vector<std::vector<double>> costs(tracks, std::vector<double>(candidates, INFINITY));
   std::vector<std::vector<int>> shift(tracks, std::vector<int>(candidates, 0));
   for (int t = 0; t < tracks; ++t) {
     const TrackedMode& m = tracked[t];
@@ -104,9 +105,12 @@ std::vector<TrackedMode> followTracks(const std::vector<TrackedMode>& tracked, c
       Complex change = first;
       if (!locked && has_own && !to.modes[j].locked && candidate_has[j]) change = 0.5 * (own + candidate_change[j]);
       const Complex prediction = m.exponent + change;
-      // Distances are measured in units of the predicted move: the prediction misses by a higher
-      // power of Δp, a wrong mode by the gap between roots.
-      const double scale = std::max(std::abs(first), std::abs(change)) + 1e-9 * (1 + std::abs(m.exponent));
+      // Distances are measured in units of the track's own predicted move: the prediction misses by
+      // a higher power of Δp, a wrong mode by the gap between roots. Not in units of the trapezoid
+      // move, which holds the candidate's derivative: a root with a large one (the pitch root at the
+      // flutter boundary, |dλ/d cg_offset| = 150) then looked near to every track, and the lag
+      // track, whose own move was 0.003, took it at a cost of 1.9 against 3.3 for its own root.
+      const double scale = std::abs(first) + 1e-9 * (1 + std::abs(m.exponent));
       int branch = 0;
       const double distance = distanceModuloHarmonics(prediction, to.modes[j].exponent, period, &branch);
       shift[t][j] = branch;
@@ -122,16 +126,20 @@ std::vector<TrackedMode> followTracks(const std::vector<TrackedMode>& tracked, c
         const double moved = to.modes[j].exponent.imag() + branch * harmonic - m.exponent.imag();
         if (has_carried && carried.imag() * moved < 0) cost += kTieBreak;
       }
-      pairs.emplace_back(std::isfinite(cost) ? cost : INFINITY, t, j);  // a NaN would break the sort
+      costs[t][j] = std::isfinite(cost) ? cost : INFINITY;  // a NaN compares with nothing
     }
   }
-  std::sort(pairs.begin(), pairs.end());
+  // The assignment of least total cost. Each track's costs are in units of its own predicted move,
+  // so they do not compare pair by pair: taking the cheapest pair first let a track entering a
+  // lock, whose predicted move is large, take another mode's root at a cost below 1 and left that
+  // mode's track the lock's far root at hundreds (a precone × cg_offset map at μ = 0.3 put the flap
+  // root −1.65 + 0.5i on the lag track and the lag root on a flap track, four harmonics off).
+  const std::vector<int> assigned = matchLeastTotal(costs);
   std::vector<TrackedMode> out(tracks);
   next_states->assign(states.begin(), states.end());
-  std::vector<bool> track_done(tracks, false), mode_taken(candidates, false);
-  for (const auto& [cost, t, j] : pairs) {
-    if (track_done[t] || mode_taken[j]) continue;
-    track_done[t] = mode_taken[j] = true;
+  for (int t = 0; t < tracks; ++t) {
+    const int j = assigned[t];
+    if (j < 0) continue;
     const int m = shift[t][j];
     const Complex lambda = to.modes[j].exponent + Complex(0, m * harmonic);
     out[t] = {j, lambda, m, to.modes[j].locked, lambda};

@@ -8,8 +8,9 @@
 /// derivatives, with the trapezoidal rule λ + Σ_a (∂λ/∂p_a|parent + ∂λ/∂p_a|candidate) Δp_a / 2
 /// where both ends are unlocked (it misses the right root by O(Δp³) and rejects the mirror root
 /// conj λ + i m 2π/T, whose derivative is the conjugate), to first order otherwise, and matched
-/// to the child's mode nearest that prediction modulo i·2π/T (distance in units of the predicted
-/// step) with the eigenvector overlap |s_parentᴴ s_child| breaking near-ties. The derivative of
+/// to the child's modes by the assignment of least total cost (matchLeastTotal), a cost being the
+/// distance of a mode from that prediction modulo i·2π/T in units of the track's own predicted
+/// step, plus 1 − |s_parentᴴ s_child| (the eigenvector overlap) to break near-ties. The derivative of
 /// a locked or defective root (real, or null) says nothing about where the frequency goes: out of
 /// such a point the track is predicted with the derivative it had at its last unlocked point.
 /// Where the two members of a pair leaving a lock are otherwise equally near (their distance and
