@@ -622,6 +622,7 @@ int runCheckGradients(const Arguments& args) {
       auto leaveOut = [&](const std::string& why) {
         step_failure[s][i] = why;
         central[s][i].assign(F, NAN);
+        if (v.lower == v.upper) return;  // a fixed variable: the console's one line below says it
         std::cerr << "rotorsens: finite-difference step " << spec.check_steps[s] << " of " << v.name
                   << " left out: " << why << "\n";
       };
@@ -718,15 +719,22 @@ int runCheckGradients(const Arguments& args) {
         if (error < best) best = error, best_value = d;
       }
       const double chain_error = std::abs(c - a) / scale;
-      const bool pass = best <= spec.check_tolerance && chain_error <= spec.check_tolerance;
+      // A fixed variable (lower = upper) has no room for a difference within its bounds, where the
+      // spec guarantees a valid model: its derivative is checked against the chain rule alone.
+      const bool fixed = spec.problem.variables[i].lower == spec.problem.variables[i].upper;
+      const bool pass = (fixed || best <= spec.check_tolerance) && chain_error <= spec.check_tolerance;
       all_pass = all_pass && pass;
-      rows.push_back({{"function", function_names[f]}, {"variable", spec.problem.variables[i].name}, {"analytic", a},
-                      {"chain_rule", c}, {"best_finite_difference", best_value}, {"relative_error_fd", best},
-                      {"relative_error_chain_rule", chain_error}, {"pass", pass}, {"sweep", sweep}});
+      Json row = {{"function", function_names[f]}, {"variable", spec.problem.variables[i].name}, {"analytic", a},
+                  {"chain_rule", c}, {"best_finite_difference", best_value}, {"relative_error_fd", best},
+                  {"relative_error_chain_rule", chain_error}, {"pass", pass}, {"sweep", sweep}};
+      if (fixed) row["fixed"] = true;
+      rows.push_back(row);
       std::cout << std::left << std::setw(34) << function_names[f].substr(0, 33) << std::setw(16)
                 << spec.problem.variables[i].name << std::right << std::scientific << std::setprecision(6) << std::setw(15)
-                << a << std::setw(15) << c << std::setw(15) << best_value << std::setprecision(1) << std::setw(11) << best
-                << std::setw(11) << chain_error << "  " << (pass ? "ok" : "FAIL") << "\n";
+                << a << std::setw(15) << c;
+      if (fixed) std::cout << std::setw(15) << "fixed" << std::setw(11) << "-";
+      else std::cout << std::setw(15) << best_value << std::setprecision(1) << std::setw(11) << best;
+      std::cout << std::setprecision(1) << std::setw(11) << chain_error << "  " << (pass ? "ok" : "FAIL") << "\n";
     }
   }
   // Which difference each variable's steps took (one-sided near a bound: the row's sweep says per step).
@@ -742,7 +750,11 @@ int runCheckGradients(const Arguments& args) {
                           ? " (h halved to fit)" : "");
     }
     schemes.push_back({{"variable", spec.problem.variables[i].name}, {"steps", per_step}});
-    if (one_sided.tellp() > 0)
+    if (spec.problem.variables[i].lower == spec.problem.variables[i].upper)
+      std::cout << spec.problem.variables[i].name << " is fixed (lower = upper = " << std::setprecision(6)
+                << std::defaultfloat << x0(i) << "): no finite difference fits within its bounds, so its "
+                << "derivatives are checked against the chain rule alone\n";
+    else if (one_sided.tellp() > 0)
       std::cout << spec.problem.variables[i].name << " = " << std::setprecision(6) << std::defaultfloat << x0(i)
                 << " lies within a step of its bounds [" << spec.problem.variables[i].lower << ", "
                 << spec.problem.variables[i].upper << "]: one-sided second-order differences at relative steps "

@@ -337,6 +337,23 @@ assert [s['scheme'] for s in d['schemes'][1]['steps']] == expected['k_beta'], d[
 assert d['pass'], d" ; check "its steps stay within the bounds, one-sided there, and give the closed form" $?
 grep -q "lock_number = 0.01 lies within a step of its bounds" "$work/cg_bound.txt"; check "the console names the one-sided variable" $?
 
+# check-gradients with a fixed variable (lower = upper, allowed): no step fits within its bounds,
+# so it is checked against the chain rule alone; it failed every check (nan inf FAIL), exit 1.
+# The hovering blade's decay rate is gamma/16: d/dk_beta = 0 and d/dlock_number = 1/16.
+printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},
+ "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4},
+  {"name": "k_beta", "lower": 0.21, "upper": 0.21, "initial": 0.21}], "objective": {"maximize": "decay_rate", "mode": "flap"}}}' > "$work/cg_fixed.json"
+"$bin" check-gradients "$work/cg_fixed.json" -o "$work/cg_fixed_result.json" > "$work/cg_fixed.txt" 2> "$work/cg_fixed.err"; rc=$?
+check "check-gradients with a fixed variable passes (got $rc)" $rc
+python3 -c "
+import json; d = json.load(open('$work/cg_fixed_result.json'))
+rows = {c['variable']: c for c in d['checks']}
+assert rows['k_beta'].get('fixed') is True and rows['k_beta']['best_finite_difference'] is None, rows['k_beta']
+assert abs(rows['k_beta']['analytic']) < 1e-9 and rows['k_beta']['relative_error_chain_rule'] < 1e-6, rows['k_beta']
+assert 'fixed' not in rows['lock_number'] and abs(rows['lock_number']['best_finite_difference'] - 1 / 16) < 1e-7, rows['lock_number']
+assert d['pass'], d" ; check "the fixed variable is checked against the chain rule alone, the other by differences" $?
+grep -q "k_beta is fixed (lower = upper = 0.21)" "$work/cg_fixed.txt"; check "the console says the fixed variable is checked by the chain rule alone" $?
+
 # check-gradients of the trimmed rotor with a loose trim.tolerance (1e-3, the spec allows it): the
 # differenced designs are trimmed tighter, so their differences are those of the rotor trimmed to
 # 1e-10 (a warm-started trim met 1e-3 without a Newton step: an untrimmed rotor's differences), and
