@@ -176,8 +176,12 @@ std::vector<std::string> plotSweep(const Json& summary, const PlotOptions& optio
     std::string gp = "set terminal pngcairo size 900,900 enhanced font 'DejaVu Sans,11'\nset grid\nset key outside right top noenhanced\n"
                      "set output " + gnuplotString(png) + "\nset multiplot layout 2,1\n";
     for (int panel = 0; panel < 2; ++panel) {
-      gp += std::string("set title ") + gnuplotString(panel == 0 ? "Decay rate −Re λ of the tracked modes (lines: where locked, the least damped root of the label; open: each locked root)"
-                                                          : "Frequency Im λ on the tracked (continuous) branch") + " noenhanced\n" +
+      // Two lines (gnuplot's "\n" between the quoted parts): one did not fit the plot's width.
+      gp += std::string("set title ") +
+            (panel == 0 ? gnuplotString("Decay rate −Re λ of the tracked modes") + ".\"\\n\"." +
+                              gnuplotString("(lines: where locked, the least damped root of the label; open: each locked root)")
+                        : gnuplotString("Frequency Im λ on the tracked (continuous) branch")) +
+            " noenhanced\n" +
             "set xlabel " + gnuplotString(names[0]) + " noenhanced\nset ylabel " +
             gnuplotString(panel == 0 ? "−Re λ (per rev)" : "Im λ (per rev)") + "\nplot ";
       // The line of the decay rate is the stability margin (the least damped root of a split pair);
