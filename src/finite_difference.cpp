@@ -550,12 +550,23 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     // perturbed eigensolver returned: their difference over 2h was written as a derivative (the
     // rotating hover rotor at ν_β = 1: |dU/dν_β| 3e8), where the adjoint says unavailable.
     markUnavailableEigenvectors(base, *eigenvectors);
-    for (int k : out.undefined_modes)  // an ill-conditioned mode's eigenvectors are as inaccurate
+    // An ill-conditioned mode's eigenvectors are as inaccurate as its exponent (N-8); a mode whose
+    // exponent no difference resolved (its one-sided differences disagree at h and at h/8: a lock,
+    // a branch point or a crossing within ±h) has eigenvectors differenced across the same point.
+    // Each is named by its own reason: the flapping blade 2e-5 from its 1/rev lock (eigenvector
+    // range 1.3) was said to have a range above the limit.
+    const std::vector<int> ill = illConditionedModes(base);
+    for (int k : out.undefined_modes)
       if (eigenvectors->available[k]) {
         eigenvectors->available[k] = false;
-        eigenvectors->unavailable_reason[k] = "eigenvector range above " +
-                                               std::to_string(static_cast<long>(kPeriodicConditionLimit)) +
-                                               " (docs/models.md N-8): its exponent and eigenvectors are not accurate enough to difference";
+        const bool ill_conditioned = std::find(ill.begin(), ill.end(), k) != ill.end();
+        eigenvectors->unavailable_reason[k] =
+            ill_conditioned || !unresolved[k]
+                ? "eigenvector range above " + std::to_string(static_cast<long>(kPeriodicConditionLimit)) +
+                      " (docs/models.md N-8): its exponent and eigenvectors are not accurate enough to difference"
+                : std::string("no finite difference resolves its exponent (the one-sided differences disagree at h and "
+                              "at h/8: the root is not smooth within ±h, see the notes), and its eigenvectors would be "
+                              "differenced across the same point");
         for (auto& parameter : eigenvectors->dU)
           for (auto& sample : parameter) sample.col(k).setConstant(Complex(NAN, NAN));
       }

@@ -1670,5 +1670,40 @@ TEST(AutomaticDifferentiation, SystemMatrixDerivativesMatchFiniteDifferences) {
   }
 }
 
+
+// The flapping blade (γ = 6, k_β = 0.21) at μ = 0.328507838285077 is 1e-5/rev from its 1/rev lock
+// (principal Im λ = ±1e-5; the pair coalesces and splits into real multipliers within μ ± 1e-4):
+// the central differences of its exponent straddle the branch point, their one-sided
+// differences disagree at h and at h/8, and they are null with a note. Its eigenvectors are then
+// not differenced either, but for that reason: they were said to have an eigenvector range above
+// the N-8 limit, where its range is 1.3 and the adjoint gives their derivatives.
+TEST(FiniteDifferences, AnUnresolvedRootsEigenvectorsAreUnavailableForThatReason) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.328507838285077);
+  AnalysisRequest request;
+  request.parameters = {"advance_ratio"};
+  request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::FiniteDifference};
+  request.eigenvector_derivatives = true;
+  const AnalysisReport report = runAnalysis(blade, request);
+  ASSERT_EQ(report.methods.size(), 2u);
+  ASSERT_TRUE(report.methods[0].ok) << report.methods[0].error;
+  ASSERT_TRUE(report.methods[1].ok) << report.methods[1].error;
+  const auto& modes = report.floquet.modes;
+  ASSERT_EQ(modes.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT(std::abs(modes[k].principal_exponent.imag()), 1e-4) << "mode " << k;
+    EXPECT_LT(modes[k].eigenvector_range, 10.0) << "mode " << k;
+    // The adjoint: derivatives of both (a pair 2e-5 apart modulo i is not locked at 1e-7).
+    EXPECT_TRUE(std::isfinite(std::abs(report.methods[0].exponents.d_exponent(k, 0)))) << "mode " << k;
+    EXPECT_TRUE(report.methods[0].eigenvectors.available[k]) << report.methods[0].eigenvectors.unavailable_reason[k];
+    const MethodOutcome& fd = report.methods[1];
+    EXPECT_FALSE(std::isfinite(std::abs(fd.exponents.d_exponent(k, 0)))) << "mode " << k;
+    ASSERT_FALSE(fd.eigenvectors.available[k]) << "mode " << k;
+    const std::string& reason = fd.eigenvectors.unavailable_reason[k];
+    EXPECT_EQ(reason.find("N-8"), std::string::npos) << reason;
+    EXPECT_NE(reason.find("not smooth within"), std::string::npos) << reason;
+  }
+}
+
 }  // namespace
 }  // namespace rotorsens
