@@ -452,6 +452,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
         const bool smooth = !(fine.rough(k) > 1.0);
         const int near_at_fine = nearerThanTheStepMoves(fine, k);
         const bool rough_at_h = level.rough(k) > 1.0;
+        const Complex central_at_h = level.d(k);  // the note quotes it; level.d(k) may take h/8's below
         if (smooth && near_at_fine < 0) {
           level.d(k) = fine.d(k);
           if (eigenvectors)
@@ -462,7 +463,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
         note << describeMode(k) << ", parameter " << name << ": " << std::setprecision(3);
         if (rough_at_h)
           note << "the one-sided differences at step h = " << h << " disagree by " << level.spread(k)
-               << " (central difference " << complexText(level.d(k)) << "): the root is not smooth within ±h (a "
+               << " (central difference " << complexText(central_at_h) << "): the root is not smooth within ±h (a "
                << "frequency lock, a branch point or a crossing of roots nearby); ";
         else
           note << "mode " << near_at_h[k] << " is " << std::setprecision(3)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <tuple>
 
 #include <gtest/gtest.h>
@@ -1703,6 +1704,50 @@ TEST(FiniteDifferences, AnUnresolvedRootsEigenvectorsAreUnavailableForThatReason
     EXPECT_EQ(reason.find("N-8"), std::string::npos) << reason;
     EXPECT_NE(reason.find("not smooth within"), std::string::npos) << reason;
   }
+}
+
+
+// A retried root's note quotes the central difference at the step h that failed the one-sided
+// check, beside the one at h/8 that is reported. It quoted h/8's twice: the flapping blade 0.002/rev
+// from its 1/rev lock (μ = 0.32811361408845174) has (λ(k_β + h) − λ(k_β − h))/2h = 6.532i at
+// h = 1e-4 and 6.181i at h/8, and the note said "(central difference … + 6.181i)" for h.
+TEST(FiniteDifferences, ARetriedRootsNoteQuotesTheCentralDifferenceAtTheFailedStep) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.32811361408845174);
+  const FloquetOptions options;
+  const FloquetAnalysis base = analyzeFloquet(blade, options);
+  const ParameterSelection stiffness = selectParameters(blade, {"k_beta"});
+  const double k = blade.parameter("k_beta");
+  const double h = finiteDifferenceStep(k, blade.parameterScale("k_beta"), FiniteDifferenceOptions{}, options.integrator);
+  // The central difference at h, by hand: the +Im root on either side.
+  const auto root = [&](double value) {
+    AutoDiffSystem<FlappingBlade> moved;
+    moved.setParameter("advance_ratio", 0.32811361408845174);
+    moved.setParameter("k_beta", value);
+    const FloquetAnalysis analysis = analyzeFloquet(moved, options);
+    return analysis.modes[0].exponent;
+  };
+  const Complex at_h = (root(k + h) - root(k - h)) / (2.0 * h);
+  const auto fd = finiteDifferenceExponentSensitivity(blade, base, stiffness, options);
+  const Complex reported = fd.d_exponent(0, 0);
+  ASSERT_GT(std::abs(at_h - reported), 0.1);  // the two steps differ, so the note can tell them apart
+  const std::string key = "mode 0 (";
+  const std::string quoted = "(central difference ";
+  bool found = false;
+  for (const auto& note : fd.notes) {
+    if (note.rfind(key, 0) != 0 || note.find("k_beta") == std::string::npos) continue;
+    const size_t at = note.find(quoted);
+    ASSERT_NE(at, std::string::npos) << note;
+    std::istringstream in(note.substr(at + quoted.size()));
+    double re = NAN, im = NAN;
+    std::string sign;
+    in >> re >> sign >> im;
+    if (sign == "-") im = -im;
+    EXPECT_NEAR(im, at_h.imag(), 1e-3 * std::abs(at_h)) << note;
+    EXPECT_GT(std::abs(im - reported.imag()), 0.1) << note;
+    found = true;
+  }
+  EXPECT_TRUE(found);
 }
 
 }  // namespace
