@@ -502,6 +502,25 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
         out.notes.push_back(note.str());
       }
     }
+    // A step the integration does not resolve: each analysis's exponents carry an error of about
+    // ε·max(|λ|, 1) (ε its relative tolerance), which the difference divides by h. The default
+    // steps (∛ε, √ε forward) keep it far below the derivatives; a user's relative_step of 1e-13
+    // at ε = 1e-12 made them 3% (central) to 14× (Richardson) off, without a word.
+    {
+      const double size = derivativeSize(level.d, name, value);
+      double largest = 1.0;
+      for (const auto& mode : base.modes) largest = std::max(largest, std::abs(mode.exponent));
+      const double error = eps * largest / h;
+      if (error > 1e-3 * size) {
+        std::ostringstream note;
+        note << "parameter " << name << ": the step h = " << std::setprecision(3) << h
+             << " is too small for the integration (relative tolerance " << eps << ", exponents up to " << largest
+             << "): its error over h may reach about " << error << " (" << 100.0 * error / size
+             << "% of the largest derivative); a larger finite_difference.relative_step (0: the default, "
+             << (central ? "the cube root" : "the square root") << " of the relative tolerance) avoids it";
+        out.notes.push_back(note.str());
+      }
+    }
     out.d_exponent.col(i) = level.d;
     if (eigenvectors) eigenvectors->dU[i] = std::move(level.dU);
   }

@@ -1750,5 +1750,38 @@ TEST(FiniteDifferences, ARetriedRootsNoteQuotesTheCentralDifferenceAtTheFailedSt
   EXPECT_TRUE(found);
 }
 
+// A relative_step below what the integration resolves (1e-13 at rtol 1e-12; the spec allows any
+// step in [0, 0.1]) made the flapping blade's differences at μ = 0.5 wrong by 3% (central) and
+// 14× (Richardson) without a note. The note is there where the integration's error over h is a
+// sizeable part of the derivative, and its error estimate covers the error the adjoint shows;
+// the default step has no such note.
+TEST(FiniteDifferences, AStepTheIntegrationDoesNotResolveIsNoted) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.5);
+  const FloquetOptions options;
+  const FloquetAnalysis base = analyzeFloquet(blade, options);
+  const ParameterSelection all = selectParameters(blade, blade.parameterNames());
+  const auto adjoint = adjointExponentSensitivity(blade, base, all);
+  auto noted = [](const ExponentSensitivity& s, const std::string& name) {
+    for (const auto& note : s.notes)
+      if (note.rfind("parameter " + name + ": the step h = ", 0) == 0 && note.find("too small for the integration") != std::string::npos)
+        return true;
+    return false;
+  };
+  const auto defaults = finiteDifferenceExponentSensitivity(blade, base, all, options);
+  for (int i = 0; i < all.size(); ++i) EXPECT_FALSE(noted(defaults, all.names[i])) << all.names[i];
+  FiniteDifferenceOptions tiny;
+  tiny.relative_step = 1e-13;
+  const auto small = finiteDifferenceExponentSensitivity(blade, base, all, options, tiny);
+  double worst = 0;
+  for (int i = 0; i < all.size(); ++i) {
+    EXPECT_TRUE(noted(small, all.names[i])) << all.names[i];
+    for (int k = 0; k < base.dimension; ++k)
+      if (std::isfinite(std::abs(small.d_exponent(k, i))))
+        worst = std::max(worst, std::abs(small.d_exponent(k, i) - adjoint.d_exponent(k, i)));
+  }
+  EXPECT_GT(worst, 1e-3) << "the step is unresolved: the differences are visibly off";
+}
+
 }  // namespace
 }  // namespace rotorsens
