@@ -878,6 +878,11 @@ int runPlot(const Arguments& args) {
     throw rotorsens::io::SpecError({{"", "no result", "a sweep result: rotorsens plot DIR/sweep.json"}});
   std::filesystem::path result = args.spec_path;
   if (std::filesystem::is_directory(result)) result /= "sweep.json";
+  // A study interrupted before it finished has its journal but no sweep.json yet: say how to finish it.
+  if (!std::filesystem::exists(result) && std::filesystem::exists(result.parent_path() / "points.jsonl"))
+    throw rotorsens::io::SpecError({{"", "no " + result.string() + ": the study there did not finish",
+                                     "a finished study: rotorsens sweep --resume -o " + result.parent_path().string() +
+                                         " completes it and writes sweep.json"}});
   const Json summary = rotorsens::io::readJsonFile(result.string());
   Json optimum;
   rotorsens::io::PlotOptions plot;

@@ -93,6 +93,17 @@ grep -q "point 2 failed: .*CV_TOO_MUCH_WORK" "$work/sw_fail.err"; check "the fai
 grep -q '^2,60,failed,.*CV_TOO_MUCH_WORK' "$work/sw_fail/points.csv"; check "the failing point is in points.csv" $?
 [ "$(grep -c ',ok,' "$work/sw_fail/points.csv")" = 12 ]; check "the other points are in points.csv" $?
 for f in root_locus.png modes_vs_frequency_1.png; do [ -s "$work/sw_fail/plots/$f" ]; check "sweep plotted $f" $?; done
+# a string other than "all" for sensitivity.parameters: the message names both accepted forms
+printf '{"model": {"type": "flapping_blade"}, "sensitivity": {"parameters": "ALL"}}' > "$work/params_all_caps.json"
+"$bin" analyze "$work/params_all_caps.json" 2> "$work/err_all_caps.txt"; rc=$?
+check_exit 2 $rc "sensitivity.parameters \"ALL\" exits 2"
+grep -q '/sensitivity/parameters: found "ALL", expected an array of parameter names, or the string "all"' "$work/err_all_caps.txt"
+check "the message names the array and \"all\"" $?
+# plot of a study that did not finish (its journal, no sweep.json yet): the message says how to finish it
+mkdir -p "$work/sw_unfinished" && cp "$work/sw_fail/points.jsonl" "$work/sw_fail/spec.json" "$work/sw_unfinished/"
+"$bin" plot "$work/sw_unfinished" 2> "$work/err_unfinished.txt"; rc=$?
+check_exit 2 $rc "plot of a study that did not finish exits 2"
+grep -q -- "sweep --resume -o $work/sw_unfinished" "$work/err_unfinished.txt"; check "the message says how to finish the study" $?
 "$bin" plot "$work/sw_fail" --mode lagg -o "$work/sw_fail_plots" 2> "$work/err6.txt"; rc=$?
 check_exit 2 $rc "plot --mode with a label no track has exits 2"
 grep -q -- "--mode lagg" "$work/err6.txt"; check "the unknown plot mode is named" $?

@@ -223,6 +223,9 @@ AnalyzeSpec readAnalyzeSpec(const Json& json, SpecIssues& issues, const std::vec
                                  "finite_difference"});
   if (sensitivity.has("parameters") && sensitivity.raw().at("parameters") == "all") {
     spec.request.parameters = known;
+  } else if (sensitivity.has("parameters") && sensitivity.raw().at("parameters").is_string()) {
+    // A string other than "all" ("ALL", a single name): the message names both accepted forms.
+    sensitivity.issue("parameters", "an array of parameter names, or the string \"all\"");
   } else if (!known.empty()) {
     spec.request.parameters = sensitivity.textList("parameters", known);
   }
