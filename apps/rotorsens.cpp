@@ -622,7 +622,7 @@ int runCheckGradients(const Arguments& args) {
       auto leaveOut = [&](const std::string& why) {
         step_failure[s][i] = why;
         central[s][i].assign(F, NAN);
-        if (v.lower == v.upper) return;  // a fixed variable: the console's one line below says it
+        if (v.fixed()) return;  // a fixed variable: the console's one line below says it
         std::cerr << "rotorsens: finite-difference step " << spec.check_steps[s] << " of " << v.name
                   << " left out: " << why << "\n";
       };
@@ -721,7 +721,7 @@ int runCheckGradients(const Arguments& args) {
       const double chain_error = std::abs(c - a) / scale;
       // A fixed variable (lower = upper) has no room for a difference within its bounds, where the
       // spec guarantees a valid model: its derivative is checked against the chain rule alone.
-      const bool fixed = spec.problem.variables[i].lower == spec.problem.variables[i].upper;
+      const bool fixed = spec.problem.variables[i].fixed();
       const bool pass = (fixed || best <= spec.check_tolerance) && chain_error <= spec.check_tolerance;
       all_pass = all_pass && pass;
       Json row = {{"function", function_names[f]}, {"variable", spec.problem.variables[i].name}, {"analytic", a},
@@ -750,7 +750,7 @@ int runCheckGradients(const Arguments& args) {
                           ? " (h halved to fit)" : "");
     }
     schemes.push_back({{"variable", spec.problem.variables[i].name}, {"steps", per_step}});
-    if (spec.problem.variables[i].lower == spec.problem.variables[i].upper)
+    if (spec.problem.variables[i].fixed())
       std::cout << spec.problem.variables[i].name << " is fixed (lower = upper = " << std::setprecision(6)
                 << std::defaultfloat << x0(i) << "): no finite difference fits within its bounds, so its "
                 << "derivatives are checked against the chain rule alone\n";

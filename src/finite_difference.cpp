@@ -252,6 +252,8 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
            kFiniteDifferenceDefinitionNoise * definition;
   };
   const double base_definition = system.definitionAccuracy();
+  double largest_exponent = 1.0;  // per rev, at least 1: what the integration's ε is relative to
+  for (const auto& mode : base.modes) largest_exponent = std::max(largest_exponent, std::abs(mode.exponent));
 
   // One scheme's differences at step h: D, dU, and per mode how far the two one-sided differences
   // (f(p+h) − f(p))/h and (f(p) − f(p−h))/h disagree beyond what a smooth root gives
@@ -508,13 +510,11 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
     // at ε = 1e-12 made them 3% (central) to 14× (Richardson) off, without a word.
     {
       const double size = derivativeSize(level.d, name, value);
-      double largest = 1.0;
-      for (const auto& mode : base.modes) largest = std::max(largest, std::abs(mode.exponent));
-      const double error = eps * largest / h;
+      const double error = eps * largest_exponent / h;
       if (error > 1e-3 * size) {
         std::ostringstream note;
         note << "parameter " << name << ": the step h = " << std::setprecision(3) << h
-             << " is too small for the integration (relative tolerance " << eps << ", exponents up to " << largest
+             << " is too small for the integration (relative tolerance " << eps << ", exponents up to " << largest_exponent
              << "): its error over h may reach about " << error << " (" << 100.0 * error / size
              << "% of the largest derivative); a larger finite_difference.relative_step (0: the default, "
              << (central ? "the cube root" : "the square root") << " of the relative tolerance) avoids it";

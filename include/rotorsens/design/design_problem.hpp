@@ -20,6 +20,8 @@ struct DesignVariable {
   std::string name;  ///< a model parameter
   double lower = 0, upper = 0, initial = 0;
   double scale = 1;  ///< the optimizer sees (value − initial)/scale + initial/scale
+  /// lower = upper (allowed): the variable cannot move, and no difference fits within its bounds.
+  bool fixed() const { return lower == upper; }
 };
 
 /// Parameter values that define one flight condition (e.g. advance_ratio, thrust_coefficient).
