@@ -79,6 +79,7 @@ struct HoverRotorBody32 {
   static std::string modeLabel(const Vector& participation) {
     return models::RotorBodyHover::modeLabel(participation);
   }
+  static std::vector<std::string> modeLabelNames() { return models::RotorBodyHover::modeLabelNames(); }
 };
 
 struct FlappingBlade32 {
@@ -126,6 +127,7 @@ struct FlappingBlade32 {
   }
 
   static std::string modeLabel(const Vector&) { return "flap"; }
+  static std::vector<std::string> modeLabelNames() { return {"flap"}; }
 };
 
 /// The forward-flight blade with the trim frozen at a given trim result: setParameter rebuilds
@@ -174,6 +176,7 @@ class FrozenTrimSystem final : public PeriodicSystem {
     return system_->modeLabels(participations, partner);
   }
   std::vector<int> labelStates(const std::string& label) const override { return system_->labelStates(label); }
+  std::vector<std::string> possibleModeLabels() const override { return system_->possibleModeLabels(); }
 
  private:
   void rebuild() {

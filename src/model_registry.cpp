@@ -11,6 +11,8 @@ namespace rotorsens {
 namespace models {
 namespace {
 // Labels from where the periodic eigenvector lives: the rotor (blade flap) or the body.
+const char* const kMultibladeFlapNames[] = {"collective flap", "cyclic flap (cos)", "cyclic flap (sin)"};
+
 std::string rotorBodyLabel(const Vector& participation, const char* const* blade_names) {
   const double roll = participation(3) + participation(8);
   const double pitch = participation(4) + participation(9);
@@ -49,9 +51,14 @@ std::string RotorBodyHover::modeLabel(const Vector& participation) {
   return rotorBodyLabel(participation, nullptr);
 }
 
+std::vector<std::string> RotorBodyHover::modeLabelNames() { return {"rotor flap", "body roll", "body pitch"}; }
+
 std::string RotorBodyHoverMultiblade::modeLabel(const Vector& participation) {
-  static const char* const names[] = {"collective flap", "cyclic flap (cos)", "cyclic flap (sin)"};
-  return rotorBodyLabel(participation, names);
+  return rotorBodyLabel(participation, kMultibladeFlapNames);
+}
+
+std::vector<std::string> RotorBodyHoverMultiblade::modeLabelNames() {
+  return {kMultibladeFlapNames[0], kMultibladeFlapNames[1], kMultibladeFlapNames[2], "body roll", "body pitch"};
 }
 }  // namespace models
 

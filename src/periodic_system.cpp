@@ -41,6 +41,8 @@ std::vector<std::string> PeriodicSystem::modeLabels(const std::vector<Vector>& p
   return labels;
 }
 
+std::vector<std::string> PeriodicSystem::possibleModeLabels() const { return stateNames(); }
+
 std::vector<int> PeriodicSystem::labelStates(const std::string&) const { return {}; }
 
 void requireDerivativeCapacity(int count, const char* what) {

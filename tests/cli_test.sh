@@ -83,6 +83,7 @@ sed 's/"objective": {"mode": "flap"}/"objective": {"mode": "lag"}/' "$work/infea
 "$bin" optimize "$work/nomode.json" -o "$work/nomode" > /dev/null 2> "$work/err5.txt"; rc=$?
 check_exit 2 $rc "an unknown objective mode exits 2"
 grep -q "/design/objective/mode" "$work/err5.txt"; check "the unknown mode is named by its path" $?
+[ ! -e "$work/nomode" ]; check "an unknown objective mode writes nothing (found before anything runs)" $?
 
 # sweep: a failing point is recorded and the study goes on; figures are made
 printf '{"model": {"type": "constant_oscillators"}, "floquet": {"azimuth_steps": 8, "integrator": {"max_steps": 150}},

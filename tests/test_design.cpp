@@ -362,6 +362,7 @@ class FailingModel final : public DesignModel {
   }
   bool isTrimmed() const override { return false; }
   std::vector<std::string> parameterNames() const override { return base_->parameterNames(); }
+  std::vector<std::string> possibleModeLabels() const override { return base_->possibleModeLabels(); }
   double parameter(const std::string& name) const override { return base_->parameter(name); }
   std::unique_ptr<DesignModel> clone() const override { return std::make_unique<FailingModel>(fail_above_); }
 
@@ -811,12 +812,41 @@ TEST(Spec, AFixedDesignVariableDoesNotStopTheOptimizerEarly) {
   }
 }
 
+// A label the model never gives is found when the spec is read, before anything runs or is
+// written (it was found by the first evaluation, after spec.json and a history line were written);
+// the rotor-body, which has no "flap" (its flap is "rotor flap"), must be told its mode.
 TEST(Spec, AnObjectiveModeTheModelDoesNotHaveIsBadInputNamedByPath) {
+  const char* specs[][3] = {
+      {R"({"model": {"type": "flapping_blade"}, "design": {"variables": [{"name": "lock_number", "lower": 2, "upper": 8, "initial": 5}],
+          "objective": {"mode": "lag"}}})", "/design/objective/mode", "\"flap\""},
+      {R"({"model": {"type": "flap_lag_torsion_rotor"}, "design": {"variables": [{"name": "lock_number", "lower": 2, "upper": 8, "initial": 5}],
+          "objective": {"mode": "lag"}, "constraints": {"frequencies": [{"mode": "lagg", "at_least": 0.5}]}}})",
+       "/design/constraints/frequencies/0/mode", "did you mean \"lag\""},
+      {R"({"model": {"type": "rotor_body_hover"}, "design": {"variables": [{"name": "lock_number", "lower": 2, "upper": 8, "initial": 5}]}})",
+       "/design/objective/mode", "one of \"rotor flap\" \"body roll\" \"body pitch\""}};
+  for (const auto& [text, path, expected] : specs) {
+    try {
+      io::parseOptimizeSpec(io::parseJsonText(text, "t"));
+      ADD_FAILURE() << "no error for " << text;
+    } catch (const io::SpecError& error) {
+      const std::string what = error.what();
+      EXPECT_NE(what.find(path), std::string::npos) << what;
+      EXPECT_NE(what.find(expected), std::string::npos) << what;
+    }
+  }
+  // The defaults where the model has them: the rotor's lag, the flapping blade's flap.
+  EXPECT_EQ(io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"},
+      "design": {"variables": [{"name": "lock_number", "lower": 2, "upper": 8, "initial": 5}]}})", "t")).problem.objective.mode, "flap");
+}
+
+// A problem built in code (no spec) is checked by its initial design's evaluation instead.
+TEST(Spec, AnObjectiveModeTheModelDoesNotHaveFailsTheInitialDesignOfAProblemBuiltInCode) {
   const auto spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"},
       "floquet": {"azimuth_steps": 32},
-      "design": {"variables": [{"name": "lock_number", "lower": 2, "upper": 8, "initial": 5}],
-                 "objective": {"mode": "lag"}}})", "t"));
-  DesignEvaluator evaluator(spec.problem);
+      "design": {"variables": [{"name": "lock_number", "lower": 2, "upper": 8, "initial": 5}]}})", "t"));
+  DesignProblem problem = spec.problem;
+  problem.objective.mode = "lag";
+  DesignEvaluator evaluator(problem);
   try {
     optimize(evaluator, spec.optimizer);
     FAIL() << "no error";

@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <set>
 
 #include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
@@ -16,6 +17,7 @@
 #include "rotorsens/floquet.hpp"
 #include "rotorsens/floquet_sensitivity.hpp"
 #include "rotorsens/gauss_kronrod.hpp"
+#include "rotorsens/model_registry.hpp"
 #include "rotorsens/models/constant_oscillators.hpp"
 #include "rotorsens/models/flapping_blade.hpp"
 #include "rotorsens/models/rotor_body_hover.hpp"
@@ -549,6 +551,39 @@ TEST(ModeLabels, PeriodicAndMultibladeHoverFormsLabelEveryRootAlike) {
     }
   }
   EXPECT_GT(body_modes, 0);  // coupled body modes, not only the free body's zero roots, are found
+}
+
+// A spec's objective mode is checked against the labels a model declares (possibleModeLabels)
+// before anything runs. The declaration must hold every label the analyses give, and nothing
+// else: over hover cases with coupled body modes each form's declared labels are all seen.
+TEST(ModeLabels, EveryModelDeclaresExactlyTheLabelsItsAnalysesGive) {
+  std::vector<std::array<double, 4>> cases = {{5.0, 1.1, 3.0, 4.0},
+                                              {2.881, 1.2237, 7.7559, 2.9232},
+                                              {8.779232600891262, 1.108426488249982, 1.0, 30.0},
+                                              {18.195100317788043, 1.2592148136198245, 30.0, 0.5}};
+  // values: hover cases, or one empty case (the model's defaults).
+  auto seenLabels = [](PeriodicSystem& system, const std::vector<std::array<double, 4>>& values, bool hover) {
+    std::set<std::string> seen;
+    const std::vector<std::string> declared = system.possibleModeLabels();
+    for (const auto& c : values) {
+      if (hover) setHoverCase(system, c);
+      for (const FloquetMode& mode : analyzeFloquet(system).modes) {
+        EXPECT_NE(std::find(declared.begin(), declared.end(), mode.label), declared.end()) << mode.label;
+        seen.insert(mode.label);
+      }
+    }
+    return seen;
+  };
+  for (const std::string& name : {"rotor_body_hover", "rotor_body_hover_multiblade"}) {
+    auto system = makePeriodicModel(name);
+    const std::vector<std::string> declared = system->possibleModeLabels();
+    EXPECT_EQ(seenLabels(*system, cases, true), std::set<std::string>(declared.begin(), declared.end())) << name;
+  }
+  for (const std::string& name : {"flapping_blade", "constant_oscillators"}) {
+    auto system = makePeriodicModel(name);
+    const std::vector<std::string> declared = system->possibleModeLabels();
+    EXPECT_EQ(seenLabels(*system, {{}}, false), std::set<std::string>(declared.begin(), declared.end())) << name;
+  }
 }
 
 // A real root was labelled by the combined participation of itself and the adjacent real root of

@@ -338,9 +338,11 @@ TEST(Stability, HoverExponentsAreTheEigenvaluesOfTheTimeInvariantLinearization) 
     for (Eigen::Index k = 0; k < eigenvalues.size(); ++k) best = std::min(best, std::abs(mode.exponent - eigenvalues(k)));
     EXPECT_LE(best, 1e-9);  // the dominant branch recovers the rotating-frame frequencies exactly
   }
-  // One flap, one lag and one pitch pair.
+  // One flap, one lag and one pitch pair, the labels the blade declares before any analysis.
+  const std::vector<std::string> declared = hover.possibleModeLabels();
   int flap = 0, lag = 0, pitch = 0;
   for (const auto& mode : floquet.modes) {
+    EXPECT_NE(std::find(declared.begin(), declared.end(), mode.label), declared.end()) << mode.label;
     flap += mode.label == "flap";
     lag += mode.label == "lag";
     pitch += mode.label == "pitch";

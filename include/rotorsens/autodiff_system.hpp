@@ -28,6 +28,11 @@ struct HasParticipationCoordinates : std::false_type {};
 template <class Model>
 struct HasParticipationCoordinates<
     Model, std::void_t<decltype(Model::participationCoordinates(0.0, std::declval<Matrix&>()))>> : std::true_type {};
+
+template <class Model, class = void>
+struct HasModeLabelNames : std::false_type {};
+template <class Model>
+struct HasModeLabelNames<Model, std::void_t<decltype(Model::modeLabelNames())>> : std::true_type {};
 }  // namespace detail
 
 template <class Model>
@@ -83,6 +88,12 @@ class AutoDiffSystem final : public PeriodicSystem {
 
   std::string modeLabel(const Vector& participation) const override {
     return Model::modeLabel(participation);
+  }
+
+  /// Model::modeLabelNames() where the model labels its modes itself, else the state names.
+  std::vector<std::string> possibleModeLabels() const override {
+    if constexpr (detail::HasModeLabelNames<Model>::value) return Model::modeLabelNames();
+    else return PeriodicSystem::possibleModeLabels();
   }
 
  private:

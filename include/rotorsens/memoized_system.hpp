@@ -49,6 +49,7 @@ class MemoizedSystem final : public PeriodicSystem {
     return system_.modeLabels(participations, partner);
   }
   std::vector<int> labelStates(const std::string& label) const override { return system_.labelStates(label); }
+  std::vector<std::string> possibleModeLabels() const override { return system_.possibleModeLabels(); }
 
   long evaluations() const { return evaluations_; }  ///< calls passed on to the underlying system
   long recalled() const { return recalled_; }        ///< calls answered from memory

@@ -83,6 +83,10 @@ class PeriodicSystem {
   /// multipliers the adjacent real mode of the same sign), −1 if none: a pair shares its label.
   virtual std::vector<std::string> modeLabels(const std::vector<Vector>& participations,
                                               const std::vector<int>& partner) const;
+  /// Every label modeLabel(s) can return, known before any analysis, so that a spec naming a mode
+  /// the model never has ("lag" of the flapping blade) is bad input, found before anything runs.
+  /// Defaults to stateNames(), the default modeLabel's labels.
+  virtual std::vector<std::string> possibleModeLabels() const;
   /// The states a label names (the coordinates whose participation gives it), in which the dominant
   /// branch (BranchRule::Dominant) measures the frequency of a mode with that label, so that a
   /// strongly coupled mode is reported at the frequency of the motion it is labelled by. Empty

@@ -16,6 +16,7 @@ class PeriodicDesignModel final : public DesignModel {
   }
   bool isTrimmed() const override { return false; }
   std::vector<std::string> parameterNames() const override { return base_->parameterNames(); }
+  std::vector<std::string> possibleModeLabels() const override { return base_->possibleModeLabels(); }
   double parameter(const std::string& name) const override { return base_->parameter(name); }
   std::unique_ptr<DesignModel> clone() const override {
     return std::make_unique<PeriodicDesignModel>(base_->clone());
@@ -59,6 +60,7 @@ class RotorDesignModel final : public DesignModel {
     else warm_[condition].reset();
   }
   std::vector<std::string> parameterNames() const override { return trim::rotorParameterNames(); }
+  std::vector<std::string> possibleModeLabels() const override { return trim::bladeModeLabels(); }
   double parameter(const std::string& name) const override { return trim::rotorParameter(base_, name); }
   std::unique_ptr<DesignModel> clone() const override { return std::make_unique<RotorDesignModel>(*this); }
 

@@ -160,7 +160,15 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
   problem.objective.measure = objective.text("maximize", "decay_rate", {"decay_rate", "damping_ratio"}) == "damping_ratio"
                                   ? design::DampingMeasure::DampingRatio
                                   : design::DampingMeasure::DecayRate;
-  problem.objective.mode = objective.text("mode", spec.base.rotor ? "lag" : "flap");
+  // Mode labels are checked against the model's own (possibleModeLabels) here, before anything
+  // runs or is written: "lag" of the flapping blade was found only by the first evaluation, which
+  // had already written the run's spec.json and a history line. The default is the rotor's lag or
+  // a model's flap; a model with neither (the rotor-body's flap is "rotor flap" or a multiblade
+  // one) must be told which.
+  const std::vector<std::string> labels = problem.model ? problem.model->possibleModeLabels() : std::vector<std::string>{};
+  const std::string default_mode = spec.base.rotor ? "lag" : "flap";
+  const bool has_default = std::find(labels.begin(), labels.end(), default_mode) != labels.end();
+  problem.objective.mode = objective.text("mode", default_mode, labels, !has_default && !labels.empty());
   JsonReader constraints = d.object("constraints");
   constraints.rejectUnknownKeys({"decay_margin", "frequencies", "control_limits"});
   if (constraints.has("decay_margin")) problem.decay_margin = constraints.number("decay_margin", 0.0, -10.0, 10.0);
@@ -171,7 +179,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       JsonReader f(list[i], constraints.path() + "/frequencies/" + std::to_string(i), issues);
       f.rejectUnknownKeys({"mode", "at_least", "at_most"});
       design::FrequencyConstraint fc;
-      fc.mode = f.text("mode", "", {}, true);
+      fc.mode = f.text("mode", "", labels, true);
       fc.at_least = f.number("at_least", -INFINITY);
       fc.at_most = f.number("at_most", INFINITY);
       if (!f.has("at_least") && !f.has("at_most")) f.issue("at_least", "at_least and/or at_most");

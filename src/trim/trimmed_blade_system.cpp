@@ -11,6 +11,11 @@ namespace {
 constexpr int kLabels = 3;
 const char* const kLabelNames[kLabels] = {"flap", "lag", "pitch"};
 constexpr int kLabelState[kLabels] = {1, 3, 5};
+}  // namespace
+
+std::vector<std::string> bladeModeLabels() { return {kLabelNames, kLabelNames + kLabels}; }
+
+namespace {
 
 // dD/dp at ψ by nested AD: the outer level differentiates f by x (D), the inner level carries the
 // P directions (dx₀/dp, du/dp, dp/dp). The inner scalar is a template argument: a fixed-size

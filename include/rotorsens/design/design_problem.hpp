@@ -75,6 +75,8 @@ class DesignModel {
   /// beyond its tolerance (trim::differencingTrimOptions). A no-op for untrimmed models.
   virtual void buildForDifferencing() {}
   virtual std::vector<std::string> parameterNames() const = 0;
+  /// Every label its systems' modes can take (PeriodicSystem::possibleModeLabels).
+  virtual std::vector<std::string> possibleModeLabels() const = 0;
   virtual double parameter(const std::string& name) const = 0;
   virtual std::unique_ptr<DesignModel> clone() const = 0;
 };

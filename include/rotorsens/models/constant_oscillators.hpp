@@ -51,6 +51,7 @@ struct ConstantOscillators {
                ? "oscillator 1"
                : "oscillator 2";
   }
+  static std::vector<std::string> modeLabelNames() { return {"oscillator 1", "oscillator 2"}; }
 };
 
 }  // namespace rotorsens::models

@@ -48,6 +48,7 @@ struct FlappingBlade {
   }
 
   static std::string modeLabel(const Vector&) { return "flap"; }
+  static std::vector<std::string> modeLabelNames() { return {"flap"}; }
 };
 
 }  // namespace rotorsens::models

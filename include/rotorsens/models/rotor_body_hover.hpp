@@ -88,6 +88,7 @@ struct RotorBodyHover {
   static void participationCoordinates(double psi, Matrix& L);
 
   static std::string modeLabel(const Vector& participation);
+  static std::vector<std::string> modeLabelNames();
 };
 
 /// The constant-coefficient multiblade form (paper Eq. 33 / A2) with
@@ -152,6 +153,7 @@ struct RotorBodyHoverMultiblade {
   }
 
   static std::string modeLabel(const Vector& participation);
+  static std::vector<std::string> modeLabelNames();
 };
 
 }  // namespace rotorsens::models

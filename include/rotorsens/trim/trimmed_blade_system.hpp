@@ -16,6 +16,9 @@
 
 namespace rotorsens::trim {
 
+/// The labels of the blade's modes: "flap", "lag", "pitch" (TrimmedBladeSystem::modeLabels).
+std::vector<std::string> bladeModeLabels();
+
 class TrimmedBladeSystem final : public PeriodicSystem {
  public:
   /// Trims at `parameters`; throws TrimFailure (with the trim's reason) if the trim does not converge.
@@ -63,6 +66,7 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   /// The displacement the label names: β for "flap", ζ for "lag", θ_e for "pitch". A lag-labelled
   /// mode whose largest displacement is the soft pitch is then at its lag motion's frequency.
   std::vector<int> labelStates(const std::string& label) const override;
+  std::vector<std::string> possibleModeLabels() const override { return bladeModeLabels(); }
 
   /// Total derivatives through the trim (default) or partial ones at a frozen trim (controls,
   /// periodic response and inflow held at the trim's values).
