@@ -105,8 +105,10 @@ bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) 
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "-o" || a == "--output") {
-      if (i + 1 >= argc) {
-        *error = a + " needs a file name";
+      // An empty name (`-o ""`, an unset shell variable) is no output at all: analyze wrote
+      // nothing and optimize its default directory, both with exit 0.
+      if (i + 1 >= argc || argv[i + 1][0] == '\0') {
+        *error = a + " needs a file name" + (i + 1 < argc ? " (got an empty one)" : "");
         return false;
       }
       args->output_path = argv[++i];
@@ -115,8 +117,8 @@ bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) 
     } else if (a == "--resume") {
       args->resume = true;
     } else if (a == "--threads" || a == "--optimum" || a == "--mode") {
-      if (i + 1 >= argc) {
-        *error = a + " needs a value";
+      if (i + 1 >= argc || argv[i + 1][0] == '\0') {  // --optimum "" was ignored, --mode "" the default
+        *error = a + " needs a value" + (i + 1 < argc ? " (got an empty one)" : "");
         return false;
       }
       const std::string value = argv[++i];
@@ -330,6 +332,31 @@ void checkOutputPath(const Arguments& args) {
   }
   if (fs::is_directory(path, ec))
     throw rotorsens::io::SpecError({{option, "an existing directory", "a file name for the JSON result"}});
+  // A result replaces its file by a rename: a device (`-o /dev/null`), FIFO or socket would be
+  // replaced by a regular file (as root, /dev/null itself). Its JSON goes to stdout with --json.
+  {
+    std::vector<fs::path> targets = {path};
+    if (args.command == "analyze") targets.push_back(rotorsens::io::modesCsvPath(args.output_path));
+    for (const auto& file : targets) {
+      const fs::file_status status = fs::status(file, ec);  // through a symbolic link
+      if (fs::exists(status) && !fs::is_regular_file(status))
+        throw rotorsens::io::SpecError({{option, "'" + file.string() + "', which exists and is not a regular file (" +
+                                                     (fs::is_character_file(status) || fs::is_block_file(status) ? "a device"
+                                                      : fs::is_fifo(status) ? "a FIFO" : "not a file") + ")",
+                                         "a regular file name for the JSON result (--json writes it to stdout)"}});
+    }
+  }
+  // The result must not replace the spec it comes from (`analyze run.json -o run.json` overwrote
+  // the spec, exit 0), nor may analyze's per-mode table beside it.
+  if (!args.spec_path.empty()) {
+    std::vector<fs::path> written = {path};
+    if (args.command == "analyze") written.push_back(rotorsens::io::modesCsvPath(args.output_path));
+    for (const auto& file : written)
+      if (fs::equivalent(args.spec_path, file, ec))
+        throw rotorsens::io::SpecError({{option, "the spec file itself ('" + args.spec_path + "'" +
+                                                     (file == path ? "" : ", as " + file.string()) + ")",
+                                         "another file name: the result would replace the spec"}});
+  }
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
   if (!fs::is_directory(parent, ec))
     throw rotorsens::io::SpecError({{option, fs::exists(parent, ec) ? "'" + parent.string() + "', which is not a directory"
@@ -429,6 +456,36 @@ void plotConvergence(const std::filesystem::path& dir) {
   if (std::system(command.c_str()) != 0) std::cerr << "rotorsens: gnuplot not available: no convergence.png\n";
 }
 
+// A fresh optimization in a directory that holds another run: that run, its spec, history and
+// result (and convergence data), is moved whole into DIR/previous.N, the first N not taken, where
+// `rotorsens optimize --resume -o DIR/previous.N` can still continue it. Moving history.jsonl
+// alone to history.previous.jsonl lost the run before it at the third start, and every start
+// replaced the spec and result that the kept history belonged to. A directory whose spec equals
+// this one and whose history is empty holds nothing to keep.
+void keepPreviousRun(const std::filesystem::path& dir, const Json& spec_json) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const bool has_history = fs::exists(dir / "history.jsonl") && fs::file_size(dir / "history.jsonl", ec) > 0;
+  bool other_spec = false;
+  if (fs::exists(dir / "spec.json")) {
+    try {
+      other_spec = !rotorsens::io::firstDifference(rotorsens::io::readJsonFile((dir / "spec.json").string()), spec_json).empty();
+    } catch (const rotorsens::io::SpecError&) {
+      other_spec = true;  // unreadable: not this spec, and kept
+    }
+  }
+  if (!has_history && !other_spec) return;
+  fs::path kept;
+  for (int n = 1;; ++n)
+    if (!fs::exists(kept = dir / ("previous." + std::to_string(n)))) break;
+  fs::create_directory(kept);
+  for (const char* file : {"spec.json", "history.jsonl", "result.json", "convergence.dat", "convergence.png"})
+    if (fs::exists(dir / file)) fs::rename(dir / file, kept / file);
+  std::cout << "starting afresh in " << dir.string() << "; the previous run (its spec.json, history.jsonl and "
+            << "result.json) is kept in " << kept.string() << " (rotorsens optimize --resume -o " << dir.string()
+            << " continues a recorded run instead)\n";
+}
+
 int runOptimize(const Arguments& args) {
   const std::filesystem::path dir = args.output_path.empty() ? "rotorsens-optimize" : args.output_path;
   const std::string history_path = (dir / "history.jsonl").string();
@@ -463,27 +520,39 @@ int runOptimize(const Arguments& args) {
     std::cout << "resuming " << dir.string() << ": " << record.size() << " recorded evaluation(s) to replay"
               << (dropped ? ", " + std::to_string(dropped) + " unreadable line(s) dropped" : "") << "\n";
     evaluator.replay(std::move(record));
-  } else {
-    std::filesystem::create_directories(dir);
-    if (std::filesystem::exists(history_path) && std::filesystem::file_size(history_path) > 0) {
-      // Never lose a recorded run: the previous history is kept beside the new one.
-      const auto kept = dir / "history.previous.jsonl";
-      std::filesystem::rename(history_path, kept);
-      std::cout << "starting afresh in " << dir.string() << "; the previous history is kept in " << kept.string()
-                << " (rotorsens optimize --resume -o " << dir.string() << " continues a recorded run instead)\n";
-    }
-    rotorsens::io::writeFileAtomically((dir / "spec.json").string(), spec_json.dump(2) + "\n");
+  } else if (std::filesystem::exists(dir / "points.jsonl")) {
+    // A study's directory: its spec.json would be replaced by this one, and `sweep --resume` could
+    // no longer finish it (exit 0, the study's spec lost). Refused as sweep refuses an optimization's.
+    throw rotorsens::io::SpecError({{"-o " + dir.string(), "a directory that holds a study (points.jsonl)",
+                                     "another output directory for the optimization"}});
   }
   auto writeKeptLines = [&] {
     std::string text;
     for (const auto& line : kept_lines) text += line.dump() + "\n";
     rotorsens::io::writeFileAtomically(history_path, text);
   };
-  writeKeptLines();  // drops a torn tail before anything is appended after it
-  auto history = std::make_unique<std::ofstream>(history_path, std::ios::app);
+  // Nothing is written before the initial design has been evaluated: a mode label the model does
+  // not have is found there (bad input, exit 2, UnknownModeError below) and left the directory,
+  // its spec.json and a history line behind. A resumed run's directory holds its record already.
+  std::unique_ptr<std::ofstream> history;
+  bool prepared = false;
+  auto prepare = [&] {
+    if (prepared) return;
+    prepared = true;
+    if (!args.resume) {
+      std::filesystem::create_directories(dir);
+      keepPreviousRun(dir, spec_json);
+      rotorsens::io::writeFileAtomically((dir / "spec.json").string(), spec_json.dump(2) + "\n");
+    }
+    writeKeptLines();  // drops a torn tail before anything is appended after it
+    history = std::make_unique<std::ofstream>(history_path, std::ios::app);
+  };
+  if (args.resume) prepare();
   std::cout << "optimizing with " << rotorsens::design::algorithmName(spec.optimizer.algorithm) << ", gradients by "
             << rotorsens::methodName(spec.problem.gradient) << "\n";
   auto result = rotorsens::design::optimize(evaluator, spec.optimizer, [&](const rotorsens::design::HistoryEntry& h) {
+    if (!prepared && !h.ok && !evaluator.lastEvaluation().unknown_mode_path.empty()) return;  // thrown after this
+    prepare();
     if (!h.replayed) {
       if (h.evaluation <= static_cast<int>(kept_lines.size())) {  // the optimizer left the record early
         kept_lines.resize(h.evaluation - 1);
@@ -497,6 +566,7 @@ int runOptimize(const Arguments& args) {
               << (h.ok ? std::to_string(h.objective) : "failed: " + h.failure) << (h.feasible ? "" : "  (infeasible)")
               << (h.replayed ? "  (replayed)" : "") << "\n" << std::flush;
   });
+  prepare();  // (every run evaluates its initial design; this is for safety)
   history.reset();
   int plotted = 0;
   {
@@ -893,8 +963,17 @@ int runPlot(const Arguments& args) {
   }
   if (!summary.is_object() || !summary.contains("tracks"))
     throw rotorsens::io::SpecError({{"", "a JSON document without \"tracks\"", "a sweep.json written by rotorsens sweep"}});
-  plot.contour_mode = pickContourMode(summary, args.mode_label);
-  for (const auto& png : rotorsens::io::plotSweep(summary, plot)) std::cout << png << "\n";
+  // A document with "tracks" but not of the study's shape (a track that is no object, a label that
+  // is no string) threw the JSON library's type error: "run failed: [json.exception.type_error.304]
+  // cannot use at() with number", exit 1. It is a result that is not a sweep.json: bad input.
+  try {
+    plot.contour_mode = pickContourMode(summary, args.mode_label);
+    for (const auto& png : rotorsens::io::plotSweep(summary, plot)) std::cout << png << "\n";
+  } catch (const Json::exception& malformed) {
+    throw rotorsens::io::SpecError({{"", "'" + result.string() + "', a JSON document not of a study's shape (" +
+                                             malformed.what() + ")",
+                                     "a sweep.json written by rotorsens sweep"}});
+  }
   return kSuccess;
 }
 

@@ -629,5 +629,90 @@ import json; d = json.load(open('$work/sw_blades/sweep.json'))
 noted = {n['point'] for n in d['notes'] if n['note'].startswith('number_of_blades has no effect')}
 assert noted == {0, 1}, d['notes']" ; check "the sweep notes it at every point" $?
 
+# -o never replaces what a run reads or another run wrote (each exit 2, nothing changed)
+cp "$problems/flapping_blade.json" "$work/self.json"; cp "$work/self.json" "$work/self.orig"
+"$bin" analyze "$work/self.json" -o "$work/self.json" > /dev/null 2> "$work/self.err"; rc=$?
+check_exit 2 $rc "analyze -o its own spec exits 2"
+cmp -s "$work/self.json" "$work/self.orig"; check "analyze -o its own spec leaves the spec as it was" $?
+grep -q -- "-o $work/self.json: found the spec file itself" "$work/self.err"; check "the message names -o and the spec" $?
+cp "$problems/optimize_flapping_blade_closed_form.json" "$work/cgself.json"; cp "$work/cgself.json" "$work/cgself.orig"
+"$bin" check-gradients "$work/cgself.json" -o "$work/cgself.json" > /dev/null 2>&1; rc=$?
+check_exit 2 $rc "check-gradients -o its own spec exits 2"
+cmp -s "$work/cgself.json" "$work/cgself.orig"; check "check-gradients -o its own spec leaves the spec as it was" $?
+cp "$work/self.orig" "$work/self.modes.csv"
+"$bin" analyze "$work/self.modes.csv" -o "$work/self.json" > /dev/null 2>&1; rc=$?
+check_exit 2 $rc "analyze whose modes table would replace the spec exits 2"
+cmp -s "$work/self.modes.csv" "$work/self.orig"; check "the spec named like the modes table is kept" $?
+(cd "$work" && "$bin" analyze "$problems/flapping_blade.json" -o "" > empty_o.out 2> empty_o.err); rc=$?
+check_exit 2 $rc "an empty -o exits 2 (it wrote nothing, exit 0)"
+grep -q -- "-o needs a file name (got an empty one)" "$work/empty_o.err"; check "an empty -o is named" $?
+(cd "$work" && "$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" -o "" > /dev/null 2>&1); rc=$?
+check_exit 2 $rc "optimize with an empty -o exits 2"
+[ ! -e "$work/rotorsens-optimize" ]; check "optimize with an empty -o writes no default directory" $?
+mkdir -p "$work/a_dir"
+"$bin" analyze "$work/a_dir" 2> "$work/dir.err"; rc=$?
+check_exit 2 $rc "a directory as the spec exits 2"
+grep -q "found '$work/a_dir', which is a directory" "$work/dir.err"; check "a directory as the spec is named so (not 'not valid JSON')" $?
+python3 -c "print('{\"model\": {\"type\": \"flapping_blade\", \"parameters\": {\"lock_number\": ' + '['*200000 + ']'*200000 + '}}}')" > "$work/deep.json"
+for command in analyze sweep; do
+  "$bin" $command "$work/deep.json" -o "$work/deep_$command" > /dev/null 2> "$work/deep.err"; rc=$?
+  check_exit 2 $rc "$command of a value nested 200000 deep exits 2 (it was SIGSEGV)"
+  grep -q "/model/parameters/lock_number: found \[\[\[" "$work/deep.err"; check "$command names the deep value's path" $?
+done
+# -o that is not a regular file: a FIFO (as a device, /dev/null, was) is refused, not replaced by a
+# regular file; a symbolic link is written through, to the file it names
+mkfifo "$work/a_fifo"
+"$bin" analyze "$problems/flapping_blade.json" -o "$work/a_fifo" > /dev/null 2> "$work/fifo.err"; rc=$?
+check_exit 2 $rc "analyze -o a FIFO exits 2 (it replaced the FIFO by a regular file, exit 0)"
+[ -p "$work/a_fifo" ]; check "the FIFO is still a FIFO" $?
+grep -q "which exists and is not a regular file (a FIFO)" "$work/fifo.err"; check "the message says -o is not a regular file" $?
+echo '{}' > "$work/link_target.json"; ln -s "$work/link_target.json" "$work/a_link.json"
+"$bin" trim "$problems/forward_flight_rotor.json" -o "$work/a_link.json" > /dev/null 2>&1; rc=$?
+check "trim -o a symbolic link runs (got $rc)" $rc
+[ -L "$work/a_link.json" ] && grep -q '"trim"' "$work/link_target.json"
+check "the result is written through the link to its file (the link was replaced, the file left stale)" $?
+# plot of a document with "tracks" but not a study's: bad input, not a run failure
+mkdir -p "$work/not_a_study"; echo '{"tracks": [{"label": 3}], "axes": []}' > "$work/not_a_study/sweep.json"
+"$bin" plot "$work/not_a_study" -o "$work/not_a_study_plots" > /dev/null 2> "$work/plot_bad.err"; rc=$?
+check_exit 2 $rc "plot of a malformed sweep.json exits 2 (it was 'run failed', exit 1)"
+grep -q "a JSON document not of a study's shape" "$work/plot_bad.err"; check "plot says the document is not a study's" $?
+# optimize and sweep refuse each other's directories: the other run's spec.json was replaced, exit 0
+cp "$work/opt/spec.json" "$work/opt_spec.orig"; cp "$work/sw_fail/spec.json" "$work/sw_spec.orig"
+"$bin" sweep "$work/sw_fail.json" -o "$work/opt" > /dev/null 2> "$work/sw_into_opt.err"; rc=$?
+check_exit 2 $rc "a sweep into an optimization's directory exits 2"
+cmp -s "$work/opt/spec.json" "$work/opt_spec.orig"; check "the optimization's spec.json is kept" $?
+grep -q "a directory that holds an optimization" "$work/sw_into_opt.err"; check "the sweep says the directory holds an optimization" $?
+"$bin" optimize "$problems/optimize_flapping_blade_closed_form.json" -o "$work/sw_fail" > /dev/null 2> "$work/opt_into_sw.err"; rc=$?
+check_exit 2 $rc "an optimization into a study's directory exits 2"
+cmp -s "$work/sw_fail/spec.json" "$work/sw_spec.orig"; check "the study's spec.json is kept" $?
+grep -q "a directory that holds a study" "$work/opt_into_sw.err"; check "the optimization says the directory holds a study" $?
+"$bin" sweep --resume -o "$work/sw_fail" > /dev/null 2>&1; check "the study can still be resumed" $?
+# a fresh optimization in a run's directory keeps every earlier run whole, resumable: the third
+# start overwrote the first run's history (history.previous.jsonl), and each its spec and result
+for start in 4.0 5.0 6.0; do
+  sed "s/\"initial\": 4.0/\"initial\": $start/" "$problems/optimize_flapping_blade_closed_form.json" > "$work/rerun_$start.json"
+  "$bin" optimize "$work/rerun_$start.json" -o "$work/reruns" > "$work/rerun_$start.txt" 2>&1
+done
+python3 -c "
+import json
+first = lambda d: json.loads(open('$work/reruns/' + d + 'history.jsonl').readline())['design']['lock_number']
+assert [first('previous.1/'), first('previous.2/'), first('')] == [4.0, 5.0, 6.0]
+for d, x in (('previous.1/', 4.0), ('previous.2/', 5.0)):
+    assert json.load(open('$work/reruns/' + d + 'spec.json'))['design']['variables'][0]['initial'] == x
+    assert json.load(open('$work/reruns/' + d + 'result.json'))['optimizer']['success']
+"; check "each earlier run is kept whole in DIR/previous.N (spec, history, result)" $?
+grep -q "the previous run (its spec.json, history.jsonl and result.json) is kept in $work/reruns/previous.2" "$work/rerun_6.0.txt"
+check "the third start says where the second run is kept" $?
+"$bin" optimize --resume -o "$work/reruns/previous.1" > "$work/rerun_resume.txt" 2>&1; rc=$?
+check "a kept run resumes (got $rc)" $rc
+grep -q "lock_number = 10.11928" "$work/rerun_resume.txt"; check "the kept run replays to its optimum" $?
+# a mode the model does not have is found at the initial design: nothing is written
+[ ! -e "$work/nomode" ]; check "an unknown objective mode leaves no directory" $?
+md5sum "$work/reruns/history.jsonl" "$work/reruns/spec.json" > "$work/reruns.md5"
+"$bin" optimize "$work/nomode.json" -o "$work/reruns" > /dev/null 2>&1; rc=$?
+check_exit 2 $rc "an unknown objective mode in a run's directory exits 2"
+md5sum -c --quiet "$work/reruns.md5" && [ ! -e "$work/reruns/previous.3" ]
+check "an unknown objective mode leaves the run's directory as it was" $?
+
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]

@@ -3,8 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "rotorsens/damping_ratio.hpp"
+#include "rotorsens/io/atomic_file.hpp"
 #include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/result_json.hpp"
 #include "rotorsens/io/spec.hpp"
@@ -136,6 +142,22 @@ TEST(Spec, TruncatedKeysGetADidYouMeanAndTheDescriptionIsText) {
   EXPECT_TRUE(issuesOf(R"({"description": "text", "model": {"type": "flapping_blade"}})").empty());
 }
 
+// A design variable's bounds 2e308 apart overflowed their width, the default scale (the
+// optimizer's unit), to infinity: every design the optimizer asked for was NaN and failed in
+// CVODES (CV_FIRST_RHSFUNC_ERR, exit 1). A missing bound is one issue, not also "upper >= lower"
+// against the fallback 0.
+TEST(Spec, ADesignVariablesBoundsHaveAFiniteWidth) {
+  auto optimize = [](const Json& json) { parseOptimizeSpec(json); };
+  const std::string model = R"("model": {"type": "constant_oscillators"}, "design": {"variables": )";
+  const auto wide = issuesOfParsing(optimize, "{" + model + R"([{"name": "coupling", "lower": -1e308, "upper": 1e308, "initial": 0}]}})");
+  ASSERT_EQ(wide.size(), 1u);
+  EXPECT_TRUE(hasIssue(wide, "/design/variables/0/upper", "a finite number"));
+  EXPECT_TRUE(issuesOfParsing(optimize, "{" + model + R"([{"name": "coupling", "lower": -1e307, "upper": 1e307, "initial": 0}]}})").empty());
+  const auto missing = issuesOfParsing(optimize, "{" + model + R"([{"name": "damping_1", "lower": 0.01, "initial": 0.05}]}})");
+  ASSERT_EQ(missing.size(), 1u);
+  EXPECT_TRUE(hasIssue(missing, "/design/variables/0/upper", "a number"));
+}
+
 TEST(Spec, UnknownModelAndMissingModel) {
   EXPECT_TRUE(hasIssue(issuesOf(R"({"model": {"type": "flaping_blade"}})"), "/model/type",
                        "did you mean \"flapping_blade\""));
@@ -148,8 +170,33 @@ TEST(Spec, UnknownModelAndMissingModel) {
 TEST(Spec, SyntaxErrorIsASpecError) {
   EXPECT_THROW(parseJsonText("{\"model\": ", "broken.json"), SpecError);
   EXPECT_THROW(readJsonFile("/nonexistent/spec.json"), SpecError);
+  // A directory reads as an empty stream: it was "not valid JSON (unexpected end of input)".
+  try {
+    readJsonFile(testing::TempDir());
+    ADD_FAILURE() << "a directory was read as a spec";
+  } catch (const SpecError& error) {
+    EXPECT_NE(error.issues().front().found.find("which is a directory"), std::string::npos) << error.what();
+  }
   // Found by the fuzzer: a number beyond double range is a bad spec, not a crash.
   EXPECT_THROW(parseJsonText(R"({"model": {"parameters": {"pretwist": -0.039269E081698724}}})", "overflow"), SpecError);
+}
+
+// A value nested 200 000 levels deep (of a known key, of an unknown one, or the whole spec) is a
+// problem like any other: describing it with Json::dump recursed once per level and overflowed the
+// stack (SIGSEGV, exit 139, from 70 000 levels).
+TEST(Spec, ADeeplyNestedValueIsDescribedNotACrash) {
+  const int depth = 200000;
+  const std::string nested = std::string(depth, '[') + std::string(depth, ']');
+  const auto known = issuesOf(R"({"model": {"type": "flapping_blade", "parameters": {"lock_number": )" + nested + "}}}");
+  ASSERT_EQ(known.size(), 1u);
+  EXPECT_EQ(known[0].path, "/model/parameters/lock_number");
+  EXPECT_EQ(known[0].found.size(), 60u);  // cut at 60 characters, as any long value
+  EXPECT_EQ(known[0].found.substr(0, 32), std::string(32, '['));
+  EXPECT_TRUE(hasIssue(issuesOf(R"({"model": {"type": "flapping_blade"}, "extra": {"a": )" + nested + "}}"), "/extra", "no such key"));
+  EXPECT_TRUE(hasIssue(issuesOf(nested), "", "a JSON object"));
+  // Short values are written as before (the JSON text, cut at 60 characters).
+  EXPECT_EQ(describeValue(Json::parse(R"({"x": [1, "a", null, {"y": true}]})")), R"({"x":[1,"a",null,{"y":true}]})");
+  EXPECT_EQ(describeValue(Json(std::vector<int>(40, 7))), "[7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,7,...");
 }
 
 // A repeated key is not a JSON syntax error, and the JSON library keeps the last value: the spec
@@ -197,6 +244,28 @@ TEST(Spec, EigenvectorDerivativesNeedAMethodThatGivesThem) {
 // their exponents are round-off, 1.4e-16 or 0, and the damping ratio written was −1, +1 or null
 // by its sign. A root within the integration's accuracy of zero has none: null. Every other
 // mode keeps −Re λ/|λ|, the closed form ζ for the constant oscillators (O-1).
+// A result is renamed over its file: over a FIFO or a device (root's `-o /dev/null`) that replaced
+// the node by a regular file, and over a symbolic link the link itself, the file it named left stale.
+TEST(AtomicFile, NeverReplacesWhatIsNotARegularFileAndWritesThroughALink) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("rotorsens_test_atomic_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path fifo = dir / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THROW(writeFileAtomically(fifo.string(), "{}\n"), std::runtime_error);
+  EXPECT_TRUE(fs::is_fifo(fs::symlink_status(fifo)));
+  std::ofstream(dir / "target.json") << "old\n";
+  fs::create_symlink(dir / "target.json", dir / "link.json");
+  writeFileAtomically((dir / "link.json").string(), "new\n");
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir / "link.json")));
+  std::ifstream in(dir / "target.json");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "new");
+  fs::remove_all(dir);
+}
+
 TEST(ResultJson, ARootThatIsZeroToTheIntegrationsAccuracyHasNoDampingRatio) {
   AnalyzeSpec spec = parseAnalyzeSpec(parseJsonText(defaultAnalyzeSpec(), "default"));
   spec.request.parameters.clear();

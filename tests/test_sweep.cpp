@@ -624,6 +624,35 @@ TEST(SweepStudy, RefusesToOverwriteAStudyOrToResumeWithAnotherSpec) {
   fs::remove_all(dir);
 }
 
+// A new study into an optimization's directory replaced its spec.json (exit 0): `optimize
+// --resume` could no longer continue it. It is refused before anything is written, as a second
+// study into a study's directory is.
+TEST(SweepStudy, RefusesAnotherRunsDirectory) {
+  const fs::path dir = freshDirectory("other_run");
+  fs::create_directories(dir);
+  const std::string spec_text = "{\"design\": {}}\n", history_text = "{\"evaluation\": 1}\n";
+  std::ofstream(dir / "spec.json") << spec_text;
+  std::ofstream(dir / "history.jsonl") << history_text;
+  io::SweepStudyOptions options;
+  options.directory = dir.string();
+  Json spec = bladeStudy();
+  spec["sweep"]["parameters"][0]["count"] = 3;
+  try {
+    io::runSweepStudy(spec, options);
+    ADD_FAILURE() << "a study was written into an optimization's directory";
+  } catch (const io::SpecError& e) {
+    EXPECT_EQ(e.issues().front().path, "-o " + dir.string());
+    EXPECT_NE(e.issues().front().found.find("holds an optimization"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(readText(dir / "spec.json"), spec_text);
+  EXPECT_EQ(readText(dir / "history.jsonl"), history_text);
+  EXPECT_FALSE(fs::exists(dir / "points.jsonl"));
+  fs::remove(dir / "history.jsonl");  // any spec.json it would replace, not only an optimization's
+  EXPECT_THROW(io::runSweepStudy(spec, options), io::SpecError);
+  EXPECT_EQ(readText(dir / "spec.json"), spec_text);
+  fs::remove_all(dir);
+}
+
 TEST(SweepStudy, AFailingPointIsRecordedWithItsReasonAndTheStudyGoesOn) {
   const fs::path dir = freshDirectory("failing");
   io::SweepStudyOptions options;

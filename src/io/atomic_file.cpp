@@ -1,6 +1,7 @@
 #include "rotorsens/io/atomic_file.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -8,7 +9,21 @@
 
 namespace rotorsens::io {
 
-void writeFileAtomically(const std::string& path, const std::string& content) {
+void writeFileAtomically(const std::string& target, const std::string& content) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  // Through a symbolic link to the file it names: the rename replaced the link itself with a
+  // regular file, and the file it pointed to kept its old content.
+  std::string path = target;
+  if (fs::is_symlink(target, ec)) {
+    const fs::path resolved = fs::canonical(target, ec);
+    if (!ec) path = resolved.string();
+  }
+  // Never over something that is not a regular file: as root, `-o /dev/null` renamed a regular
+  // file over the device node (every later use of /dev/null on the machine wrote to that file).
+  const fs::file_status status = fs::status(path, ec);
+  if (fs::exists(status) && !fs::is_regular_file(status))
+    throw std::runtime_error("'" + target + "' exists and is not a regular file: not replaced");
   const std::string temporary = path + ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);

@@ -89,7 +89,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
     for (size_t i = 0; i < list.size(); ++i) {
       JsonReader v(list[i], d.path() + "/variables/" + std::to_string(i), issues);
       if (!list[i].is_object()) {
-        issues.add(v.path(), list[i].dump(), "an object {name, lower, upper, initial, scale}");
+        issues.add(v.path(), describeValue(list[i]), "an object {name, lower, upper, initial, scale}");
         continue;
       }
       v.rejectUnknownKeys({"name", "lower", "upper", "initial", "scale"});
@@ -119,9 +119,18 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       // relative step test ‖Δy‖ < tol·‖y‖ (it stopped after 2-4 evaluations, far from the optimum).
       const double width = std::abs(var.upper - var.lower);
       var.scale = v.number("scale", width > 0 ? width : std::max(std::abs(var.initial), 1.0), 0.0, INFINITY, false, true);
-      if (var.lower > var.upper) v.issue("upper", "upper >= lower (" + std::to_string(var.lower) + ")");
-      else if (v.has("initial") && (var.initial < var.lower || var.initial > var.upper))
-        v.issue("initial", "a value within [lower, upper] = [" + std::to_string(var.lower) + ", " + std::to_string(var.upper) + "]");
+      // Checked only where both bounds were read: a missing or bad one is its own issue (it was
+      // reported again, as "upper >= lower" and "initial within [lower, upper]", against the
+      // fallback 0).
+      const bool bounds_read = v.has("lower") && v.has("upper") && v.raw().at("lower").is_number() && v.raw().at("upper").is_number();
+      if (bounds_read && var.lower > var.upper) v.issue("upper", "upper >= lower (" + formatNumber(var.lower) + ")");
+      // The optimizer's unit: bounds a width of 1e308 apart overflowed to an infinite scale, and
+      // every design the optimizer asked for was NaN (CVODES failed on it, exit 1).
+      else if (bounds_read && !std::isfinite(width))
+        v.issue("upper", "bounds whose width upper - lower is a finite number (it overflows: lower " +
+                             formatNumber(var.lower) + ")");
+      else if (bounds_read && v.has("initial") && (var.initial < var.lower || var.initial > var.upper))
+        v.issue("initial", "a value within [lower, upper] = [" + formatNumber(var.lower) + ", " + formatNumber(var.upper) + "]");
       for (const auto& other : problem.variables)
         if (other.name == var.name) v.issue("name", "a parameter not already a design variable");
       problem.variables.push_back(var);
@@ -134,7 +143,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       for (size_t i = 0; i < list.size(); ++i) {
         JsonReader c(list[i], d.path() + "/conditions/" + std::to_string(i), issues);
         if (!list[i].is_object()) {
-          issues.add(c.path(), list[i].dump(), "an object {name, parameter: value, ...}");
+          issues.add(c.path(), describeValue(list[i]), "an object {name, parameter: value, ...}");
           continue;
         }
         design::FlightCondition condition;
@@ -176,7 +185,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       fc.at_most = f.number("at_most", INFINITY);
       if (!f.has("at_least") && !f.has("at_most")) f.issue("at_least", "at_least and/or at_most");
       else if (fc.at_least > fc.at_most)
-        f.issue("at_most", "at_most >= at_least (" + std::to_string(fc.at_least) + "): no frequency satisfies both");
+        f.issue("at_most", "at_most >= at_least (" + formatNumber(fc.at_least) + "): no frequency satisfies both");
       problem.frequencies.push_back(fc);
     }
   }
@@ -220,7 +229,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
         if (steps[i].is_number() && steps[i].get<double>() > 0 && std::isfinite(steps[i].get<double>()))
           spec.check_steps.push_back(steps[i].get<double>());
         else
-          issues.add(check.path() + "/steps/" + std::to_string(i), steps[i].dump(), "a positive relative step");
+          issues.add(check.path() + "/steps/" + std::to_string(i), describeValue(steps[i]), "a positive relative step");
     }
   }
   spec.check_tolerance = check.number("tolerance", 1e-5, 0.0, 1.0, false, true);

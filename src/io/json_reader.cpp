@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -32,13 +33,42 @@ size_t editDistance(const std::string& a, const std::string& b) {
   return row[b.size()];
 }
 
+// The JSON text of `value`, written only as far as `limit` characters. Json::dump recursed once per
+// nesting level: a spec of 70 000 nested arrays (a value of a known key, or an unknown key's)
+// overflowed the stack where its problem was described (SIGSEGV, exit 139). Containers below 32
+// levels are written "[...]" / "{...}", and a long value is not written whole only to be cut.
+void appendShort(const Json& value, std::string& out, size_t limit, int depth) {
+  if (out.size() > limit) return;
+  if (!value.is_structured()) {
+    out += value.dump();
+    return;
+  }
+  const bool array = value.is_array();
+  if (depth >= 32) {
+    out += array ? "[...]" : "{...}";
+    return;
+  }
+  out += array ? '[' : '{';
+  bool first = true;
+  for (auto it = value.begin(); it != value.end() && out.size() <= limit; ++it) {
+    if (!first) out += ',';
+    first = false;
+    if (!array) out += Json(it.key()).dump() + ':';
+    appendShort(it.value(), out, limit, depth + 1);
+  }
+  out += array ? ']' : '}';
+}
+
 std::string describe(const Json& value) {
-  std::string text = value.dump();
+  std::string text;
+  appendShort(value, text, 60, 0);
   if (text.size() > 60) text = text.substr(0, 57) + "...";
   return text;
 }
 
 }  // namespace
+
+std::string describeValue(const Json& value) { return describe(value); }
 
 std::string formatNumber(double x) {
   std::ostringstream out;
@@ -284,6 +314,11 @@ Json parseJsonText(const std::string& text, const std::string& source) {
 }
 
 Json readJsonFile(const std::string& path) {
+  // A directory opens as a stream that reads nothing: it was reported as not valid JSON
+  // ("unexpected end of input"), as if the file were empty.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw SpecError({{"", "'" + path + "', which is a directory", "a JSON spec file"}});
   std::ifstream in(path);
   if (!in) throw SpecError({{"", "no readable file '" + path + "'", "a JSON spec file"}});
   std::stringstream buffer;

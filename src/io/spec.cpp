@@ -183,7 +183,7 @@ AnalyzeSpec parseAnalyzeSpec(const Json& json) {
 
 AnalyzeSpec readAnalyzeSpec(const Json& json, SpecIssues& issues, const std::vector<std::string>& more_keys) {
   if (!json.is_object()) {
-    issues.add("", json.dump().substr(0, 60), "a JSON object (the spec)");
+    issues.add("", describeValue(json), "a JSON object (the spec)");
     issues.throwIfAny();
   }
   JsonReader root(json, "", issues);

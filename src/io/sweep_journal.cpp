@@ -41,6 +41,13 @@ SweepJournal::SweepJournal(std::string directory, const Json& spec, const study:
     if (exists)
       throw SpecError({{"-o " + directory_, "a directory that already holds a study (points.jsonl)",
                         "--resume to finish that study, or another output directory"}});
+    // Another run's directory (an optimization's spec.json and history.jsonl): its spec.json was
+    // replaced by the study's, exit 0, and `optimize --resume` could no longer continue it.
+    if (fs::exists(path("spec.json")))
+      throw SpecError({{"-o " + directory_,
+                        fs::exists(path("history.jsonl")) ? "a directory that holds an optimization (spec.json, history.jsonl)"
+                                                          : "a directory that holds a spec.json, which the study would replace",
+                        "another output directory (or --resume, to finish the study that spec.json started)"}});
     fs::create_directories(directory_);
     writeFileAtomically(path("spec.json"), spec.dump(2) + "\n");
     writeFileAtomically(path("points.jsonl"), "");

@@ -68,7 +68,7 @@ SweepSpec parseSweepSpec(const Json& json) {
         }
         if (!listed) issues.add(path, list[i].dump(), lhs ? "an object {name, from, to}" : "an object {name, values} or {name, from, to, count}");
       } else if (!list[i].is_object()) {
-        issues.add(path, list[i].dump(), "an object with the parameter's name");
+        issues.add(path, describeValue(list[i]), "an object with the parameter's name");
         continue;
       } else {
         JsonReader p(list[i], path, issues);
@@ -94,7 +94,7 @@ SweepSpec parseSweepSpec(const Json& json) {
           if (!axis.name.empty() && p.has("from")) checkParameterValue(p, "from", rotor, axis.name, axis.lower);
           if (!axis.name.empty() && p.has("to")) checkParameterValue(p, "to", rotor, axis.name, axis.upper);
           if (lhs) {
-            if (!(axis.upper > axis.lower)) p.issue("to", "a value > from (" + std::to_string(axis.lower) + ")");
+            if (p.has("from") && p.has("to") && !(axis.upper > axis.lower)) p.issue("to", "a value > from (" + formatNumber(axis.lower) + ")");
             // A Latin hypercube draws every axis continuously: a blade count would be fractional.
             if (!axis.name.empty() && parameterRange(rotor, axis.name).integer)
               p.issue("name", "a continuous parameter (" + axis.name +
@@ -141,7 +141,7 @@ SweepSpec parseSweepSpec(const Json& json) {
       for (size_t i = 0; i < list.size() && i < static_cast<size_t>(kMaxSweepPoints); ++i) {
         JsonReader point(list[i], sweep.path() + "/points/" + std::to_string(i), issues);
         if (!list[i].is_object()) {
-          issues.add(point.path(), list[i].dump().substr(0, 60), "an object {parameter: value, ...}");
+          issues.add(point.path(), describeValue(list[i]), "an object {parameter: value, ...}");
           continue;
         }
         point.rejectUnknownKeys(names);

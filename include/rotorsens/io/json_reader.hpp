@@ -47,6 +47,9 @@ class SpecIssues {
 /// A number as messages print it (shortest of the default stream format: 0.05, 1e-06).
 std::string formatNumber(double x);
 
+/// A value found in a spec as a message shows it: its JSON text, at most 60 characters.
+std::string describeValue(const Json& value);
+
 /// "a number in [0, 1]", "a number > 0", ... as the messages of JsonReader::number say it.
 std::string rangeDescription(double lower, double upper, bool open_lower, bool open_upper = false);
 
