@@ -706,7 +706,7 @@ check "the third start says where the second run is kept" $?
 "$bin" optimize --resume -o "$work/reruns/previous.1" > "$work/rerun_resume.txt" 2>&1; rc=$?
 check "a kept run resumes (got $rc)" $rc
 grep -q "lock_number = 10.11928" "$work/rerun_resume.txt"; check "the kept run replays to its optimum" $?
-# a mode the model does not have is found at the initial design: nothing is written
+# a mode the model never has is found when the spec is read: nothing is written
 [ ! -e "$work/nomode" ]; check "an unknown objective mode leaves no directory" $?
 md5sum "$work/reruns/history.jsonl" "$work/reruns/spec.json" > "$work/reruns.md5"
 "$bin" optimize "$work/nomode.json" -o "$work/reruns" > /dev/null 2>&1; rc=$?
