@@ -298,6 +298,38 @@ TEST(FlapLagTorsionBlade, MomentumInflowSolvesItsEquationAndDifferentiates) {
   EXPECT_NEAR(rotorsens::models::momentumInflow(0.005, 0.0, 0.0), std::sqrt(0.0025), 1e-15);
 }
 
+// Steep descent (mu <= 0.1, alpha <= -1.1 rad, within the accepted shaft angles): Newton from the
+// hover value cycled there and returned a lambda that solves nothing (-0.049 at the first case,
+// residual 0.007; about -79 at the second), silently. The references are the roots of FF-23 found
+// independently (scipy brentq on a fine sign scan): the first two are its only roots; the third
+// has three, -0.0982, -0.00499 and 0.00453, and lambda is the smallest (the windmill branch, which
+// the Newton iteration reached there too). Derivatives against central differences.
+TEST(FlapLagTorsionBlade, MomentumInflowInSteepDescentIsTheSmallestRootOfItsEquation) {
+  struct Case {
+    double thrust, mu, alpha, root;
+  };
+  const Case cases[] = {{0.005, 0.02, -1.35, 0.013794295823158033},
+                        {0.016, 0.055, -1.17, 0.012202603374521517},
+                        {0.001, 0.001, -1.5611155778894472, -0.09820335461189733}};
+  for (const Case& c : cases) {
+    const double lambda = rotorsens::models::momentumInflow(c.thrust, c.mu, c.alpha);
+    EXPECT_NEAR(lambda, c.root, 1e-13 * std::max(1.0, std::abs(c.root))) << c.thrust << " " << c.mu << " " << c.alpha;
+    const AD lambda_ad = rotorsens::models::momentumInflow(AD(c.thrust, 3, 0), AD(c.mu, 3, 1), AD(c.alpha, 3, 2));
+    EXPECT_NEAR(lambda_ad.value(), lambda, 1e-15);
+    const double inputs[3] = {c.thrust, c.mu, c.alpha};
+    for (int k = 0; k < 3; ++k) {
+      double plus[3] = {inputs[0], inputs[1], inputs[2]}, minus[3] = {inputs[0], inputs[1], inputs[2]};
+      const double step = 1e-7 * std::max(std::abs(inputs[k]), 1e-3);
+      plus[k] += step;
+      minus[k] -= step;
+      const double fd = (rotorsens::models::momentumInflow(plus[0], plus[1], plus[2]) -
+                         rotorsens::models::momentumInflow(minus[0], minus[1], minus[2])) /
+                        (2 * step);
+      EXPECT_NEAR(lambda_ad.derivatives()(k), fd, 1e-6 * std::max(1.0, std::abs(fd))) << "input " << k;
+    }
+  }
+}
+
 TEST(FlapLagTorsionBlade, HoverIsTimeInvariant) {
   FlapLagTorsionParameters<double> p;  // defaults: mu = 0
   const double inflow = rotorsens::models::momentumInflow(p.thrust_coefficient, 0.0, 0.0);

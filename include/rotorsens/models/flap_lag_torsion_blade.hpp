@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <complex>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -827,22 +828,83 @@ HubLoads<S> bladeHubLoads(const S& psi, const Eigen::Matrix<S, 6, 1>& x, const B
   return detail::evaluateBlade(psi, x, controls, inflow_ratio, p, bladeProperties(p), true).hub_loads;
 }
 
+namespace detail {
+
+/// The value of a scalar as a double: itself, or the innermost value of a (nested) AD scalar.
+template <class S>
+double plainValue(const S& x) {
+  if constexpr (std::is_arithmetic_v<S>) {
+    return static_cast<double>(x);
+  } else {
+    return plainValue(x.value());
+  }
+}
+
+/// The smallest root lambda > climb of the momentum equation FF-23, in double. Multiplied by
+/// 2 sqrt(mu^2 + lambda^2) > 0 it reads h(lambda) = 2 (lambda - climb) sqrt(mu^2 + lambda^2) - C_T = 0,
+/// whose roots are FF-23's. h(climb) = -C_T < 0 and h(|climb| + sqrt(C_T)) > 0 (there sqrt(mu^2 + lambda^2)
+/// >= sqrt(C_T), so FF-23's residual is at least sqrt(C_T)/2), and h' =
+/// 2 (2 lambda^2 - climb lambda + mu^2) / sqrt(mu^2 + lambda^2) vanishes at most twice, at
+/// lambda = (climb +- sqrt(climb^2 - 8 mu^2)) / 4: between those points h is monotone, so the first
+/// piece on which h changes sign holds the smallest root, found there by bisection to round-off.
+/// Newton from the hover value, which this replaces, cycled without converging in steep descent
+/// (mu <= 0.1, |alpha| >= 1.1 rad: at C_T = 0.005, mu = 0.02, alpha = -1.35 it returned -0.049, a
+/// residual of 0.007, where the only root is 0.0138); where it converged it reached this root.
+inline double smallestMomentumRoot(double thrust_coefficient, double advance_ratio, double climb_inflow) {
+  const double mu2 = advance_ratio * advance_ratio;
+  auto h = [&](double lambda) {
+    return 2.0 * (lambda - climb_inflow) * std::sqrt(mu2 + lambda * lambda) - thrust_coefficient;
+  };
+  const double upper = std::abs(climb_inflow) + std::sqrt(thrust_coefficient);
+  double breaks[4] = {climb_inflow, upper, upper, upper};
+  int count = 1;
+  const double discriminant = climb_inflow * climb_inflow - 8.0 * mu2;
+  if (discriminant >= 0) {
+    for (double sign : {-1.0, 1.0}) {
+      const double critical = 0.25 * (climb_inflow + sign * std::sqrt(discriminant));
+      if (critical > breaks[count - 1] && critical < upper) breaks[count++] = critical;
+    }
+  }
+  breaks[count++] = upper;
+  for (int piece = 0; piece + 1 < count; ++piece) {
+    double a = breaks[piece], b = breaks[piece + 1];
+    if (h(b) < 0) continue;  // h(a) < 0 too (the previous piece ended below zero): no root here
+    // h is monotone on [a, b] with h(a) < 0 <= h(b): bisection until the bracket stops shrinking.
+    for (int iteration = 0; iteration < 200; ++iteration) {
+      const double m = 0.5 * (a + b);
+      if (!(m > a && m < b)) break;
+      (h(m) < 0 ? a : b) = m;
+    }
+    return b;
+  }
+  return upper;  // not reached: h(upper) > 0
+}
+
+}  // namespace detail
+
 /// Uniform inflow ratio lambda (positive down through the disk) from momentum theory (FF-23):
 ///   lambda = mu tan(alpha) + C_T / (2 sqrt(mu^2 + lambda^2)),
-/// alpha = shaft angle, positive nose down (forward tilt in forward flight). Solved by a fixed
-/// number of Newton steps from the hover value, so that AD propagates through it; after
-/// convergence the propagated derivative is the implicit-function derivative. Valid for C_T > 0.
+/// alpha = shaft angle, positive nose down (forward tilt in forward flight). lambda is the smallest
+/// root above mu tan(alpha) (unique except in steep descent, where the smallest is the windmill
+/// branch), found in double (detail::smallestMomentumRoot); `newton_iterations` Newton steps in S
+/// from that value then carry the derivatives: from a converged value the first step already gives
+/// the implicit-function derivative -(dR/dp)/(dR/dlambda), whatever the start's derivative.
+/// Valid for C_T > 0.
 template <class S>
 S momentumInflow(const S& thrust_coefficient, const S& advance_ratio, const S& shaft_angle,
-                 int newton_iterations = 40) {
+                 int newton_iterations = 2) {
   using detail::product;
   using detail::quotient;
   using std::sqrt;
   using std::tan;
   const S tan_alpha = tan(shaft_angle);
   const S climb_inflow = product(advance_ratio, tan_alpha);
-  const S hover_inflow = sqrt(S(product(S(0.5), thrust_coefficient)));
-  S lambda = climb_inflow + hover_inflow;
+  const double root = detail::smallestMomentumRoot(detail::plainValue(thrust_coefficient),
+                                                   detail::plainValue(advance_ratio),
+                                                   detail::plainValue(climb_inflow));
+  // The start carries the climb inflow's derivative structure (the evaluation discipline above);
+  // its value is the root.
+  S lambda = climb_inflow + S(root - detail::plainValue(climb_inflow));
   for (int iteration = 0; iteration < newton_iterations; ++iteration) {
     const S radius2 = product(advance_ratio, advance_ratio) + product(lambda, lambda);
     const S radius = sqrt(radius2);
