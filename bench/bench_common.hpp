@@ -177,6 +177,7 @@ class FrozenTrimSystem final : public PeriodicSystem {
   }
   std::vector<int> labelStates(const std::string& label) const override { return system_->labelStates(label); }
   std::vector<std::string> possibleModeLabels() const override { return system_->possibleModeLabels(); }
+  std::vector<std::string> modelNotes() const override { return system_->modelNotes(); }
 
  private:
   void rebuild() {

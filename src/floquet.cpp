@@ -792,6 +792,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     }
     if (!options.modal_matrices) result.U.clear(), result.V.clear();
   }
+  for (const std::string& note : system.modelNotes()) result.notes.push_back(note);
   result.phi = std::move(history.phi);
   result.diagnostics.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -890,6 +890,11 @@ TEST(ReverseFlow, PanelsStartedAtTheFeaturesGiveTheEqualStartsResultWithFewerNod
     FloquetOptions options;
     options.azimuth_steps = 128;
     const FloquetAnalysis analysis = analyzeFloquet(system, options);
+    // Above μ = 0.55 the reverse-flow aerodynamics are not adequate, and the analysis says so.
+    const bool noted = std::any_of(analysis.notes.begin(), analysis.notes.end(), [](const std::string& note) {
+      return note.find("advance_ratio 0.6 is above 0.55") != std::string::npos;
+    });
+    EXPECT_EQ(noted, c.advance_ratio > kAdequateAdvanceRatio) << "mu " << c.advance_ratio;
     const auto selection = selectParameters(system, {"precone", "torque_offset", "lock_number", "cg_offset"});
     const testing::ObservedFrom equal_start(system, 0.0, false, false);
     ASSERT_FALSE(system.integrandFeatures().empty());

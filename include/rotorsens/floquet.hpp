@@ -156,7 +156,8 @@ struct FloquetAnalysis {
   std::shared_ptr<const TransitionInterpolant> transition;
   FloquetDiagnostics diagnostics;
   /// What the analysis did other than asked, in words: e.g. a mode the Equation28 rule could not
-  /// normalize by Eq. 28 (normalized Hermitian instead).
+  /// normalize by Eq. 28 (normalized Hermitian instead); and the model's caveats at its parameters
+  /// (PeriodicSystem::modelNotes: the forward-flight blade above its adequate advance ratio).
   std::vector<std::string> notes;
 
   ComplexVector exponents() const;

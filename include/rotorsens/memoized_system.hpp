@@ -50,6 +50,7 @@ class MemoizedSystem final : public PeriodicSystem {
   }
   std::vector<int> labelStates(const std::string& label) const override { return system_.labelStates(label); }
   std::vector<std::string> possibleModeLabels() const override { return system_.possibleModeLabels(); }
+  std::vector<std::string> modelNotes() const override { return system_.modelNotes(); }
 
   long evaluations() const { return evaluations_; }  ///< calls passed on to the underlying system
   long recalled() const { return recalled_; }        ///< calls answered from memory

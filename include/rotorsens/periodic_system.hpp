@@ -87,6 +87,9 @@ class PeriodicSystem {
   /// the model never has ("lag" of the flapping blade) is bad input, found before anything runs.
   /// Defaults to stateNames(), the default modeLabel's labels.
   virtual std::vector<std::string> possibleModeLabels() const;
+  /// Caveats about the model at its present parameters that the analysis repeats in its notes
+  /// (an advance ratio beyond the one the model's aerodynamics are adequate for); none by default.
+  virtual std::vector<std::string> modelNotes() const { return {}; }
   /// The states a label names (the coordinates whose participation gives it), in which the dominant
   /// branch (BranchRule::Dominant) measures the frequency of a mode with that label, so that a
   /// strongly coupled mode is reported at the frequency of the motion it is labelled by. Empty

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <sstream>
 
 namespace rotorsens::trim {
 namespace {
@@ -14,6 +15,17 @@ constexpr int kLabelState[kLabels] = {1, 3, 5};
 }  // namespace
 
 std::vector<std::string> bladeModeLabels() { return {kLabelNames, kLabelNames + kLabels}; }
+
+std::vector<std::string> TrimmedBladeSystem::modelNotes() const {
+  if (parameters_.advance_ratio <= kAdequateAdvanceRatio) return {};
+  std::ostringstream note;
+  note << "advance_ratio " << parameters_.advance_ratio << " is above " << kAdequateAdvanceRatio
+       << ", beyond which the model's reverse-flow aerodynamics are not adequate (no reverse-flow "
+          "correction: the noncirculatory pitch moment turns into anti-damping where U_T < 0; "
+          "docs/forward_flight_model.md, What is neglected): the numbers are those of the model, "
+          "not of a rotor";
+  return {note.str()};
+}
 
 namespace {
 

@@ -19,6 +19,10 @@ namespace rotorsens::trim {
 /// The labels of the blade's modes: "flap", "lag", "pitch" (TrimmedBladeSystem::modeLabels).
 std::vector<std::string> bladeModeLabels();
 
+/// The advance ratio up to which the blade's strip theory is adequate in reverse flow
+/// (docs/forward_flight_model.md, "What is neglected"); specs accept up to 0.9, with a note beyond.
+constexpr double kAdequateAdvanceRatio = 0.55;
+
 class TrimmedBladeSystem final : public PeriodicSystem {
  public:
   /// Trims at `parameters`; throws TrimFailure (with the trim's reason) if the trim does not converge.
@@ -67,6 +71,8 @@ class TrimmedBladeSystem final : public PeriodicSystem {
   /// mode whose largest displacement is the soft pitch is then at its lag motion's frequency.
   std::vector<int> labelStates(const std::string& label) const override;
   std::vector<std::string> possibleModeLabels() const override { return bladeModeLabels(); }
+  /// Above kAdequateAdvanceRatio: the reverse-flow aerodynamics are not adequate there.
+  std::vector<std::string> modelNotes() const override;
 
   /// Total derivatives through the trim (default) or partial ones at a frozen trim (controls,
   /// periodic response and inflow held at the trim's values).
