@@ -152,9 +152,16 @@ Perturbed perturbedAnalysis(const PeriodicSystem& system, const std::string& nam
   return out;
 }
 
-// Perturbed exponent of base mode k, moved to the base's branch.
-Complex exponentOnBaseBranch(const Perturbed& p, const FloquetAnalysis& base, int k) {
+// Perturbed exponent of base mode k, moved to the base's branch. A time-invariant system's
+// (`unfolded_base` not empty) is the base exponent plus the move of its eigenvalue of A, unfolded
+// on both sides: folded modulo i onto the base exponent, a step that moved a root by more than
+// half a harmonic was wrapped, silently (the multiblade hover rotor at γ = 50, ν_β = 10,
+// I_p = 0.01, I_q = 100: dλ/dI_p = −2.0064 ∓ 6072.95i, whose root moves 0.61/rev over the central
+// step h = 1e-4; both one-sided differences wrapped alike, and −2.0064 ± 3926.66i was written).
+Complex exponentOnBaseBranch(const Perturbed& p, const FloquetAnalysis& base, const std::vector<Complex>& unfolded_base,
+                             int k) {
   const Complex other = p.exponent[p.match[k]];
+  if (!unfolded_base.empty()) return base.modes[k].exponent + (other - unfolded_base[k]);
   int harmonic = 0;
   distanceModuloHarmonics(other, base.modes[k].exponent, base.period, &harmonic);
   return other - kI * (harmonic * kTwoPi / base.period);
@@ -162,9 +169,9 @@ Complex exponentOnBaseBranch(const Perturbed& p, const FloquetAnalysis& base, in
 
 // Normalized u_k of the perturbed analysis on the base branch, sign aligned with the base.
 std::vector<ComplexVector> eigenvectorOnBaseBranch(const Perturbed& p, const FloquetAnalysis& base,
-                                                   int k) {
+                                                   const std::vector<Complex>& unfolded_base, int k) {
   const int N = static_cast<int>(base.azimuths.size());
-  auto u = normalizedPeriodicEigenvector(p.analysis, p.match[k], exponentOnBaseBranch(p, base, k), N, N,
+  auto u = normalizedPeriodicEigenvector(p.analysis, p.match[k], exponentOnBaseBranch(p, base, unfolded_base, k), N, N,
                                          base.modes[k].normalization);
   double plus = 0, minus = 0;
   for (size_t j = 0; j < u.size(); ++j) {
@@ -298,22 +305,22 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
           continue;
         }
         pairWithinCluster(cluster, [&](int a, int b) {
-          return std::abs(exponentOnBaseBranch(plus, base, a) - base.modes[a].exponent +
-                          exponentOnBaseBranch(minus, base, b) - base.modes[b].exponent);
+          return std::abs(exponentOnBaseBranch(plus, base, unfolded_base, a) - base.modes[a].exponent +
+                          exponentOnBaseBranch(minus, base, unfolded_base, b) - base.modes[b].exponent);
         }, minus_of);
       }
     spread->setConstant(n, NAN);
     rough->setConstant(n, NAN);
     for (int k = 0; k < n; ++k) {
       const int j = minus_of[k];
-      const Complex up = exponentOnBaseBranch(plus, base, k) - base.modes[k].exponent;  // h·D+
-      const Complex down = central ? base.modes[j].exponent - exponentOnBaseBranch(minus, base, j) : Complex(0);  // h·D−
+      const Complex up = exponentOnBaseBranch(plus, base, unfolded_base, k) - base.modes[k].exponent;  // h·D+
+      const Complex down = central ? base.modes[j].exponent - exponentOnBaseBranch(minus, base, unfolded_base, j) : Complex(0);  // h·D−
       (*d_exponent)(k) = central ? (up + down) / span : up / span;
       if (central) (*spread)(k) = std::abs(up - down) / h;
       if (dU) {
-        const auto up_u = eigenvectorOnBaseBranch(plus, base, k);
+        const auto up_u = eigenvectorOnBaseBranch(plus, base, unfolded_base, k);
         std::vector<ComplexVector> down_u;
-        if (central) down_u = eigenvectorOnBaseBranch(minus, base, k);
+        if (central) down_u = eigenvectorOnBaseBranch(minus, base, unfolded_base, k);
         for (int s = 0; s < N; ++s)
           (*dU)[s].col(k) = (up_u[s] - (central ? down_u[s] : base.U[s].col(k))) / span;
       }

@@ -94,6 +94,36 @@ int dominantHarmonic(const Samples& u, const std::vector<int>& states, int N, do
   return best < (N + 1) / 2 ? best : best - N;
 }
 
+// The N samples tell a harmonic only modulo N: motion at harmonic h lands in DFT bin h mod N. The
+// multiblade hover rotor at γ = 50, ν_β = 10, I_p = 0.01, I_q = 100 has a cyclic-flap root at
+// −0.0202 ± 122.27i (eigenvalues of its constant A); on 128 samples its u = s e^{(λ−λ_p)ψ} fell in
+// bin ∓6 and the root was reported at −0.0202 ± 5.73i (frequency and damping ratio with it), and
+// the flapping blade at k_β = 100 (10.04/rev) on 8 samples at ±2.04/rev. The bin's member of its
+// class is told by the samples' own rate u' = (A(ψ) − λ_p)u: the bin's coefficient of u' is
+// i h ω times u's where its content is at harmonic h, so h ≈ Im(Σ_ℓ c̄_ℓ d_ℓ)/(ω Σ_ℓ |c_ℓ|²) over the
+// branch states ℓ (c, d: the bin's coefficients of u and u'), and the bin's harmonic m is moved by
+// the multiple of N nearest h − m. Where the samples resolve the motion h is m to within the
+// harmonics' spread, far less than N/2, and nothing changes.
+int unfoldedHarmonic(const Samples& u, const Samples& rate, const std::vector<int>& states, int N, int m,
+                     double omega) {
+  Complex cross = 0.0;
+  double power = 0.0;
+  for (int state : states) {
+    Complex c = 0.0, d = 0.0;
+    for (int j = 0; j < N; ++j) {
+      const long long turns = (static_cast<long long>(m) * j) % N;  // m·j reduced first, as phaseWeight
+      const Complex weight = std::polar(1.0, -kTwoPi * static_cast<double>(turns) / N);
+      c += u(state, j) * weight;
+      d += rate(state, j) * weight;
+    }
+    cross += std::conj(c) * d;
+    power += std::norm(c);
+  }
+  const double h = power > 0 ? cross.imag() / (omega * power) : double(m);
+  if (!std::isfinite(h)) return m;
+  return m + N * static_cast<int>(std::lround((h - m) / N));
+}
+
 // (1/M) Σ u_jᵀ u_j over the `stride`-spaced nodes among the first `count`: the periodic
 // trapezoid rule for (1/T)∫uᵀu.
 Complex meanSquare(const Samples& u, int count, int stride) {
@@ -646,11 +676,48 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     for (int k = 0; k < n; ++k) modes[k].label = labels[k];
   }
   const std::vector<int> harmonic_states = harmonicStates(system);
+  // The rates u' = (A(ψ) − λ_p)u at the samples, which unfold a dominant bin onto the harmonic it
+  // holds (unfoldedHarmonic). A displacement q of a second-order model has the state q_dot as its
+  // derivative (M-1), so u'_q = u_{q_dot} − λ_p u_q needs no A; other states take A(ψ_j)Φ(ψ_j)S
+  // (A once for a time-invariant system): the trimmed forward-flight blade's A at 128 azimuths
+  // cost a third of its analysis.
+  const std::vector<std::string> names = system.stateNames();
+  auto partnerOf = [&](int state) {
+    const auto it = std::find(names.begin(), names.end(), names[state] + "_dot");
+    return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+  };
+  std::vector<ComplexMatrix> APhiS;
+  auto systemTimesSamples = [&] {
+    if (!APhiS.empty()) return;
+    Matrix Aj(n, n);
+    APhiS.reserve(N);
+    for (int j = 0; j < N; ++j) {
+      if (j == 0 || !system.isTimeInvariant()) system.systemMatrix(history.azimuths[j], Aj);
+      ComplexMatrix product(n, n);
+      product.real().noalias() = Aj * phiS[j].real();
+      product.imag().noalias() = Aj * phiS[j].imag();
+      APhiS.push_back(std::move(product));
+    }
+  };
   for (int k = 0; k < n; ++k) {
     FloquetMode& mode = modes[k];
-    if (options.branch == BranchRule::Dominant)
-      mode.branch_shift = dominantHarmonic(principal[k], branchStates(system, mode.label, principal[k], N, harmonic_states),
-                                           N, &mode.dominant_harmonic_fraction);
+    if (options.branch == BranchRule::Dominant) {
+      const std::vector<int> states = branchStates(system, mode.label, principal[k], N, harmonic_states);
+      const int bin = dominantHarmonic(principal[k], states, N, &mode.dominant_harmonic_fraction);
+      const Complex lambda = mode.principal_exponent;
+      Samples rate = Samples::Zero(n, N);
+      std::vector<int> partners;
+      for (int state : states) partners.push_back(partnerOf(state));
+      if (std::find(partners.begin(), partners.end(), -1) == partners.end()) {
+        for (size_t i = 0; i < states.size(); ++i)
+          rate.row(states[i]) = principal[k].row(partners[i]) - lambda * principal[k].row(states[i]);
+      } else {
+        systemTimesSamples();
+        for (int j = 0; j < N; ++j)
+          rate.col(j) = APhiS[j].col(k) * std::exp(-lambda * history.azimuths[j]) - lambda * principal[k].col(j);
+      }
+      mode.branch_shift = unfoldedHarmonic(principal[k], rate, states, N, bin, omega);
+    }
     mode.exponent = mode.principal_exponent + kI * (mode.branch_shift * omega);
     if (system_eigen) mode.system_eigenvalue = systemEigenvalue(A, S.col(k), mode.principal_exponent, T);
   }

@@ -197,6 +197,73 @@ TEST(Table1, ConstantSystemThroughFloquetRecoversTheFixedFrameFrequencies) {
   }
 }
 
+TEST(DominantBranch, AMotionAboveTheSamplesNyquistHarmonicKeepsItsOwnFrequency) {
+  // N samples tell a harmonic only modulo N. The multiblade hover rotor at γ = 50, ν_β = 10,
+  // I_p = 0.01, I_q = 100 has a cyclic-flap root at −0.0202 ± 122.27i (eigenvalues of its A):
+  // on the default 128 samples it was reported at −0.0202 ± 5.73i, its class's member in bin ∓6.
+  AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+  constant.setParameter("lock_number", 50.0);
+  constant.setParameter("nu_beta", 10.0);
+  constant.setParameter("roll_inertia", 0.01);
+  constant.setParameter("pitch_inertia", 100.0);
+  Matrix A(10, 10);
+  constant.systemMatrix(0.0, A);
+  const ComplexVector eigenvalues = Eigen::EigenSolver<Matrix>(A).eigenvalues();
+  int fast = 0;
+  const FloquetAnalysis analysis = analyzeFloquet(constant);
+  for (const auto& mode : analysis.modes) {
+    EXPECT_LE((eigenvalues.array() - mode.exponent).abs().minCoeff(), 1e-8) << mode.exponent;
+    if (std::abs(mode.exponent.imag()) > 100) ++fast;
+  }
+  EXPECT_EQ(fast, 2);
+
+  // The closed form of an oscillator at 20/rev on 8 samples (Nyquist 4/rev): −ζω ± iω√(1 − ζ²).
+  AutoDiffSystem<ConstantOscillators> oscillators;
+  oscillators.setParameter("frequency_1", 20.0);
+  FloquetOptions eight;
+  eight.azimuth_steps = 8;
+  const auto& p = oscillators.parameters();
+  const FloquetAnalysis coarse = analyzeFloquet(oscillators, eight);
+  for (auto [w, z] : {std::pair{p.frequency_1, p.damping_1}, std::pair{p.frequency_2, p.damping_2}})
+    for (const Complex expected : {Complex(-z * w, w * std::sqrt(1 - z * z)), Complex(-z * w, -w * std::sqrt(1 - z * z))}) {
+      double best = INFINITY;
+      for (const auto& mode : coarse.modes) best = std::min(best, std::abs(mode.exponent - expected));
+      EXPECT_LE(best, 1e-9) << expected;
+    }
+
+  // A periodic system: the hovering flapping blade at k_β = 100 moves at √(101 − (γ/16)²) =
+  // 10.0429/rev (λ = −γ/16 ± i√(ν_β² − (γ/16)²)); on 8 samples it was reported at ±2.04/rev.
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("advance_ratio", 0.0);
+  blade.setParameter("k_beta", 100.0);
+  const double gamma = blade.parameters().lock_number;
+  const double frequency = std::sqrt(101.0 - gamma * gamma / 256.0);
+  for (int N : {8, 9, 16, 128}) {
+    FloquetOptions options;
+    options.azimuth_steps = N;
+    const FloquetAnalysis hover = analyzeFloquet(blade, options);
+    ASSERT_EQ(hover.modes.size(), 2u);
+    EXPECT_NEAR(hover.modes[0].exponent.real(), -gamma / 16, 1e-10) << N;
+    EXPECT_NEAR(hover.modes[0].exponent.imag(), frequency, 1e-9) << N;
+    EXPECT_NEAR(hover.modes[1].exponent.imag(), -frequency, 1e-9) << N;
+  }
+
+  // The rotating hover rotor at ν_β = 10: 16 samples give the branches 128 give (the blades at
+  // 9.0 to 12.2/rev), the collective root's the multiblade form's −0.3125 ± 9.9951i.
+  AutoDiffSystem<RotorBodyHover> rotating;
+  rotating.setParameter("nu_beta", 10.0);
+  FloquetOptions sixteen;
+  sixteen.azimuth_steps = 16;
+  const FloquetAnalysis fine = analyzeFloquet(rotating), few = analyzeFloquet(rotating, sixteen);
+  ASSERT_EQ(fine.modes.size(), few.modes.size());
+  double largest = 0;
+  for (size_t k = 0; k < fine.modes.size(); ++k) {
+    EXPECT_LE(std::abs(few.modes[k].exponent - fine.modes[k].exponent), 1e-9) << k << " " << few.modes[k].exponent;
+    largest = std::max(largest, std::abs(fine.modes[k].exponent.imag()));
+  }
+  EXPECT_GT(largest, 9.0);
+}
+
 TEST(ClosedForm, ConstantSystemMultipliersAreExponentials) {
   AutoDiffSystem<ConstantOscillators> system;
   system.setParameter("coupling", 0.13);

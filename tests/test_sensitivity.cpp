@@ -1282,6 +1282,40 @@ TEST(FiniteDifferences, ATimeInvariantSystemsRootsNearlyCongruentModuloIAreNotSw
   }
 }
 
+TEST(FiniteDifferences, ATimeInvariantRootMovingMoreThanHalfAHarmonicPerStepIsNotWrapped) {
+  // The multiblade hover rotor at γ = 50, ν_β = 10, I_p = 0.01, I_q = 100: its cyclic-flap root
+  // −0.0202 ± 122.27i moves by dλ/dI_p = −2.0064 ∓ 6072.95i, 0.61/rev over the default central
+  // step h = 1e-4. Folded modulo i onto the base exponent, both one-sided differences wrapped by
+  // one harmonic alike (no disagreement to retry on) and −2.0064 ± 3926.66i was written; the
+  // forward scheme's h = 1e-6 was right. Against the left/right eigenvector derivative of A,
+  // within each scheme's truncation error: central (h/I_p)² ~ 1e-4 at h = 1e-4 (6e-5 measured),
+  // Richardson's fourth order far below 1e-6; the wrapped difference was 1.6 off.
+  AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+  constant.setParameter("lock_number", 50.0);
+  constant.setParameter("nu_beta", 10.0);
+  constant.setParameter("roll_inertia", 0.01);
+  constant.setParameter("pitch_inertia", 100.0);
+  const FloquetAnalysis analysis = analyzeFloquet(constant);
+  const auto roll = selectParameters(constant, {"roll_inertia"});
+  ComplexVector eigenvalues;
+  const ComplexVector exact = constantSystemDerivative(constant, "roll_inertia", &eigenvalues);
+  for (const auto& [fd, tolerance] : {std::pair{FiniteDifferenceOptions{}, 1e-3}, std::pair{richardson(), 1e-6}}) {
+    const auto differences = finiteDifferenceExponentSensitivity(constant, analysis, roll, FloquetOptions{}, fd);
+    int fast = 0;
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      const Complex lambda = analysis.modes[k].exponent;
+      if (std::abs(lambda) < 1e-8) continue;  // the rigid-body zeros
+      Eigen::Index j;
+      (eigenvalues.array() - lambda).abs().minCoeff(&j);
+      ASSERT_LT(std::abs(eigenvalues(j) - lambda), 1e-8) << k;
+      if (std::abs(lambda.imag()) > 100) ++fast;
+      EXPECT_LT(std::abs(differences.d_exponent(k, 0) - exact(j)), tolerance * exact.cwiseAbs().maxCoeff())
+          << "mode " << k << " " << lambda << ": " << differences.d_exponent(k, 0) << " for " << exact(j);
+    }
+    EXPECT_EQ(fast, 2);
+  }
+}
+
 TEST(FiniteDifferences, APeriodicSystemsRootsNearlyCongruentModuloIAreNotSwapped) {
   // The rotating-frame hover rotor at the point above (ν_β = 1.878): its cyclic root is
   // −0.1976 ± 2.50006i on the dominant branch, the conjugate multipliers near −0.289 only 1.2e-4
