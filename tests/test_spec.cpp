@@ -149,11 +149,11 @@ TEST(Spec, TruncatedKeysGetADidYouMeanAndTheDescriptionIsText) {
 TEST(Spec, ADesignVariablesBoundsHaveAFiniteWidth) {
   auto optimize = [](const Json& json) { parseOptimizeSpec(json); };
   const std::string model = R"("model": {"type": "constant_oscillators"}, "design": {"variables": )";
-  const auto wide = issuesOfParsing(optimize, "{" + model + R"([{"name": "coupling", "lower": -1e308, "upper": 1e308, "initial": 0}]}})");
+  const auto wide = issuesOfParsing(optimize, "{" + model + R"([{"name": "coupling", "lower": -1e308, "upper": 1e308, "initial": 0}], "objective": {"mode": "oscillator 1"}}})");
   ASSERT_EQ(wide.size(), 1u);
   EXPECT_TRUE(hasIssue(wide, "/design/variables/0/upper", "a finite number"));
-  EXPECT_TRUE(issuesOfParsing(optimize, "{" + model + R"([{"name": "coupling", "lower": -1e307, "upper": 1e307, "initial": 0}]}})").empty());
-  const auto missing = issuesOfParsing(optimize, "{" + model + R"([{"name": "damping_1", "lower": 0.01, "initial": 0.05}]}})");
+  EXPECT_TRUE(issuesOfParsing(optimize, "{" + model + R"([{"name": "coupling", "lower": -1e307, "upper": 1e307, "initial": 0}], "objective": {"mode": "oscillator 1"}}})").empty());
+  const auto missing = issuesOfParsing(optimize, "{" + model + R"([{"name": "damping_1", "lower": 0.01, "initial": 0.05}], "objective": {"mode": "oscillator 1"}}})");
   ASSERT_EQ(missing.size(), 1u);
   EXPECT_TRUE(hasIssue(missing, "/design/variables/0/upper", "a number"));
 }
