@@ -199,15 +199,20 @@ TEST(Table1, ConstantSystemThroughFloquetRecoversTheFixedFrameFrequencies) {
   }
 }
 
+// The hover rotor-body case c = {γ, ν_β, I_p, I_q}, in either form.
+void setHoverCase(PeriodicSystem& system, const std::array<double, 4>& c) {
+  system.setParameter("lock_number", c[0]);
+  system.setParameter("nu_beta", c[1]);
+  system.setParameter("roll_inertia", c[2]);
+  system.setParameter("pitch_inertia", c[3]);
+}
+
 TEST(DominantBranch, AMotionAboveTheSamplesNyquistHarmonicKeepsItsOwnFrequency) {
   // N samples tell a harmonic only modulo N. The multiblade hover rotor at γ = 50, ν_β = 10,
   // I_p = 0.01, I_q = 100 has a cyclic-flap root at −0.0202 ± 122.27i (eigenvalues of its A):
   // on the default 128 samples it was reported at −0.0202 ± 5.73i, its class's member in bin ∓6.
   AutoDiffSystem<RotorBodyHoverMultiblade> constant;
-  constant.setParameter("lock_number", 50.0);
-  constant.setParameter("nu_beta", 10.0);
-  constant.setParameter("roll_inertia", 0.01);
-  constant.setParameter("pitch_inertia", 100.0);
+  setHoverCase(constant, {50.0, 10.0, 0.01, 100.0});
   Matrix A(10, 10);
   constant.systemMatrix(0.0, A);
   const ComplexVector eigenvalues = Eigen::EigenSolver<Matrix>(A).eigenvalues();
@@ -562,14 +567,6 @@ TEST(RepeatedRoot, ATimeInvariantSystemsCongruentRootsAreTheEigenvectorsOfA) {
       }
     }
   }
-}
-
-// The hover rotor-body case c = {γ, ν_β, I_p, I_q}, in either form.
-void setHoverCase(PeriodicSystem& system, const std::array<double, 4>& c) {
-  system.setParameter("lock_number", c[0]);
-  system.setParameter("nu_beta", c[1]);
-  system.setParameter("roll_inertia", c[2]);
-  system.setParameter("pitch_inertia", c[3]);
 }
 
 // A hover mode in blade coordinates is the multiblade mode seen from the rotating frame. Every
