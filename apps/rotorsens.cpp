@@ -332,30 +332,24 @@ void checkOutputPath(const Arguments& args) {
   }
   if (fs::is_directory(path, ec))
     throw rotorsens::io::SpecError({{option, "an existing directory", "a file name for the JSON result"}});
-  // A result replaces its file by a rename: a device (`-o /dev/null`), FIFO or socket would be
-  // replaced by a regular file (as root, /dev/null itself). Its JSON goes to stdout with --json.
-  {
-    std::vector<fs::path> targets = {path};
-    if (args.command == "analyze") targets.push_back(rotorsens::io::modesCsvPath(args.output_path));
-    for (const auto& file : targets) {
-      const fs::file_status status = fs::status(file, ec);  // through a symbolic link
-      if (fs::exists(status) && !fs::is_regular_file(status))
-        throw rotorsens::io::SpecError({{option, "'" + file.string() + "', which exists and is not a regular file (" +
-                                                     (fs::is_character_file(status) || fs::is_block_file(status) ? "a device"
-                                                      : fs::is_fifo(status) ? "a FIFO" : "not a file") + ")",
-                                         "a regular file name for the JSON result (--json writes it to stdout)"}});
-    }
-  }
-  // The result must not replace the spec it comes from (`analyze run.json -o run.json` overwrote
-  // the spec, exit 0), nor may analyze's per-mode table beside it.
-  if (!args.spec_path.empty()) {
-    std::vector<fs::path> written = {path};
-    if (args.command == "analyze") written.push_back(rotorsens::io::modesCsvPath(args.output_path));
-    for (const auto& file : written)
-      if (fs::equivalent(args.spec_path, file, ec))
-        throw rotorsens::io::SpecError({{option, "the spec file itself ('" + args.spec_path + "'" +
-                                                     (file == path ? "" : ", as " + file.string()) + ")",
-                                         "another file name: the result would replace the spec"}});
+  // Every file the result is written to (analyze: also its per-mode table beside it).
+  std::vector<fs::path> written = {path};
+  if (args.command == "analyze") written.push_back(rotorsens::io::modesCsvPath(args.output_path));
+  for (const auto& file : written) {
+    // A result replaces its file by a rename: a device (`-o /dev/null`), FIFO or socket would be
+    // replaced by a regular file (as root, /dev/null itself). Its JSON goes to stdout with --json.
+    const fs::file_status status = fs::status(file, ec);  // through a symbolic link
+    if (fs::exists(status) && !fs::is_regular_file(status))
+      throw rotorsens::io::SpecError({{option, "'" + file.string() + "', which exists and is not a regular file (" +
+                                                   (fs::is_character_file(status) || fs::is_block_file(status) ? "a device"
+                                                    : fs::is_fifo(status) ? "a FIFO" : "not a file") + ")",
+                                       "a regular file name for the JSON result (--json writes it to stdout)"}});
+    // The result must not replace the spec it comes from (`analyze run.json -o run.json` overwrote
+    // the spec, exit 0).
+    if (!args.spec_path.empty() && fs::equivalent(args.spec_path, file, ec))
+      throw rotorsens::io::SpecError({{option, "the spec file itself ('" + args.spec_path + "'" +
+                                                   (file == path ? "" : ", as " + file.string()) + ")",
+                                       "another file name: the result would replace the spec"}});
   }
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
   if (!fs::is_directory(parent, ec))

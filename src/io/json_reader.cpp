@@ -59,16 +59,14 @@ void appendShort(const Json& value, std::string& out, size_t limit, int depth) {
   out += array ? ']' : '}';
 }
 
-std::string describe(const Json& value) {
+}  // namespace
+
+std::string describeValue(const Json& value) {
   std::string text;
   appendShort(value, text, 60, 0);
   if (text.size() > 60) text = text.substr(0, 57) + "...";
   return text;
 }
-
-}  // namespace
-
-std::string describeValue(const Json& value) { return describe(value); }
 
 std::string formatNumber(double x) {
   std::ostringstream out;
@@ -130,7 +128,7 @@ bool JsonReader::has(const std::string& key) const {
 }
 
 std::string JsonReader::foundAt(const std::string& key) const {
-  return has(key) ? describe(node_->at(key)) : "missing";
+  return has(key) ? describeValue(node_->at(key)) : "missing";
 }
 
 void JsonReader::issue(const std::string& key, const std::string& expected) {
@@ -216,18 +214,18 @@ std::vector<std::string> JsonReader::textList(const std::string& key,
   for (size_t i = 0; i < v.size(); ++i) {
     const std::string path = childPath(key) + "/" + std::to_string(i);
     if (!v[i].is_string()) {
-      issues_->add(path, describe(v[i]), "a string");
+      issues_->add(path, describeValue(v[i]), "a string");
       continue;
     }
     const std::string s = v[i].get<std::string>();
     if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
       const std::string guess = didYouMean(s, allowed);
-      issues_->add(path, describe(v[i]),
+      issues_->add(path, describeValue(v[i]),
                    oneOf(allowed) + (guess.empty() ? "" : " (did you mean \"" + guess + "\"?)"));
       continue;
     }
     if (std::find(out.begin(), out.end(), s) != out.end()) {
-      issues_->add(path, describe(v[i]), "no duplicates");
+      issues_->add(path, describeValue(v[i]), "no duplicates");
       continue;
     }
     out.push_back(s);
@@ -253,7 +251,7 @@ void JsonReader::rejectUnknownKeys(const std::vector<std::string>& known) {
   for (const auto& item : node_->items()) {
     if (std::find(known.begin(), known.end(), item.key()) != known.end()) continue;
     const std::string guess = didYouMean(item.key(), known);
-    issues_->add(childPath(item.key()), describe(item.value()),
+    issues_->add(childPath(item.key()), describeValue(item.value()),
                  "no such key" + (guess.empty() ? std::string() : " (did you mean \"" + guess + "\"?)"));
   }
 }
