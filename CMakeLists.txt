@@ -32,6 +32,7 @@ add_library(rotorsens
   src/allocator_tuning.cpp
   src/transition_interpolant.cpp
   src/transition_matrix.cpp
+  src/serial_vector_kernels.cpp
   src/floquet.cpp
   src/damping_ratio.cpp
   src/sensitivity.cpp

@@ -14,6 +14,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include "rotorsens/types.hpp"
+#include "serial_vector_kernels.hpp"
 
 namespace rotorsens::cvodes {
 
@@ -28,6 +29,7 @@ struct VectorOwner {
   N_Vector v = nullptr;
   VectorOwner(sunindextype n, SUNContext ctx) : v(N_VNew_Serial(n, ctx)) {
     if (!v) throw IntegrationError("N_VNew_Serial failed");
+    useOptimizedKernels(v);
   }
   ~VectorOwner() { N_VDestroy(v); }
 };

@@ -42,8 +42,15 @@ std::vector<int> harmonicStates(const PeriodicSystem& system) {
 }
 
 // Σ over `states` of |u_m|² per harmonic (the N-point DFT of u(ψ_j), j < N), in DFT order.
+// One FFT object per thread: it keeps the plan (twiddle factors) of each length it has seen, so
+// the many transforms of one analysis (several per mode) plan the length N once.
+Eigen::FFT<double>& plannedFft() {
+  thread_local Eigen::FFT<double> fft;
+  return fft;
+}
+
 std::vector<double> harmonicPower(const Samples& u, const std::vector<int>& states, int N) {
-  Eigen::FFT<double> fft;
+  Eigen::FFT<double>& fft = plannedFft();
   std::vector<double> power(N, 0.0);
   std::vector<Complex> series(N), spectrum(N);
   for (int state : states) {
@@ -106,15 +113,18 @@ int dominantHarmonic(const Samples& u, const std::vector<int>& states, int N, do
 // harmonics' spread, far less than N/2, and nothing changes.
 int unfoldedHarmonic(const Samples& u, const Samples& rate, const std::vector<int>& states, int N, int m,
                      double omega) {
+  std::vector<Complex> weights(N);
+  for (int j = 0; j < N; ++j) {
+    const long long turns = (static_cast<long long>(m) * j) % N;  // m·j reduced first, as phaseWeight
+    weights[j] = std::polar(1.0, -kTwoPi * static_cast<double>(turns) / N);
+  }
   Complex cross = 0.0;
   double power = 0.0;
   for (int state : states) {
     Complex c = 0.0, d = 0.0;
     for (int j = 0; j < N; ++j) {
-      const long long turns = (static_cast<long long>(m) * j) % N;  // m·j reduced first, as phaseWeight
-      const Complex weight = std::polar(1.0, -kTwoPi * static_cast<double>(turns) / N);
-      c += u(state, j) * weight;
-      d += rate(state, j) * weight;
+      c += u(state, j) * weights[j];
+      d += rate(state, j) * weights[j];
     }
     cross += std::conj(c) * d;
     power += std::norm(c);
@@ -178,7 +188,7 @@ constexpr double kDegenerateTranspose = 1e-6;
 // (the multiblade hover's u(0) turned 7.6° for Δγ = 1e-4).
 void choosePhaseReference(const Samples& u, int N, EigenvectorNormalization& normalization) {
   const int n = static_cast<int>(u.rows());
-  Eigen::FFT<double> fft;
+  Eigen::FFT<double>& fft = plannedFft();
   std::vector<Complex> series(N), spectrum(N);
   Matrix magnitude(n, N);
   for (int state = 0; state < n; ++state) {
@@ -499,19 +509,32 @@ std::vector<int> pairPartners(const std::vector<FloquetMode>& modes, const Compl
   return partner;
 }
 
-// A mode's participation: the mean magnitude over the period of each coordinate of its periodic
-// eigenvector samples u (N columns at `azimuths`), in the system's participation coordinates,
-// normalized to sum 1. Computed the same way whether or not the modal matrices are kept, so a
-// mode's label does not depend on whether derivatives were asked for.
-Vector meanParticipation(const PeriodicSystem& system, const Samples& u, const std::vector<double>& azimuths) {
-  Vector sum = Vector::Zero(u.rows());
-  Matrix L;
-  for (Eigen::Index j = 0; j < u.cols(); ++j) {
-    if (system.participationCoordinates(azimuths[j], L)) sum += (L * u.col(j)).cwiseAbs2().cwiseSqrt();
-    else sum += u.col(j).cwiseAbs2().cwiseSqrt();  // |·| without hypot
+// The participations of every mode (normalized to sum 1): the mean over the samples of
+// |L(ψ_j)u_k(ψ_j)| per coordinate, from u_k(ψ_j) = (Φ(ψ_j)S)_k e^(−λ_k ψ_j) (Eq. 13) as
+// |(L(ψ_j)Φ(ψ_j)S)_k| e^(−Re λ_k ψ_j): one product per sample for all modes. `coordinates` is
+// empty where the system measures participation in its own states (L = I). Computed the same way
+// whether or not the modal matrices are kept, so a mode's label does not depend on whether
+// derivatives were asked for.
+std::vector<Vector> meanParticipations(const std::vector<Matrix>& coordinates, const std::vector<ComplexMatrix>& phiS,
+                                       const ComplexVector& exponents, const std::vector<double>& azimuths, int N) {
+  const Eigen::Index n = exponents.size();
+  std::vector<Vector> sums(n, Vector::Zero(n));
+  ComplexMatrix measured(n, n);
+  for (int j = 0; j < N; ++j) {
+    if (!coordinates.empty()) {
+      measured.real().noalias() = coordinates[j] * phiS[j].real();
+      measured.imag().noalias() = coordinates[j] * phiS[j].imag();
+    } else {
+      measured = phiS[j];
+    }
+    for (Eigen::Index k = 0; k < n; ++k)
+      sums[k] += std::exp(-exponents(k).real() * azimuths[j]) * measured.col(k).cwiseAbs2().cwiseSqrt();  // |·| without hypot
   }
-  const double total = sum.sum();
-  return total > 0 ? Vector(sum / total) : sum;
+  for (Vector& sum : sums) {
+    const double total = sum.sum();
+    if (total > 0) sum /= total;
+  }
+  return sums;
 }
 
 // The eigenvalue of a time-invariant system's A that mode s (an eigenvector of Φ(T) = e^{AT} with
@@ -661,13 +684,23 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   // on the branch), then the chosen branch (Eq. 11), measured in the states the label names.
   std::vector<FloquetMode> modes(n);
   std::vector<Samples> principal(n);
+  std::vector<Matrix> participation_coordinates(N);  // L(ψ_j): the same for every mode
+  for (int j = 0; j < N; ++j)
+    if (!system.participationCoordinates(history.azimuths[j], participation_coordinates[j])) {
+      participation_coordinates.clear();
+      break;
+    }
   for (int k = 0; k < n; ++k) {
     FloquetMode& mode = modes[k];
     mode.multiplier = multipliers(k);
     mode.principal_exponent = spectrum.principal_exponents(k);
     mode.real_multiplier = std::abs(mode.multiplier.imag()) <= 1e-14 * std::abs(mode.multiplier);
     principal[k] = eigenvectorSamples(k, mode.principal_exponent, N);
-    mode.participation = meanParticipation(system, principal[k], history.azimuths);
+  }
+  {
+    const std::vector<Vector> participations =
+        meanParticipations(participation_coordinates, phiS, spectrum.principal_exponents, history.azimuths, N);
+    for (int k = 0; k < n; ++k) modes[k].participation = participations[k];
   }
   {
     std::vector<Vector> participations;

@@ -17,6 +17,9 @@ function(rotorsens_add_test name)
 endfunction()
 
 rotorsens_add_test(test_floquet)
+rotorsens_add_test(test_vector_kernels)
+# The kernels are internal to the library (src/): the test compares them with SUNDIALS's own.
+target_include_directories(test_vector_kernels PRIVATE ${PROJECT_SOURCE_DIR}/src)
 rotorsens_add_test(test_sensitivity)
 rotorsens_add_test(test_paper_tables)
 rotorsens_add_test(test_spec)
