@@ -469,7 +469,11 @@ int main(int argc, char** argv) {
         "The benchmark, like the `rotorsens` program, calls `rotorsens::retainFreedMemory()` at start-up "
         "(glibc keeps freed memory instead of returning it to the kernel: on this virtual machine a page "
         "fault costs microseconds, and every analysis frees and re-allocates about 0.5 MB); the setting is "
-        "the same for every method timed.\n\n";
+        "the same for every method timed. CVODES integrates with the library's own serial-vector kernels "
+        "(docs/models.md N-10: Debian 12's SUNDIALS is built without optimization, and its vector loops were "
+        "nearly half of a hover analysis), which halved the hover analysis that is the unit of these ratios "
+        "(4.99 ms in the run of 2026-12-13 16:20 before it); everything that is not integration weighs "
+        "correspondingly more in the ratios.\n\n";
   md << "**Method.** Each time is divided by one plain Floquet analysis of the same system "
         "(`analyzeFloquet`, `modal_matrices = false`, default options: CVODES Adams, rtol 1e-12, atol 1e-14, "
         "N = 128 azimuth nodes; it forms U(ψ_j), V(ψ_j) at the samples for the periodic condition numbers, "
@@ -570,6 +574,26 @@ int main(int argc, char** argv) {
           "of Eq. 24 need to resolve reverse flow, docs/models.md N-5); for `forward` also a trim "
           "derivative whose cost does not grow with P (an adjoint of the periodic shooting).\n\n";
   }
+
+  // The small models' adjoint / central FD ratio is bounded by what the adjoint's own analysis does
+  // beyond integrating Φ: finite differences' perturbed analyses need only Φ(T) and its eigenvalues.
+  md << "### What bounds the small models' ratio to central differences\n\n"
+        "A perturbed analysis of the finite differences needs Φ(T) and its eigenvalues only (one sample, the "
+        "principal branch, no modal matrices); the adjoint needs the full analysis: the eigenvectors at the N "
+        "samples (labels, dominant branch, normalization, periodic conditioning, U and V). So even with ∂A/∂p "
+        "free, adjoint / central FD at P = 4 is at least (analysis with modal matrices) / (plain analysis + 8 "
+        "perturbed analyses). Since the integration got cheaper (docs/models.md N-10: CVODES's vector "
+        "arithmetic), the full analysis's other part weighs more in it:\n\n"
+        "| system | perturbed analysis / plain analysis | P=4 adjoint / central FD: measured | with ∂A/∂p free |\n"
+        "|---|---|---|---|\n";
+  for (const std::string& s : kSystems) {
+    if (s.rfind("forward", 0) == 0 || !std::isfinite(t.ms(s, "fd_central_total", 4))) continue;
+    const double perturbed = (t.ms(s, "fd_central_total", 1) - t.unit(s)) / 2.0;
+    md << "| " << s << " | " << fixed(perturbed / t.unit(s), 2) << " | "
+       << percent(t.ms(s, "adjoint_total", 4) / t.ms(s, "fd_central_total", 4)) << " | "
+       << percent(t.ms(s, "floquet_modal", 0) / t.ms(s, "fd_central_total", 4)) << " |\n";
+  }
+  md << "\n";
 
   md << "### Where the time goes (this run)\n\n";
   md << "| system | µs per RHS in one Floquet analysis | Eq. 24 nodes used (N = 128 samples; panels add nodes) | µs per AD node, P = 1 | "
