@@ -63,8 +63,9 @@ commands:
       offset and Lock number). --resume continues an interrupted run recorded in DIR: its
       evaluations are replayed, not redone.
   check-gradients [SPEC.json] [-o RESULT.json]
-      Every objective and constraint derivative at the initial design: analytic beside central
-      finite differences (a sweep of steps) and the chain rule; exits 1 if any check fails.
+      Every objective and constraint derivative at the initial design: analytic beside finite
+      differences (a sweep of steps; central, or one-sided where a bound leaves no room) and the
+      chain rule; exits 1 if any check fails.
       Without SPEC, checks the embedded default optimize problem.
   sweep SPEC.json [-o DIR] [--resume] [--threads N] [--mode LABEL]
       A design-space study: at every point of a grid, explicit list or Latin hypercube over
@@ -79,7 +80,7 @@ commands:
       frequency versus the parameter, and for two parameters a contour map of the LABEL mode's
       decay rate (default lag) with the optimizer's optimum marked. DIR: the study's plots/
       unless -o.
-  help
+  help, COMMAND --help (or -h)
       This text.
 
 Exit codes: 0 success, 2 bad input (spec, arguments), 1 a solver or run failure.
@@ -94,6 +95,7 @@ struct Arguments {
   int threads = -1;             // sweep: -1 = the spec's; 0 = all cores
   std::string optimum_path;     // plot
   std::string mode_label;       // plot
+  bool help = false;            // COMMAND --help: the usage, as `rotorsens help`
 };
 
 bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) {
@@ -116,6 +118,9 @@ bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) 
       args->json_to_stdout = true;
     } else if (a == "--resume") {
       args->resume = true;
+    } else if (a == "--help" || a == "-h") {
+      // `rotorsens analyze --help` was "unknown option '--help'", exit 2
+      args->help = true;
     } else if (a == "--threads" || a == "--optimum" || a == "--mode") {
       if (i + 1 >= argc || argv[i + 1][0] == '\0') {  // --optimum "" was ignored, --mode "" the default
         *error = a + " needs a value" + (i + 1 < argc ? " (got an empty one)" : "");
@@ -148,10 +153,13 @@ bool parseArguments(int argc, char** argv, Arguments* args, std::string* error) 
 
 // An option the command does not take is bad input, not silently ignored (e.g. `optimize --json`
 // printed no JSON, `analyze --threads 4` ran on one thread): the commands' options as in kUsage.
+bool isCommand(const std::string& c) {
+  return c == "analyze" || c == "trim" || c == "optimize" || c == "check-gradients" || c == "sweep" || c == "plot";
+}
+
 std::string inapplicableOption(const Arguments& args) {
   const std::string& c = args.command;
-  const bool known = c == "analyze" || c == "trim" || c == "optimize" || c == "check-gradients" || c == "sweep" || c == "plot";
-  if (!known) return {};  // reported as an unknown command
+  if (!isCommand(c)) return {};  // reported as an unknown command
   const std::pair<bool, const char*> given[] = {{args.json_to_stdout, "--json"}, {args.resume, "--resume"},
                                                  {args.threads >= 0, "--threads"}, {!args.optimum_path.empty(), "--optimum"},
                                                  {!args.mode_label.empty(), "--mode"}};
@@ -993,7 +1001,8 @@ int main(int argc, char** argv) {
     std::cerr << "rotorsens: " << error << "\n\n" << kUsage;
     return kBadInput;
   }
-  if (args.command == "help" || args.command == "--help" || args.command == "-h") {
+  if (args.command == "help" || args.command == "--help" || args.command == "-h" ||
+      (args.help && isCommand(args.command))) {
     std::cout << kUsage;
     return kSuccess;
   }

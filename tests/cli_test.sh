@@ -41,6 +41,16 @@ check_exit 2 $rc "syntax error exits 2"
 check_exit 2 $rc "missing file exits 2"
 "$bin" frobnicate 2>/dev/null; rc=$?
 check_exit 2 $rc "unknown command exits 2"
+# every command's --help (and -h) prints the usage on stdout, exit 0 (it was "unknown option", exit 2)
+for c in analyze trim optimize sweep check-gradients plot; do
+  for h in --help -h; do
+    "$bin" $c $h > "$work/help.txt" 2> "$work/help_err.txt"; rc=$?
+    check_exit 0 $rc "$c $h exits 0"
+    grep -q "^  $c " "$work/help.txt" && [ ! -s "$work/help_err.txt" ]; check "$c $h prints the usage" $?
+  done
+done
+"$bin" frobnicate --help 2>/dev/null; rc=$?
+check_exit 2 $rc "an unknown command's --help exits 2"
 printf '{"model": {"type": "flapping_blade"}, "floquet": {"integrator": {"max_steps": 10}}}' > "$work/tiny.json"
 "$bin" analyze "$work/tiny.json" -o "$work/tiny_result.json" 2> "$work/err2.txt"; rc=$?
 check_exit 1 $rc "integrator failure exits 1"
