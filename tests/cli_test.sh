@@ -681,6 +681,12 @@ echo '{}' > "$work/link_target.json"; ln -s "$work/link_target.json" "$work/a_li
 check "trim -o a symbolic link runs (got $rc)" $rc
 [ -L "$work/a_link.json" ] && grep -q '"trim"' "$work/link_target.json"
 check "the result is written through the link to its file (the link was replaced, the file left stale)" $?
+# a link to a file not written yet: the file is created through it (the link was replaced by the result)
+ln -s "later_result.json" "$work/a_dangling_link.json"
+"$bin" analyze "$problems/flapping_blade.json" -o "$work/a_dangling_link.json" > /dev/null 2>&1; rc=$?
+check "analyze -o a dangling symbolic link runs (got $rc)" $rc
+[ -L "$work/a_dangling_link.json" ] && grep -q '"modes"' "$work/later_result.json"
+check "the result is written through the dangling link, which is kept" $?
 # plot of a document with "tracks" but not a study's: bad input, not a run failure
 mkdir -p "$work/not_a_study"; echo '{"tracks": [{"label": 3}], "axes": []}' > "$work/not_a_study/sweep.json"
 "$bin" plot "$work/not_a_study" -o "$work/not_a_study_plots" > /dev/null 2> "$work/plot_bad.err"; rc=$?

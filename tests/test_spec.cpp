@@ -263,6 +263,14 @@ TEST(AtomicFile, NeverReplacesWhatIsNotARegularFileAndWritesThroughALink) {
   std::string line;
   std::getline(in, line);
   EXPECT_EQ(line, "new");
+  // A link to a file that does not exist yet (relative, from the link's directory): the file is
+  // created and the link kept (it was replaced by a regular file).
+  fs::create_symlink("later.json", dir / "dangling.json");
+  writeFileAtomically((dir / "dangling.json").string(), "first\n");
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir / "dangling.json")));
+  std::ifstream later(dir / "later.json");
+  std::getline(later, line);
+  EXPECT_EQ(line, "first");
   fs::remove_all(dir);
 }
 
