@@ -41,6 +41,16 @@ check_exit 2 $rc "syntax error exits 2"
 check_exit 2 $rc "missing file exits 2"
 "$bin" frobnicate 2>/dev/null; rc=$?
 check_exit 2 $rc "unknown command exits 2"
+# every command's --help (and -h) prints the usage on stdout, exit 0 (it was "unknown option", exit 2)
+for c in analyze trim optimize sweep check-gradients plot; do
+  for h in --help -h; do
+    "$bin" $c $h > "$work/help.txt" 2> "$work/help_err.txt"; rc=$?
+    check_exit 0 $rc "$c $h exits 0"
+    grep -q "^  $c " "$work/help.txt" && [ ! -s "$work/help_err.txt" ]; check "$c $h prints the usage" $?
+  done
+done
+"$bin" frobnicate --help 2>/dev/null; rc=$?
+check_exit 2 $rc "an unknown command's --help exits 2"
 printf '{"model": {"type": "flapping_blade"}, "floquet": {"integrator": {"max_steps": 10}}}' > "$work/tiny.json"
 "$bin" analyze "$work/tiny.json" -o "$work/tiny_result.json" 2> "$work/err2.txt"; rc=$?
 check_exit 1 $rc "integrator failure exits 1"
@@ -671,6 +681,12 @@ echo '{}' > "$work/link_target.json"; ln -s "$work/link_target.json" "$work/a_li
 check "trim -o a symbolic link runs (got $rc)" $rc
 [ -L "$work/a_link.json" ] && grep -q '"trim"' "$work/link_target.json"
 check "the result is written through the link to its file (the link was replaced, the file left stale)" $?
+# a link to a file not written yet: the file is created through it (the link was replaced by the result)
+ln -s "later_result.json" "$work/a_dangling_link.json"
+"$bin" analyze "$problems/flapping_blade.json" -o "$work/a_dangling_link.json" > /dev/null 2>&1; rc=$?
+check "analyze -o a dangling symbolic link runs (got $rc)" $rc
+[ -L "$work/a_dangling_link.json" ] && grep -q '"modes"' "$work/later_result.json"
+check "the result is written through the dangling link, which is kept" $?
 # plot of a document with "tracks" but not a study's: bad input, not a run failure
 mkdir -p "$work/not_a_study"; echo '{"tracks": [{"label": 3}], "axes": []}' > "$work/not_a_study/sweep.json"
 "$bin" plot "$work/not_a_study" -o "$work/not_a_study_plots" > /dev/null 2> "$work/plot_bad.err"; rc=$?
