@@ -359,12 +359,19 @@ void checkOutputPath(const Arguments& args) {
                                                    (file == path ? "" : ", as " + file.string()) + ")",
                                        "another file name: the result would replace the spec"}});
   }
-  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent, ec))
-    throw rotorsens::io::SpecError({{option, fs::exists(parent, ec) ? "'" + parent.string() + "', which is not a directory"
-                                                                   : "a missing directory '" + parent.string() + "'",
-                                     "a file name in an existing directory"}});
-  probeWritable(parent, option, "a file name in a writable directory");
+  // The directory each file lands in: through a symbolic link, the directory of the file it names
+  // (a dangling link into a missing directory ran the whole analysis, then failed to write, exit 1).
+  for (const auto& file : written) {
+    const fs::path landing = rotorsens::io::writtenPath(file.string());
+    const fs::path parent = landing.has_parent_path() ? landing.parent_path() : fs::path(".");
+    const std::string via = landing == file ? "" : " ('" + file.string() + "' links to '" + landing.string() + "')";
+    if (!fs::is_directory(parent, ec))
+      throw rotorsens::io::SpecError({{option,
+                                       (fs::exists(parent, ec) ? "'" + parent.string() + "', which is not a directory"
+                                                               : "a missing directory '" + parent.string() + "'") + via,
+                                       "a file name in an existing directory"}});
+    probeWritable(parent, option, "a file name in a writable directory");
+  }
 }
 
 // analyze -o RESULT.json also writes the per-mode table RESULT.modes.csv; a result without modes

@@ -687,6 +687,12 @@ ln -s "later_result.json" "$work/a_dangling_link.json"
 check "analyze -o a dangling symbolic link runs (got $rc)" $rc
 [ -L "$work/a_dangling_link.json" ] && grep -q '"modes"' "$work/later_result.json"
 check "the result is written through the dangling link, which is kept" $?
+# a dangling link into a missing directory: exit 2 before any work (it ran, then failed to write, exit 1)
+ln -s "no_such_dir/result.json" "$work/a_link_nowhere.json"
+"$bin" trim "$problems/forward_flight_rotor.json" -o "$work/a_link_nowhere.json" > /dev/null 2> "$work/link_nowhere.err"; rc=$?
+check_exit 2 $rc "trim -o a link into a missing directory exits 2"
+grep -q "a missing directory '.*no_such_dir' ('.*a_link_nowhere.json' links to '.*no_such_dir/result.json')" "$work/link_nowhere.err"
+check "the message names the missing directory the link leads to" $?
 # plot of a document with "tracks" but not a study's: bad input, not a run failure
 mkdir -p "$work/not_a_study"; echo '{"tracks": [{"label": 3}], "axes": []}' > "$work/not_a_study/sweep.json"
 "$bin" plot "$work/not_a_study" -o "$work/not_a_study_plots" > /dev/null 2> "$work/plot_bad.err"; rc=$?

@@ -9,20 +9,26 @@
 
 namespace rotorsens::io {
 
-void writeFileAtomically(const std::string& target, const std::string& content) {
+std::filesystem::path writtenPath(const std::string& target) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  // Through a symbolic link to the file it names: the rename replaced the link itself with a
-  // regular file, and the file it pointed to kept its old content. The chain is followed link by
-  // link (a relative link from its own directory), so a link to a file not written yet creates
-  // that file: fs::canonical fails there, and the dangling link was replaced by the result.
+  // fs::canonical fails on a link to a file not written yet: the dangling link was replaced by
+  // the result instead of creating the file it names.
   fs::path resolved = target;
   for (int hop = 0; hop < 40 && fs::is_symlink(resolved, ec); ++hop) {  // 40: the kernel's own limit
     const fs::path next = fs::read_symlink(resolved, ec);
     if (ec) break;
     resolved = next.is_absolute() ? next : resolved.parent_path() / next;
   }
-  const std::string path = resolved.string();
+  return resolved;
+}
+
+void writeFileAtomically(const std::string& target, const std::string& content) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  // Through a symbolic link to the file it names: the rename replaced the link itself with a
+  // regular file, and the file it pointed to kept its old content.
+  const std::string path = writtenPath(target).string();
   // Never over something that is not a regular file: as root, `-o /dev/null` renamed a regular
   // file over the device node (every later use of /dev/null on the machine wrote to that file).
   const fs::file_status status = fs::status(path, ec);
