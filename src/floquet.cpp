@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
@@ -456,15 +457,44 @@ Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T, const 
   return out;
 }
 
-// The ratio of the smallest multiplier to the largest the analysis resolves per segment (N-7).
+// The ratio of the smallest multiplier to the scale it is resolved against per segment (N-7).
 constexpr double kSegmentTrigger = 1e-2;  // one segment: segment below this ratio
 constexpr double kSegmentAim = 1e-1;      // the ratio aimed at per segment
 constexpr double kSegmentAccept = 1e-2;   // a segmented pass below this is repeated with more
 constexpr int kMaxSegments = 64;
 
-double multiplierRatio(const ComplexVector& multipliers) {
-  const double largest = multipliers.cwiseAbs().maxCoeff();
-  return largest > 0 ? multipliers.cwiseAbs().minCoeff() / largest : 1.0;
+// The size below which the integrator resolves an entry of Φ to its absolute tolerance, not its
+// relative one (CVODES weighs an entry's error by rtol·|Φ_ij| + atol): atol/rtol. A multiplier is
+// resolved to rtol relative to the larger of |Λ|max and this (N-7), so a period whose multipliers
+// are all small is lost in atol however close they are to each other: the flapping blade at
+// γ = 50, k_β = 100, μ = 1 (both |Λ| = 2.9e-9, Φ(T)'s entries a few hundred atol) gave Re λ
+// −3.125005 for −3.125. At most 1: a segment starts from Φ = I, and entries of order 1 are the
+// most that segments can present to the integrator.
+double absoluteResolutionScale(const IntegratorOptions& integrator) {
+  if (!(integrator.relative_tolerance > 0)) return 1.0;
+  return std::min(1.0, integrator.absolute_tolerance / integrator.relative_tolerance);
+}
+
+// The ratio per segment of m segments, whose roots are the multipliers' m-th roots:
+// |Λ|min^(1/m) / max(|Λ|max^(1/m), floor), `floor` the absolute resolution scale. With a floor
+// of 0 and one segment, the ratio of the smallest multiplier to the largest.
+double segmentRatio(const ComplexVector& multipliers, int m, double floor) {
+  const double smallest = std::pow(multipliers.cwiseAbs().minCoeff(), 1.0 / m);
+  const double scale = std::max(std::pow(multipliers.cwiseAbs().maxCoeff(), 1.0 / m), floor);
+  return scale > 0 ? smallest / scale : 1.0;
+}
+
+// The smallest singular value of any segment's G_s over the absolute resolution scale: a
+// segment's entries are resolved to atol too, and where the damping varies over the period the
+// segments are far from the multipliers' m-th roots (the blade at γ = 50, k_β = 100, μ = 1 in
+// three segments: G_0's singular values 3.4e-5 and 2.3e-7, G_2's 5.7 and 0.098, against
+// |Λ|^{1/3} = 1.4e-3; Richardson differences' dλ/dμ was 7e-6 off). Infinite without a floor.
+double segmentFloorRatio(const std::vector<Matrix>& segment_transitions, double floor) {
+  if (!(floor > 0)) return std::numeric_limits<double>::infinity();
+  double smallest = std::numeric_limits<double>::infinity();
+  for (const Matrix& G : segment_transitions)
+    smallest = std::min(smallest, Eigen::JacobiSVD<Matrix>(G).singularValues().minCoeff());
+  return smallest / floor;
 }
 
 // Conjugate multipliers pair up; the remaining real multipliers pair by sign and magnitude (the two
@@ -610,13 +640,22 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   TransitionMatrixHistory history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get());
   long rhs_evaluations = history.rhs_evaluations, steps = history.steps;
   Spectrum spectrum = periodSpectrum(history, T, system_eigen.get());
-  // A multiplier far below the largest is lost in Φ(T)'s integration error (N-7): the period is
-  // cut into segments, each integrated from Φ = I, until every multiplier is resolved.
+  // A multiplier far below the largest, or far below the size the absolute tolerance resolves,
+  // is lost in Φ(T)'s integration error (N-7): the period is cut into segments, each integrated
+  // from Φ = I, until every multiplier is resolved. The next pass takes the fewest segments (at
+  // least twice as many) whose ratio, from the multipliers as computed, reaches kSegmentAim. One
+  // segment is judged by its multipliers alone: Φ(T) of a double root is far from normal (the
+  // critically damped hover blade's singular values 2.4e-2 and 1.5e-4 beside |Λ| = 1.9e-3), and
+  // segments would take away the Jordan basis it needs (D-9).
+  const double floor = absoluteResolutionScale(options.integrator);
   for (int m = 1;;) {
-    const double ratio = multiplierRatio(spectrum.multipliers);
-    if (std::pow(ratio, 1.0 / m) >= (m == 1 ? kSegmentTrigger : kSegmentAccept) || m == kMaxSegments) break;
-    const int wanted = ratio > 0 ? static_cast<int>(std::ceil(std::log(ratio) / std::log(kSegmentAim))) : kMaxSegments;
-    m = std::min(kMaxSegments, std::max(wanted, 2 * m));
+    const bool resolved = m == 1 ? segmentRatio(spectrum.multipliers, 1, floor) >= kSegmentTrigger
+                                 : segmentRatio(spectrum.multipliers, m, floor) >= kSegmentAccept &&
+                                       segmentFloorRatio(history.segment_transitions, floor) >= kSegmentAccept;
+    if (resolved || m == kMaxSegments) break;
+    int next = 2 * m;
+    while (next < kMaxSegments && !(segmentRatio(spectrum.multipliers, next, floor) >= kSegmentAim)) ++next;
+    m = std::min(kMaxSegments, next);
     history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get(), m);
     rhs_evaluations += history.rhs_evaluations;
     steps += history.steps;

@@ -185,6 +185,40 @@ TEST(HeavilyDampedModes, FlappingBladeExponentsSatisfyLiouvilleAtHighLockNumbers
     }
 }
 
+// Multipliers small in absolute terms, not only beside each other (docs/models.md N-7): the blade
+// damped on both roots (γ = 50, k_β = 100) has |Λ| = e^{−2π·3.125} = 2.9e-9 for both, Φ(T)'s
+// entries a few hundred times the default absolute tolerance 1e-14, and a multiplier ratio of 1:
+// unsegmented it gave −3.125005 + 10.009483i at μ = 1 and −3.1249998 + 9.5516675i in hover. In
+// hover the roots are −γ/16 ± i√(1 + k_β − γ²/256); at μ = 1 Liouville (Σ Re λ = −γ/8, a complex
+// pair) fixes Re λ = −γ/16 and the RK4 integration, which has no absolute tolerance, the rest.
+// The critically damped hover blade (γ = 16, k_β = 0: multipliers e^{−2π} = 1.9e-3, which the
+// tolerance resolves) stays one segment: the Jordan basis of its double root needs Φ(T) (D-9).
+TEST(HeavilyDampedModes, MultipliersSmallInAbsoluteTermsAreResolved) {
+  const double lock = 50, stiffness = 100;
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", lock);
+  blade.setParameter("k_beta", stiffness);
+  const Complex hover(-lock / 16, std::sqrt(1 + stiffness - lock * lock / 256));
+  for (double mu : {0.0, 1.0}) {
+    blade.setParameter("advance_ratio", mu);
+    const FloquetAnalysis analysis = analyzeFloquet(blade);
+    EXPECT_GT(analysis.diagnostics.segments, 1) << "μ " << mu;
+    const ComplexVector reference = testing::referencePrincipalExponents(blade, 20000);
+    ASSERT_LE(std::abs(reference(0).real() + lock / 16), 1e-10) << "μ " << mu << ": the reference must be a damped pair";
+    for (const auto& mode : analysis.modes) {
+      EXPECT_LE(std::abs(mode.exponent.real() + lock / 16), 1e-9) << "μ " << mu << ": " << mode.exponent;
+      EXPECT_LE(nearest(mode.exponent, reference), 1e-9) << "μ " << mu << ": " << mode.exponent;
+      if (mu == 0)
+        EXPECT_LE(std::min(distanceModuloI(mode.exponent, hover), distanceModuloI(mode.exponent, std::conj(hover))), 1e-9)
+            << mode.exponent;
+    }
+  }
+  blade.setParameter("lock_number", 16.0);
+  blade.setParameter("k_beta", 0.0);
+  blade.setParameter("advance_ratio", 0.0);
+  EXPECT_EQ(analyzeFloquet(blade).diagnostics.segments, 1);
+}
+
 TEST(Table1, ConstantSystemThroughFloquetRecoversTheFixedFrameFrequencies) {
   // For a constant system the dominant harmonic of u = s e^{(λ−λ_p)ψ} is exactly λ − λ_p.
   AutoDiffSystem<RotorBodyHoverMultiblade> constant;

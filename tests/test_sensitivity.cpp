@@ -21,6 +21,7 @@
 #include "rotorsens/models/rotor_body_hover.hpp"
 #include "congruent_roots.hpp"
 #include "observed_from.hpp"
+#include "reference_integration.hpp"
 
 namespace rotorsens {
 namespace {
@@ -113,6 +114,61 @@ TEST(HeavilyDampedModes, AdjointAndChainRuleGiveTheClosedFormDerivativesOfBothRo
     for (const auto* method : {&adjoint, &chain}) {
       EXPECT_LE(std::abs(method->d_exponent(k, 0) - d_lock), 1e-9) << "root " << exact;
       EXPECT_LE(std::abs(method->d_exponent(k, 1) - d_stiffness), 1e-9) << "root " << exact;
+    }
+  }
+}
+
+// The blade damped on both roots (γ = 50, k_β = 100: both multipliers 2.9e-9, Φ(T)'s entries near
+// the absolute tolerance; docs/models.md N-7, HeavilyDampedModes.MultipliersSmallInAbsoluteTerms…
+// in test_floquet.cpp), at the default tolerances. Unsegmented, at μ = 1 the chain rule's dλ/dμ
+// was 3.6e-5 and Richardson differences' 2.2e-2 off, and in hover the finite differences called the
+// root not smooth in μ and wrote null. In hover λ = −γ/16 ± i w, w = √(1 + k_β − γ²/256), so
+// dλ/dγ = −1/16 ∓ i γ/(256 w), dλ/dk_β = ±i/(2w) and dλ/dμ = 0 (μ enters A only through
+// harmonics of zero mean); at μ = 1, Richardson differences of RK4 exponents (an integrator
+// without an absolute tolerance).
+TEST(HeavilyDampedModes, BothRootsBelowTheAbsoluteToleranceHaveTheReferenceDerivativesByEveryMethod) {
+  const double lock = 50, stiffness = 100;
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", lock);
+  blade.setParameter("k_beta", stiffness);
+  const ParameterSelection all = selectParameters(blade, {"lock_number", "k_beta", "advance_ratio"});
+  for (double mu : {0.0, 1.0}) {
+    blade.setParameter("advance_ratio", mu);
+    const FloquetOptions options;
+    const FloquetAnalysis analysis = analyzeFloquet(blade, options);
+    EXPECT_GT(analysis.diagnostics.segments, 1) << "μ " << mu;
+    const auto adjoint = adjointExponentSensitivity(blade, analysis, all);
+    const auto chain = chainRuleExponentSensitivity(blade, analysis, all, options.integrator);
+    const auto fd = finiteDifferenceExponentSensitivity(blade, analysis, all, options, richardson());
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      const Complex lambda = analysis.modes[k].exponent;
+      for (int i = 0; i < all.size(); ++i) {
+        Complex reference;
+        if (mu == 0) {
+          const double w = std::sqrt(1 + stiffness - lock * lock / 256), sign = lambda.imag() > 0 ? 1 : -1;
+          reference = i == 0 ? Complex(-1.0 / 16, -sign * lock / (256 * w)) : i == 1 ? Complex(0, sign / (2 * w)) : 0.0;
+        } else {
+          auto exponentAt = [&](double value) {  // the reference root nearest λ, on λ's branch
+            auto copy = blade.clone();
+            copy->setParameter(all.names[i], value);
+            const ComplexVector roots = testing::referencePrincipalExponents(*copy, 20000);
+            const Complex best = distanceModuloHarmonics(roots(0), lambda, kTwoPi) < distanceModuloHarmonics(roots(1), lambda, kTwoPi)
+                                     ? roots(0) : roots(1);
+            int m = 0;
+            distanceModuloHarmonics(best, lambda, kTwoPi, &m);
+            return best - Complex(0, m);
+          };
+          const double p = blade.parameter(all.names[i]), h = 1e-3 * std::max(1.0, std::abs(p));
+          auto central = [&](double step) { return (exponentAt(p + step) - exponentAt(p - step)) / (2 * step); };
+          reference = (4.0 * central(h / 2) - central(h)) / 3.0;
+        }
+        // Liouville: Re λ = −γ/16 for the pair at any k_β, μ.
+        ASSERT_LE(std::abs(reference.real() - (i == 0 ? -1.0 / 16 : 0.0)), 1e-8) << all.names[i] << ", μ " << mu;
+        const std::string where = "mode " + std::to_string(k) + ", " + all.names[i] + ", μ " + std::to_string(mu);
+        EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - reference), 1e-8) << where << ": " << adjoint.d_exponent(k, i) << " for " << reference;
+        EXPECT_LE(std::abs(chain.d_exponent(k, i) - reference), 1e-8) << where << ": " << chain.d_exponent(k, i) << " for " << reference;
+        EXPECT_LE(std::abs(fd.d_exponent(k, i) - reference), 1e-6) << where << ": " << fd.d_exponent(k, i) << " for " << reference;
+      }
     }
   }
 }
