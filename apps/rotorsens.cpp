@@ -453,15 +453,16 @@ rotorsens::io::OptimizeSpec readOptimizeSpec(const Arguments& args) {
                              : rotorsens::io::readJsonFile(args.spec_path));
 }
 
+// The script names its files relative to DIR and runs there, so a run moved into DIR/previous.N
+// (keepPreviousRun) keeps a script that redraws its own plot.
 void plotConvergence(const std::filesystem::path& dir) {
-  const auto script = dir / "convergence.gp";
-  std::ofstream gp(script);
-  gp << "set terminal pngcairo size 800,500\nset output '" << (dir / "convergence.png").string() << "'\n"
+  std::ofstream gp(dir / "convergence.gp");
+  gp << "set terminal pngcairo size 800,500\nset output 'convergence.png'\n"
      << "set xlabel 'evaluation'\nset ylabel 'objective (damping measure)'\nset grid\n"
-     << "plot '" << (dir / "convergence.dat").string() << "' using 1:2 with linespoints pt 7 title 'objective', "
+     << "plot 'convergence.dat' using 1:2 with linespoints pt 7 title 'objective', "
      << "'' using 1:($3 > 0 ? $2 : 1/0) with points pt 6 ps 2 title 'feasible'\n";
   gp.close();
-  const std::string command = "gnuplot '" + script.string() + "' > /dev/null 2>&1";
+  const std::string command = "cd '" + dir.string() + "' && gnuplot convergence.gp > /dev/null 2>&1";
   if (std::system(command.c_str()) != 0) std::cerr << "rotorsens: gnuplot not available: no convergence.png\n";
 }
 
@@ -488,7 +489,7 @@ void keepPreviousRun(const std::filesystem::path& dir, const Json& spec_json) {
   for (int n = 1;; ++n)
     if (!fs::exists(kept = dir / ("previous." + std::to_string(n)))) break;
   fs::create_directory(kept);
-  for (const char* file : {"spec.json", "history.jsonl", "result.json", "convergence.dat", "convergence.png"})
+  for (const char* file : {"spec.json", "history.jsonl", "result.json", "convergence.dat", "convergence.gp", "convergence.png"})
     if (fs::exists(dir / file)) fs::rename(dir / file, kept / file);
   std::cout << "starting afresh in " << dir.string() << "; the previous run (its spec.json, history.jsonl and "
             << "result.json) is kept in " << kept.string() << " (rotorsens optimize --resume -o " << dir.string()

@@ -725,6 +725,13 @@ for d, x in (('previous.1/', 4.0), ('previous.2/', 5.0)):
 "; check "each earlier run is kept whole in DIR/previous.N (spec, history, result)" $?
 grep -q "the previous run (its spec.json, history.jsonl and result.json) is kept in $work/reruns/previous.2" "$work/rerun_6.0.txt"
 check "the third start says where the second run is kept" $?
+# its plot script goes with it and redraws its own plot (it stayed behind, overwritten by the next run)
+if command -v gnuplot > /dev/null; then
+  [ -f "$work/reruns/previous.1/convergence.gp" ] && rm -f "$work/reruns/previous.1/convergence.png" &&
+    (cd "$work/reruns/previous.1" && gnuplot convergence.gp) && [ -s "$work/reruns/previous.1/convergence.png" ] &&
+    ! grep -q "$work/reruns/convergence" "$work/reruns/previous.1/convergence.gp"
+  check "a kept run's convergence.gp is kept with it and names its own files" $?
+fi
 "$bin" optimize --resume -o "$work/reruns/previous.1" > "$work/rerun_resume.txt" 2>&1; rc=$?
 check "a kept run resumes (got $rc)" $rc
 grep -q "lock_number = 10.11928" "$work/rerun_resume.txt"; check "the kept run replays to its optimum" $?
