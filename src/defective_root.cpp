@@ -190,6 +190,45 @@ DefectiveBlock chainRuleDefectiveBlock(const FloquetAnalysis& analysis, const De
   return out;
 }
 
+CloseDistinctRoots closeDistinctRoots(const FloquetAnalysis& analysis, const std::vector<int>& group) {
+  CloseDistinctRoots out;
+  const int n = analysis.dimension;
+  const int m = static_cast<int>(group.size());
+  out.relative_tolerance = std::max(analysis.integrator.relative_tolerance, 1e-16);
+  const double repeated = FloquetOptions().lock_tolerance;  // one repeated multiplier (repeatedMultiplierClusters)
+  Complex mean = 0;
+  for (int k : group) mean += analysis.modes[k].multiplier;
+  // The condition numbers of the simple roots: a repeated root's depend on the basis of its
+  // eigenspace the eigensolver chose (the free body's two zeros: 6e5 to 8e5 for 3.9e5 of the pair
+  // beside them at ν_β = 1 + 1e-6); all of them where every root is repeated.
+  std::vector<bool> repeats(m, false);
+  for (int a = 0; a < m; ++a)
+    for (int b = a + 1; b < m; ++b) {
+      const Complex lambda = analysis.modes[group[a]].exponent;
+      const double distance = distanceModuloHarmonics(analysis.modes[group[b]].exponent, lambda, analysis.period);
+      out.spread = std::max(out.spread, distance);
+      if (distance > repeated * (1.0 + std::abs(lambda))) {
+        if (!(distance >= out.closest)) out.closest = distance;
+      } else {
+        repeats[a] = repeats[b] = true;
+      }
+    }
+  const bool any_simple = std::find(repeats.begin(), repeats.end(), false) != repeats.end();
+  for (int a = 0; a < m; ++a)
+    if (!repeats[a] || !any_simple) out.condition = std::max(out.condition, analysis.modes[group[a]].condition_number);
+  // Φ(T) is the analysis's own only unsegmented (as for the Jordan basis).
+  if (analysis.diagnostics.segments != 1 || m == 0 || m > n) return out;
+  const ComplexMatrix D = analysis.monodromy.cast<Complex>() - (mean / double(m)) * ComplexMatrix::Identity(n, n);
+  const Vector sigma = Eigen::JacobiSVD<ComplexMatrix>(ComplexMatrix(D * D)).singularValues();  // descending
+  const double scale = std::max(1.0, analysis.monodromy.norm());
+  out.sigma = sigma(n - m);
+  out.floor = kDistinctRootMargin * out.relative_tolerance * scale * scale;
+  // The group's invariant subspace must stand apart (the next singular value kGap above): a chain
+  // longer than two, or another root at the multiplier, leaves no such gap (m = n: nothing else).
+  out.distinct = out.sigma > out.floor && (m == n || sigma(n - m - 1) >= kGap * out.sigma);
+  return out;
+}
+
 std::vector<std::vector<int>> defectiveMultiplierGroups(const FloquetAnalysis& analysis) {
   // The eigensolver may return the four eigenvectors of two chains at one multiplier as two
   // coinciding pairs (two defective clusters): one Jordan analysis takes them together, with any
@@ -336,6 +375,40 @@ long resolveDefectiveRoots(const PeriodicSystem& system, const FloquetAnalysis& 
       return std::any_of(prefixes.begin(), prefixes.end(), [&](const std::string& p) { return note.rfind(p, 0) == 0; });
     }), notes.end());
     auto place = [&](const std::string& note) { notes.insert(notes.begin() + std::min(at, notes.size()), note); };
+    auto join = [](const std::vector<std::string>& names) {
+      std::string text;
+      for (const auto& name : names) text += (text.empty() ? "" : ", ") + name;
+      return text;
+    };
+    // Distinct roots taken for one defective root (D-11): the Jordan analysis's verdicts (a chain
+    // longer than two, starts that do not persist) describe a structure they do not have. Their
+    // own derivatives exist (Eq. 24), but at a sensitivity this method cannot vouch for.
+    const CloseDistinctRoots close = closeDistinctRoots(analysis, cluster);
+    if (close.distinct && linear.size() < static_cast<size_t>(parameters.size())) {
+      std::vector<std::string> unwritten;
+      for (int i = 0; i < parameters.size(); ++i)
+        if (std::find(linear.begin(), linear.end(), parameters.names[i]) == linear.end())
+          unwritten.push_back(parameters.names[i]);
+      std::ostringstream note;
+      note << std::setprecision(2) << "modes" << listModes(cluster)
+           << " are distinct roots closer than the analysis resolves (docs/models.md D-11): their eigenvectors "
+              "nearly coincide (condition numbers up to "
+           << close.condition << ") and their exponents lie within " << close.spread << " of one another";
+      if (std::isfinite(close.closest)) note << " (the closest two " << close.closest << " apart)";
+      note << ", yet (Φ(T) − Λ₀)² does not vanish on their invariant subspace (singular value " << close.sigma
+           << ", above the " << close.floor << " the integration's error leaves at a defective root): no Jordan block. "
+              "Eq. 24 holds for distinct roots, but so close its value moves by κ² = "
+           << close.condition * close.condition << " times Φ(T)'s relative error, which the integration bounds only "
+              "by its tolerance "
+           << close.relative_tolerance << " (up to " << close.sensitivity() << " relative)";
+      if (!linear.empty())
+        note << "; with " << join(linear) << " the roots move at the linear rates of the Jordan point they are "
+                "that near (Eq. D-7): written";
+      note << "; with " << join(unwritten) << ": null (finite differences, which difference the roots themselves, "
+              "give them)";
+      place(note.str());
+      continue;
+    }
     if (!basis.usable) {
       std::ostringstream note;
       note << "modes" << listModes(cluster) << " are a defective repeated root (their eigenvectors coincide: "
@@ -351,11 +424,6 @@ long resolveDefectiveRoots(const PeriodicSystem& system, const FloquetAnalysis& 
       auto& undefined = sensitivity.undefined_modes;
       for (int k : cluster) undefined.erase(std::remove(undefined.begin(), undefined.end(), k), undefined.end());
     }
-    auto join = [](const std::vector<std::string>& names) {
-      std::string text;
-      for (const auto& name : names) text += (text.empty() ? "" : ", ") + name;
-      return text;
-    };
     std::ostringstream note;
     note << "modes" << listModes(cluster) << " are a defective repeated root (their eigenvectors coincide: "
          << m << " roots with " << basis.rank() << " eigenvectors, Jordan chains of length ≤ 2, docs/models.md D-1 to D-9)";

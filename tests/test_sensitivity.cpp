@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <memory>
 #include <random>
 #include <sstream>
@@ -517,6 +518,137 @@ TEST(DefectiveRoot, EveryMethodWritesTheLinearRatesToTheSameModes) {
           EXPECT_LE(std::abs(sensitivity->d_exponent(k, i) - adjoint.d_exponent(k, i)), 1e-5 * std::abs(d))
               << form << ", " << method << ", " << all.names[i] << ", mode " << k << ": "
               << sensitivity->d_exponent(k, i) << " against the adjoint's " << adjoint.d_exponent(k, i);
+  }
+}
+
+// Just off ν_β = 1 the hover rotor's four free-body roots are distinct: two stay at 0 (the body
+// angles enter no equation) and two are at (ν_β − 1)(−2.8 ± 0.768i), at ν_β = 1 ± 1e-6 1.5e-6
+// apart and 2.9e-6 from 0, their eigenvectors nearly coinciding (condition number 0.39/|ν_β − 1|).
+// defectiveClusters takes them for one defective root, and the analytic methods' Jordan analysis
+// said "a Jordan chain longer than two" (multiblade: (Φ(T) − Λ₀)² vanished on 3 of the 4
+// directions) or "the starts do not stay eigenvectors" (rotating form: the basis's starts tilt by
+// O(ν_β − 1)), structures they do not have. They are distinct roots (docs/models.md D-11), whose
+// Eq. 24 values are as sensitive as κ²·rtol = 0.15 here: null, with a note saying so and giving
+// the numbers, which are checked against A's eigen-decomposition (closed form). Neither the Jordan
+// point itself nor the critically damped blade is called distinct, and at ν_β = 1 ± 1e-5 (resolved)
+// both methods give A's eigenvalue derivatives.
+TEST(DefectiveRoot, DistinctRootsJustOffUnitFlapFrequencyAreNotCalledAJordanStructure) {
+  auto nearZero = [](const FloquetAnalysis& analysis) {
+    std::vector<int> modes;
+    for (size_t k = 0; k < analysis.modes.size(); ++k)
+      if (std::abs(analysis.modes[k].exponent) < 1e-3) modes.push_back(static_cast<int>(k));
+    return modes;
+  };
+  const Complex d = freeBodyLeavingRate();  // −2.80 + 0.77i, from A's eigenvalues at ν_β = 1 ± 1e-5
+  FloquetOptions options;  // the CLI's: rtol 1e-12
+  options.azimuth_steps = 128;
+  for (const double offset : {1e-6, -1e-6, 1e-7, -1e-7}) {
+    // Closed form at ±1e-6 (at ±1e-7 A's own eigenvalues in double are 1e-3 off the split): the
+    // roots 0, 0, δd, δd̄, so the spread |δd| and the split 2|δ Im d| (to O(δ)); and the leaving
+    // pair's condition number ‖w‖‖s‖/|ws| from A's eigenvectors (a simple root's: basis-free).
+    const bool numbers = std::abs(offset) > 5e-7;
+    double condition = 0;
+    {
+      AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+      constant.setParameter("nu_beta", 1.0 + offset);
+      Matrix A(10, 10);
+      constant.systemMatrix(0.0, A);
+      const Eigen::EigenSolver<Matrix> eigen(A);
+      const ComplexMatrix S = eigen.eigenvectors();
+      const ComplexMatrix W = S.inverse();
+      for (int j = 0; j < 10; ++j) {
+        const double size = std::abs(eigen.eigenvalues()(j));
+        if (size > 0.5 * std::abs(offset) && size < 1e-3)
+          condition = std::max(condition, W.row(j).norm() * S.col(j).norm() / std::abs((W.row(j) * S.col(j))(0, 0)));
+      }
+    }
+    std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
+                                               std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>()};
+    for (auto& system : forms) {
+      std::ostringstream label;
+      label << (system->isTimeInvariant() ? "multiblade" : "rotating") << ", ν_β − 1 = " << offset;
+      const std::string what = label.str();
+      system->setParameter("nu_beta", 1.0 + offset);
+      const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+      const std::vector<int> modes = nearZero(analysis);
+      ASSERT_EQ(modes.size(), 4u) << what;
+      const auto groups = defectiveMultiplierGroups(analysis);
+      ASSERT_EQ(groups.size(), 1u) << what;
+      ASSERT_EQ(groups[0], modes) << what;
+      const CloseDistinctRoots close = closeDistinctRoots(analysis, groups[0]);
+      EXPECT_TRUE(close.distinct) << what << ": σ " << close.sigma << ", floor " << close.floor;
+      if (numbers) {
+        const double spread = std::abs(offset * d), pair = 2 * std::abs(offset * d.imag());
+        EXPECT_LE(std::abs(close.spread - spread), 1e-3 * spread) << what;
+        EXPECT_LE(std::abs(close.closest - pair), 1e-3 * pair) << what;
+        EXPECT_LE(std::abs(close.condition - condition), 0.05 * condition) << what;
+      }
+      const auto all = selectParameters(*system, {"nu_beta", "lock_number", "roll_inertia", "pitch_inertia"});
+      const auto adjoint = adjointExponentSensitivity(*system, analysis, all);
+      const auto chain = chainRuleExponentSensitivity(*system, analysis, all, options.integrator);
+      for (const auto* method : {&adjoint, &chain}) {
+        for (int k : modes)
+          for (int i = 0; i < all.size(); ++i)
+            EXPECT_FALSE(std::isfinite(method->d_exponent(k, i).real())) << what << ", " << methodName(method->method);
+        std::string note;
+        std::ostringstream prefix;
+        prefix << "modes";
+        for (int k : modes) prefix << ' ' << k;
+        for (const auto& text : method->notes)
+          if (text.rfind(prefix.str() + " are", 0) == 0) note = text;
+        EXPECT_NE(note.find("are distinct roots closer than the analysis resolves"), std::string::npos) << what << ": " << note;
+        EXPECT_EQ(note.find("Jordan chain"), std::string::npos) << what << ": " << note;
+        EXPECT_EQ(note.find("do not stay eigenvectors"), std::string::npos) << what << ": " << note;
+        std::ostringstream sensitivity;
+        sensitivity << std::setprecision(2) << "up to " << close.sensitivity() << " relative";
+        EXPECT_NE(note.find(sensitivity.str()), std::string::npos) << what << ": " << note;
+      }
+    }
+  }
+  // A Jordan block is not distinct: the rotor at ν_β = 1 (both forms), the critically damped blade.
+  std::unique_ptr<PeriodicSystem> jordan[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
+                                              std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>(),
+                                              std::make_unique<AutoDiffSystem<FlappingBlade>>()};
+  jordan[0]->setParameter("nu_beta", 1.0);
+  jordan[1]->setParameter("nu_beta", 1.0);
+  jordan[2]->setParameter("lock_number", 16.0);
+  jordan[2]->setParameter("k_beta", 0.0);
+  jordan[2]->setParameter("advance_ratio", 0.0);
+  for (auto& system : jordan) {
+    const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+    const auto groups = defectiveMultiplierGroups(analysis);
+    ASSERT_EQ(groups.size(), 1u);
+    const CloseDistinctRoots close = closeDistinctRoots(analysis, groups[0]);
+    EXPECT_FALSE(close.distinct) << "σ " << close.sigma << ", floor " << close.floor;
+    EXPECT_LT(close.sigma, 1e-3 * close.floor);
+  }
+  // Resolved (ν_β = 1 ± 1e-5): both methods give the derivatives of A's eigenvalues, both forms.
+  for (const double offset : {1e-5, -1e-5}) {
+    AutoDiffSystem<RotorBodyHoverMultiblade> constant;
+    constant.setParameter("nu_beta", 1.0 + offset);
+    std::unique_ptr<PeriodicSystem> forms[] = {std::make_unique<AutoDiffSystem<RotorBodyHover>>(),
+                                               std::make_unique<AutoDiffSystem<RotorBodyHoverMultiblade>>()};
+    for (const std::string name : {"nu_beta", "lock_number"}) {
+      ComplexVector eigenvalues;
+      const ComplexVector exact = constantSystemDerivative(constant, name, &eigenvalues);
+      for (auto& system : forms) {
+        system->setParameter("nu_beta", 1.0 + offset);
+        const FloquetAnalysis analysis = analyzeFloquet(*system, options);
+        const auto one = selectParameters(*system, {name});
+        const auto adjoint = adjointExponentSensitivity(*system, analysis, one);
+        const auto chain = chainRuleExponentSensitivity(*system, analysis, one, options.integrator);
+        for (int k : nearZero(analysis)) {
+          int j = 0;
+          for (int c = 1; c < eigenvalues.size(); ++c)
+            if (std::abs(eigenvalues(c) - analysis.modes[k].exponent) < std::abs(eigenvalues(j) - analysis.modes[k].exponent)) j = c;
+          for (const auto* method : {&adjoint, &chain})
+            EXPECT_LE(std::abs(method->d_exponent(k, 0) - exact(j)), 1e-6 * std::max(1.0, std::abs(exact(j))))
+                << methodName(method->method) << ", " << name << ", ν_β − 1 = " << offset << ", mode " << k << " ("
+                << (system->isTimeInvariant() ? "multiblade" : "rotating") << "): " << method->d_exponent(k, 0)
+                << " for " << exact(j);
+        }
+      }
+    }
   }
 }
 

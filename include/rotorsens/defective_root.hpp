@@ -75,6 +75,29 @@ constexpr double kDefectiveQuadratureTolerance = 1e-8;
 DefectiveBlock chainRuleDefectiveBlock(const FloquetAnalysis& analysis, const DefectiveJordanBasis& basis,
                                        const Matrix& dphi_dp_end);
 
+/// Distinct roots that the eigenvector test (defectiveClusters) took for one defective root
+/// (docs/models.md D-11). A Jordan block of chains ≤ 2 has (Φ(T) − Λ₀)² = 0 on its invariant
+/// subspace, up to what the integration's error leaves there (about rtol·‖Φ(T)‖², far less at the
+/// hover rotor's exact Jordan point); roots that are really distinct keep a singular value of
+/// about |Λ_a − Λ_b|·‖N‖ there. The hover rotor at ν_β = 1 ± 1e-6 (both forms): four roots, two at
+/// 0 and two at (ν_β − 1)(−2.8 ± 0.768i), 1.5e-6 and 2.9e-6 apart, condition numbers 3.9e5,
+/// singular values 8.7e-6 to 1.5e-5 where ν_β = 1 leaves 1e-15.
+struct CloseDistinctRoots {
+  bool distinct = false;  ///< the m smallest singular values of (Φ(T) − Λ₀)² are separated from the rest, and not all null
+  double sigma = 0;       ///< the m-th smallest singular value of (Φ(T) − Λ₀)² (the subspace's largest)
+  double floor = 0;       ///< kDistinctRootMargin · rtol · max(1, ‖Φ(T)‖)²: above it the split is the model's
+  double spread = 0;      ///< the largest distance between two of the group's exponents (per rev)
+  double closest = NAN;   ///< the smallest, over pairs that are not one repeated multiplier (NaN: none)
+  double condition = 1;   ///< the largest multiplier condition number (FloquetMode::condition_number) of its simple roots (all, if none)
+  double relative_tolerance = 0;  ///< the analysis's
+  /// κ²·rtol: Eq. 24 for distinct roots moves by κ² times a relative error of Φ(T), which the
+  /// integration bounds only by about its tolerance (the eigenvectors move by κ times it, and
+  /// w_kᵀs_k = 1/κ of their norms divides).
+  double sensitivity() const { return condition * condition * relative_tolerance; }
+};
+constexpr double kDistinctRootMargin = 100;
+CloseDistinctRoots closeDistinctRoots(const FloquetAnalysis& analysis, const std::vector<int>& group);
+
 /// The defective clusters grouped by multiplier (the eigensolver may give two chains at one
 /// multiplier as two coinciding pairs), with any other mode at that multiplier.
 std::vector<std::vector<int>> defectiveMultiplierGroups(const FloquetAnalysis& analysis);
