@@ -562,8 +562,12 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
   }
   // The analytic methods write a defective group's rates in one canonical order
   // (orderDefectiveRates); these differences paired the perturbed roots with the base modes by
-  // eigenvectors that coincide, which puts them on arbitrary members of the group.
-  for (const auto& group : defectiveMultiplierGroups(base))
+  // eigenvectors that coincide, which puts them on arbitrary members of the group. Not where the
+  // group's roots are distinct (docs/models.md D-11): each difference is then its own root's, and
+  // the canonical order gave the hover rotor's leaving roots at ν_β = 1 − 1e-6 their conjugates'
+  // rates (−2.8 + 0.768i on the root at +0.768e-6i, whose rate is −2.8 − 0.768i).
+  for (const auto& group : defectiveMultiplierGroups(base)) {
+    if (closeDistinctRoots(base, group).distinct) continue;
     for (int i = 0; i < parameters.size(); ++i) {
       std::vector<Complex> rates;
       for (int k : group) rates.push_back(out.d_exponent(k, i));
@@ -571,6 +575,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
       orderDefectiveRates(rates);
       for (size_t a = 0; a < group.size(); ++a) out.d_exponent(group[a], i) = rates[a];
     }
+  }
   markIllConditionedModes(base, out);
   if (eigenvectors) {
     // A repeated root's eigenvectors on either side are whichever basis of its eigenspace the

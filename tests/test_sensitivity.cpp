@@ -529,9 +529,10 @@ TEST(DefectiveRoot, EveryMethodWritesTheLinearRatesToTheSameModes) {
 // directions) or "the starts do not stay eigenvectors" (rotating form: the basis's starts tilt by
 // O(ν_β − 1)), structures they do not have. They are distinct roots (docs/models.md D-11), whose
 // Eq. 24 values are as sensitive as κ²·rtol = 0.15 here: null, with a note saying so and giving
-// the numbers, which are checked against A's eigen-decomposition (closed form). Neither the Jordan
-// point itself nor the critically damped blade is called distinct, and at ν_β = 1 ± 1e-5 (resolved)
-// both methods give A's eigenvalue derivatives.
+// the numbers, which are checked against A's eigen-decomposition (closed form). Finite differences
+// write each root's rate on its own mode (the canonical order of D-7 put the conjugates' below
+// ν_β = 1). Neither the Jordan point itself nor the critically damped blade is called distinct,
+// and at ν_β = 1 ± 1e-5 (resolved) both analytic methods give A's eigenvalue derivatives.
 TEST(DefectiveRoot, DistinctRootsJustOffUnitFlapFrequencyAreNotCalledAJordanStructure) {
   auto nearZero = [](const FloquetAnalysis& analysis) {
     std::vector<int> modes;
@@ -602,6 +603,15 @@ TEST(DefectiveRoot, DistinctRootsJustOffUnitFlapFrequencyAreNotCalledAJordanStru
         std::ostringstream sensitivity;
         sensitivity << std::setprecision(2) << "up to " << close.sensitivity() << " relative";
         EXPECT_NE(note.find(sensitivity.str()), std::string::npos) << what << ": " << note;
+      }
+      // Finite differences write them, each on its own mode: the roots are 0 at ν_β = 1, so
+      // dλ_k/dν_β = λ_k/(ν_β − 1) + O(ν_β − 1) (47·|ν_β − 1| here). Put in the canonical order of a
+      // defective root (D-7), below ν_β = 1 each leaving root took its conjugate's rate (off by 1.5).
+      const auto differences = finiteDifferenceExponentSensitivity(*system, analysis, all, options);
+      for (int k : modes) {
+        const Complex expected = analysis.modes[k].exponent / offset;
+        EXPECT_LE(std::abs(differences.d_exponent(k, 0) - expected), 1e-3 * std::abs(d))
+            << what << ", finite differences, mode " << k << ": " << differences.d_exponent(k, 0) << " for " << expected;
       }
     }
   }
