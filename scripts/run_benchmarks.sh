@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the benchmarks, runs the Google Benchmark suite once (all timings in one run on this
 # machine), then writes results/benchmarks.md, results/bench_*.csv and the figures.
-#   bash scripts/run_benchmarks.sh                 # everything (~10 min on 2 cores)
+#   bash scripts/run_benchmarks.sh                 # everything (~2 min on 2 cores, plus the build)
 #   BENCH_FILTER='^hover' bash scripts/run_benchmarks.sh   # a subset (regex on benchmark names)
 #   SKIP_BUILD=1 / SKIP_RUN=1 (reuse results/bench_raw.json) / NO_ACCURACY=1
 set -euo pipefail
