@@ -42,7 +42,6 @@ std::vector<int> harmonicStates(const PeriodicSystem& system) {
   return displacements.empty() ? all : displacements;
 }
 
-// Σ over `states` of |u_m|² per harmonic (the N-point DFT of u(ψ_j), j < N), in DFT order.
 // One FFT object per thread: it keeps the plan (twiddle factors) of each length it has seen, so
 // the many transforms of one analysis (several per mode) plan the length N once.
 Eigen::FFT<double>& plannedFft() {
@@ -50,13 +49,59 @@ Eigen::FFT<double>& plannedFft() {
   return fft;
 }
 
-std::vector<double> harmonicPower(const Samples& u, const std::vector<int>& states, int N) {
-  Eigen::FFT<double>& fft = plannedFft();
+// e^(−2πi·t/N) for −N < t < N, each exactly as phaseWeight computes it (std::polar of the reduced
+// turns), so that the sums over the samples (unfoldedHarmonic, phaseReference) read their weights
+// from one table per thread and length instead of a sine and a cosine per sample.
+class UnitRoots {
+ public:
+  static const UnitRoots& of(int N) {
+    thread_local UnitRoots roots;
+    if (roots.N_ != N) {
+      roots.N_ = N;
+      roots.table_.resize(2 * static_cast<size_t>(N) - 1);
+      for (int t = 1 - N; t < N; ++t) roots.table_[t + N - 1] = std::polar(1.0, -kTwoPi * static_cast<double>(t) / N);
+    }
+    return roots;
+  }
+  /// e^(−2πi·h·j/N), h·j reduced modulo N first (the angle of a high harmonic at a late node keeps its digits).
+  Complex operator()(long long harmonic, int j) const { return table_[(harmonic * j) % N_ + N_ - 1]; }
+
+ private:
+  int N_ = 0;
+  std::vector<Complex> table_;
+};
+
+// The N-point DFTs (j < N) of one mode's principal samples u_p(ψ_j), state by state, each computed
+// the first time it is asked for: the branch rule (branchStates, dominantHarmonic) and the phase
+// reference (choosePhaseReference) read the same transforms. The samples on the mode's branch,
+// u_p(ψ_j)e^(−imωψ_j) with ωψ_j = 2πj/N, have the coefficients of u_p m bins on, so none is taken twice.
+class PrincipalSpectra {
+ public:
+  const std::vector<Complex>& of(const Samples& principal, int state, int N) {
+    if (spectra_.empty()) spectra_.resize(principal.rows());
+    std::vector<Complex>& spectrum = spectra_[state];
+    if (spectrum.empty()) {
+      std::vector<Complex> series(N);
+      for (int j = 0; j < N; ++j) series[j] = principal(state, j);
+      plannedFft().fwd(spectrum, series);
+    }
+    return spectrum;
+  }
+  /// The transform of `state`, if it has been taken (else nullptr).
+  const std::vector<Complex>* taken(int state) const {
+    return state < static_cast<int>(spectra_.size()) && !spectra_[state].empty() ? &spectra_[state] : nullptr;
+  }
+
+ private:
+  std::vector<std::vector<Complex>> spectra_;
+};
+
+// Σ over `states` of |u_m|² per harmonic (the N-point DFT of the principal samples), in DFT order.
+std::vector<double> harmonicPower(PrincipalSpectra& spectra, const Samples& principal, const std::vector<int>& states,
+                                  int N) {
   std::vector<double> power(N, 0.0);
-  std::vector<Complex> series(N), spectrum(N);
   for (int state : states) {
-    for (int j = 0; j < N; ++j) series[j] = u(state, j);
-    fft.fwd(spectrum, series);
+    const std::vector<Complex>& spectrum = spectra.of(principal, state, N);
     for (int k = 0; k < N; ++k) power[k] += std::norm(spectrum[k]);
   }
   return power;
@@ -73,20 +118,21 @@ constexpr double kLabelStateContent = 1e-8;
 // lag, whose largest displacement is the soft pitch, at the pitch motion's harmonic (3.95/rev
 // where its lag motion and the continuation from hover give 0.95): the label and the frequency
 // then describe different motions.
-std::vector<int> branchStates(const PeriodicSystem& system, const std::string& label, const Samples& u, int N,
-                              const std::vector<int>& fallback) {
+std::vector<int> branchStates(const PeriodicSystem& system, const std::string& label, PrincipalSpectra& spectra,
+                              const Samples& u, int N, const std::vector<int>& fallback) {
   const std::vector<int> named = system.labelStates(label);
   if (named.empty()) return fallback;
   const auto total = [](const std::vector<double>& power) { return std::accumulate(power.begin(), power.end(), 0.0); };
-  const double content = total(harmonicPower(u, named, N)), reference = total(harmonicPower(u, fallback, N));
+  const double content = total(harmonicPower(spectra, u, named, N)), reference = total(harmonicPower(spectra, u, fallback, N));
   return content > kLabelStateContent * kLabelStateContent * reference ? named : fallback;
 }
 
 // Harmonic m (of the N-point DFT) with the largest vector magnitude in u(ψ_j), j < N, over
 // `states` (branchStates): the dominant frequency of x(t) = u(t)e^{λt} = Σ u_m e^{(λ + i m ω)t}
 // (Table 4 discussion).
-int dominantHarmonic(const Samples& u, const std::vector<int>& states, int N, double* fraction) {
-  const std::vector<double> power = harmonicPower(u, states, N);
+int dominantHarmonic(PrincipalSpectra& spectra, const Samples& u, const std::vector<int>& states, int N,
+                     double* fraction) {
+  const std::vector<double> power = harmonicPower(spectra, u, states, N);
   int best = 0;
   double total = 0.0;
   for (int k = 0; k < N; ++k) {
@@ -114,11 +160,9 @@ int dominantHarmonic(const Samples& u, const std::vector<int>& states, int N, do
 // harmonics' spread, far less than N/2, and nothing changes.
 int unfoldedHarmonic(const Samples& u, const Samples& rate, const std::vector<int>& states, int N, int m,
                      double omega) {
+  const UnitRoots& roots = UnitRoots::of(N);
   std::vector<Complex> weights(N);
-  for (int j = 0; j < N; ++j) {
-    const long long turns = (static_cast<long long>(m) * j) % N;  // m·j reduced first, as phaseWeight
-    weights[j] = std::polar(1.0, -kTwoPi * static_cast<double>(turns) / N);
-  }
+  for (int j = 0; j < N; ++j) weights[j] = roots(m, j);
   Complex cross = 0.0;
   double power = 0.0;
   for (int state : states) {
@@ -150,7 +194,8 @@ Complex meanSquare(const Samples& u, int count, int stride) {
 Complex phaseReference(const Samples& u, int count, int stride, const EigenvectorNormalization& normalization) {
   Complex sum = 0.0;
   int used = 0;
-  for (int j = 0; j < count; j += stride, ++used) sum += u(normalization.phase_state, j) * phaseWeight(normalization, j, count);
+  const UnitRoots& roots = UnitRoots::of(count);
+  for (int j = 0; j < count; j += stride, ++used) sum += u(normalization.phase_state, j) * roots(normalization.phase_harmonic, j);
   return sum / double(used);
 }
 
@@ -186,24 +231,31 @@ constexpr double kDegenerateTranspose = 1e-6;
 // first state, then the smallest |harmonic|, then the non-negative one. The mean of the largest
 // state (harmonic 0 alone) is well defined on the dominant branch only: on the principal branch a
 // mode's content may be at harmonic ±1 and its mean ~1e-15, and the phase it set was round-off's
-// (the multiblade hover's u(0) turned 7.6° for Δγ = 1e-4).
-void choosePhaseReference(const Samples& u, int N, EigenvectorNormalization& normalization) {
+// (the multiblade hover's u(0) turned 7.6° for Δγ = 1e-4). u = u_p e^(−i·shift·ωψ): a state whose
+// principal transform the branch rule took (`principal`) reads it `shift` bins on.
+void choosePhaseReference(const Samples& u, int N, const PrincipalSpectra* principal, int shift,
+                          EigenvectorNormalization& normalization) {
   const int n = static_cast<int>(u.rows());
   Eigen::FFT<double>& fft = plannedFft();
   std::vector<Complex> series(N), spectrum(N);
-  Matrix magnitude(n, N);
+  Matrix power(n, N);  // |coefficient|²
+  const int offset = ((shift % N) + N) % N;
   for (int state = 0; state < n; ++state) {
+    if (const std::vector<Complex>* taken = principal ? principal->taken(state) : nullptr) {
+      for (int q = 0; q < N; ++q) power(state, q) = std::norm((*taken)[(q + offset) % N]);
+      continue;
+    }
     for (int j = 0; j < N; ++j) series[j] = u(state, j);
     fft.fwd(spectrum, series);
-    for (int q = 0; q < N; ++q) magnitude(state, q) = std::abs(spectrum[q]);
+    for (int q = 0; q < N; ++q) power(state, q) = std::norm(spectrum[q]);
   }
-  const double largest = magnitude.maxCoeff();
+  const double threshold = (1.0 - kPhaseReferenceTie) * (1.0 - kPhaseReferenceTie) * power.maxCoeff();
   for (int state = 0; state < n; ++state)
     for (int q = 0; 2 * q <= N; ++q) {
       const int sides = q == 0 || 2 * q == N ? 1 : 2;  // −q is another DFT bin than +q
       for (int side = 0; side < sides; ++side) {
         const int h = side == 0 ? q : -q;
-        if (magnitude(state, (h + N) % N) >= (1.0 - kPhaseReferenceTie) * largest) {
+        if (power(state, (h + N) % N) >= threshold) {
           normalization.phase_state = state;
           normalization.phase_harmonic = h;
           return;
@@ -214,14 +266,16 @@ void choosePhaseReference(const Samples& u, int N, EigenvectorNormalization& nor
 
 // Eq. 28 unless degenerate (|∫uᵀu| < kDegenerateTranspose ∫uᴴu) or the rule says Hermitian, else
 // ∫uᴴu = 1 with the phase fixed by choosePhaseReference. `transpose_ratio` receives |∫uᵀu| / ∫uᴴu.
-EigenvectorNormalization chooseNormalization(const Samples& u, int N, NormalizationRule rule, double* transpose_ratio) {
+// u = u_p e^(−i·shift·ωψ), `principal` the transforms of u_p taken so far (or nullptr).
+EigenvectorNormalization chooseNormalization(const Samples& u, int N, NormalizationRule rule, double* transpose_ratio,
+                                             const PrincipalSpectra* principal, int shift) {
   EigenvectorNormalization normalization;
   const double power = u.leftCols(N).squaredNorm();
   *transpose_ratio = power > 0 ? std::abs(meanSquare(u, N, 1)) * N / power : 0.0;
   // Equation28 cannot scale a degenerate mode either: it falls back as Automatic does (the caller notes it).
   if (rule == NormalizationRule::Hermitian || *transpose_ratio < kDegenerateTranspose) {
     normalization.kind = EigenvectorNormalization::Kind::Hermitian;
-    choosePhaseReference(u, N, normalization);
+    choosePhaseReference(u, N, principal, shift, normalization);
   }
   return normalization;
 }
@@ -588,9 +642,7 @@ double distanceModuloHarmonics(Complex a, Complex b, double period, int* harmoni
 }
 
 Complex phaseWeight(const EigenvectorNormalization& normalization, int j, int N) {
-  // h·j reduced modulo N first: the angle of a high harmonic at a late node keeps its digits.
-  const long long turns = (static_cast<long long>(normalization.phase_harmonic) * j) % N;
-  return std::polar(1.0, -kTwoPi * static_cast<double>(turns) / N);
+  return UnitRoots::of(N)(normalization.phase_harmonic, j);
 }
 
 std::vector<ComplexVector> normalizedPeriodicEigenvector(const FloquetAnalysis& analysis, int mode, Complex exponent,
@@ -723,6 +775,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   // on the branch), then the chosen branch (Eq. 11), measured in the states the label names.
   std::vector<FloquetMode> modes(n);
   std::vector<Samples> principal(n);
+  std::vector<PrincipalSpectra> spectra(n);  // of the principal samples, kept for the phase references
   std::vector<Matrix> participation_coordinates(N);  // L(ψ_j): the same for every mode
   for (int j = 0; j < N; ++j)
     if (!system.participationCoordinates(history.azimuths[j], participation_coordinates[j])) {
@@ -774,8 +827,8 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   for (int k = 0; k < n; ++k) {
     FloquetMode& mode = modes[k];
     if (options.branch == BranchRule::Dominant) {
-      const std::vector<int> states = branchStates(system, mode.label, principal[k], N, harmonic_states);
-      const int bin = dominantHarmonic(principal[k], states, N, &mode.dominant_harmonic_fraction);
+      const std::vector<int> states = branchStates(system, mode.label, spectra[k], principal[k], N, harmonic_states);
+      const int bin = dominantHarmonic(spectra[k], principal[k], states, N, &mode.dominant_harmonic_fraction);
       const Complex lambda = mode.principal_exponent;
       Samples rate = Samples::Zero(n, N);
       std::vector<int> partners;
@@ -869,7 +922,8 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
       // Samples 0..T (N+1) to measure periodicity; U keeps the first N.
       Samples u = eigenvectorSamples(order[k], mode.exponent, N + 1);
       double transpose_ratio = 0;
-      mode.normalization = chooseNormalization(u, N, options.normalization, &transpose_ratio);
+      mode.normalization =
+          chooseNormalization(u, N, options.normalization, &transpose_ratio, &spectra[order[k]], mode.branch_shift);
       if (options.normalization == NormalizationRule::Equation28 &&
           mode.normalization.kind == EigenvectorNormalization::Kind::Hermitian) {
         std::ostringstream note;
