@@ -105,12 +105,19 @@ struct Parts {
 
 using Body = std::function<void(benchmark::State&, const SystemCase&, int)>;
 
-void registerCase(const SystemCase& c, const std::string& method, int P, Body body, double min_time = 0.2) {
+// `repetitions` > 1: Google Benchmark runs the case that many times and reports their median
+// beside them (the summary reads the median): the Floquet analyses that are every ratio's unit, so
+// that a burst of load on the shared machine during one of them does not scale a whole table (a
+// unit 30% slow in one run made every forward_frozen ratio 30% low).
+void registerCase(const SystemCase& c, const std::string& method, int P, Body body, double min_time = 0.2,
+                  int repetitions = 1) {
   const std::string name = c.key + "/" + method + "/" + std::to_string(P);
-  benchmark::RegisterBenchmark(name.c_str(), [c, P, body](benchmark::State& state) { body(state, c, P); })
-      ->UseManualTime()
-      ->Unit(benchmark::kMillisecond)
-      ->MinTime(min_time);
+  auto* benchmark =
+      benchmark::RegisterBenchmark(name.c_str(), [c, P, body](benchmark::State& state) { body(state, c, P); })
+          ->UseManualTime()
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(min_time);
+  if (repetitions > 1) benchmark->Repetitions(repetitions);
 }
 
 double seconds(Clock::time_point start) { return rb::secondsSince(start); }
@@ -222,8 +229,8 @@ void finiteDifferenceBody(benchmark::State& state, const SystemCase& c, int P,
 void registerAll() {
   for (const SystemCase& c : systemCases()) {
     // The unit of every ratio: a longer minimum time.
-    registerCase(c, "floquet_plain", 0, [](auto& s, const auto& c, int) { floquetBody(s, c, false); }, 1.0);
-    registerCase(c, "floquet_modal", 0, [](auto& s, const auto& c, int) { floquetBody(s, c, true); }, 1.0);
+    registerCase(c, "floquet_plain", 0, [](auto& s, const auto& c, int) { floquetBody(s, c, false); }, 0.5, 3);
+    registerCase(c, "floquet_modal", 0, [](auto& s, const auto& c, int) { floquetBody(s, c, true); }, 0.5, 3);
     registerCase(c, "system_matrix", 0, [](auto& s, const auto& c, int) { systemMatrixBody(s, c); });
     for (int P : c.counts) {
       registerCase(c, "adjoint_total", P, [](auto& s, const auto& c, int P) { adjointBody(s, c, P, true, false); });

@@ -85,10 +85,19 @@ Timings readTimings(const std::string& path) {
                                              "cpu_time", "time_unit", "family_index",
                                              "per_family_instance_index", "aggregate_name",
                                              "aggregate_unit", "error_occurred", "error_message"};
+  std::map<std::string, long> repeated_iterations;
+  // A repeated case (the units, bench/rotorsens_bench.cpp registerCase) is read from its median
+  // aggregate, which Google Benchmark writes after the repetitions; every other from its one run.
   for (const auto& b : json.at("benchmarks")) {
-    if (b.value("run_type", "iteration") != "iteration") continue;
+    const std::string type = b.value("run_type", "iteration");
+    const bool median = type == "aggregate" && b.value("aggregate_name", "") == "median";
+    if (type != "iteration" && !median) continue;
     if (b.value("error_occurred", false)) continue;
     const std::string name = b.at("run_name").get<std::string>();
+    if (type == "iteration" && b.value("repetitions", 1) > 1) {
+      repeated_iterations[name] = b.value("iterations", 0L);  // per repetition (the median's is their count)
+      continue;
+    }
     std::vector<std::string> parts;
     std::stringstream ss(name);
     for (std::string item; std::getline(ss, item, '/');) parts.push_back(item);
@@ -96,7 +105,7 @@ Timings readTimings(const std::string& path) {
     Entry e;
     const std::string unit = b.value("time_unit", "ms");
     e.ms = toMilliseconds(b.at("real_time").get<double>(), unit);
-    e.iterations = b.value("iterations", 0L);
+    e.iterations = median ? repeated_iterations[name] : b.value("iterations", 0L);
     for (auto it = b.begin(); it != b.end(); ++it)
       if (std::find(skip.begin(), skip.end(), it.key()) == skip.end() && it->is_number())
         e.counters[it.key()] = it->get<double>();
@@ -463,8 +472,9 @@ int main(int argc, char** argv) {
   if (t.context.contains("load_avg") && t.context["load_avg"].is_array() && !t.context["load_avg"].empty())
     md << "; load average at start " << t.context["load_avg"][0];
   md << ". All times are wall clock, single thread, from the same run; Release build (-O3 per CMake "
-        "Release). Google Benchmark with `MinTime(0.2)` (`MinTime(1)` for the Floquet analyses that are the "
-        "unit): cheap cases are averaged over many iterations, the expensive forward-flight cases run once. "
+        "Release). Google Benchmark with `MinTime(0.2)`; the Floquet analyses that are the unit of every ratio "
+        "run three repetitions of `MinTime(0.5)` and count by their median, so that a burst of load during "
+        "one does not scale a whole table: cheap cases are averaged over many iterations, the expensive forward-flight cases run once. "
         "The machine is shared (other sessions may run): the load average is the one at the start. "
         "The benchmark, like the `rotorsens` program, calls `rotorsens::retainFreedMemory()` at start-up "
         "(glibc keeps freed memory instead of returning it to the kernel: on this virtual machine a page "
