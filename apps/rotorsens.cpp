@@ -688,6 +688,9 @@ int runCheckGradients(const Arguments& args) {
   for (size_t s = 0; s < spec.check_steps.size(); ++s)
     for (int i = 0; i < P; ++i) {
       const auto& v = spec.problem.variables[i];
+      // A fixed variable (lower = upper) has no step within its bounds: none is listed (its sweep
+      // and its schemes are empty), and its checks are the chain rule's alone.
+      if (v.fixed()) continue;
       double h = spec.check_steps[s] * std::max(std::abs(x0(i)), v.scale);
       const double room_up = v.upper - x0(i), room_down = x0(i) - v.lower;
       int direction = 0;  // 0 central, +1 forward, −1 backward
@@ -702,7 +705,6 @@ int runCheckGradients(const Arguments& args) {
       auto leaveOut = [&](const std::string& why) {
         step_failure[s][i] = why;
         central[s][i].assign(F, NAN);
-        if (v.fixed()) return;  // a fixed variable: the console's one line below says it
         std::cerr << "rotorsens: finite-difference step " << spec.check_steps[s] << " of " << v.name
                   << " left out: " << why << "\n";
       };
@@ -782,7 +784,7 @@ int runCheckGradients(const Arguments& args) {
       const double scale = gradient_size / unit;
       Json sweep = Json::array();
       double best = INFINITY, best_value = NAN;
-      for (size_t s = 0; s < spec.check_steps.size(); ++s) {
+      for (size_t s = 0; s < spec.check_steps.size() && !spec.problem.variables[i].fixed(); ++s) {
         Json entry = {{"relative_step", spec.check_steps[s]}, {"step", step_size[s][i]}, {"scheme", step_scheme[s][i]}};
         if (!step_failure[s][i].empty()) {
           entry["finite_difference"] = nullptr;
@@ -822,7 +824,7 @@ int runCheckGradients(const Arguments& args) {
   for (int i = 0; i < P; ++i) {
     Json per_step = Json::array();
     std::ostringstream one_sided;
-    for (size_t s = 0; s < spec.check_steps.size(); ++s) {
+    for (size_t s = 0; s < spec.check_steps.size() && !spec.problem.variables[i].fixed(); ++s) {
       per_step.push_back({{"relative_step", spec.check_steps[s]}, {"step", step_size[s][i]}, {"scheme", step_scheme[s][i]}});
       if (step_scheme[s][i] != "central")
         one_sided << (one_sided.tellp() > 0 ? ", " : "") << spec.check_steps[s] << " " << step_scheme[s][i]

@@ -371,6 +371,8 @@ import json; d = json.load(open('$work/cg_fixed_result.json'))
 rows = {c['variable']: c for c in d['checks']}
 assert rows['k_beta'].get('fixed') is True and rows['k_beta']['best_finite_difference'] is None, rows['k_beta']
 assert abs(rows['k_beta']['analytic']) < 1e-9 and rows['k_beta']['relative_error_chain_rule'] < 1e-6, rows['k_beta']
+assert rows['k_beta']['sweep'] == [] and [s['steps'] for s in d['schemes'] if s['variable'] == 'k_beta'] == [[]], (rows['k_beta'], d['schemes'])
+assert len(rows['lock_number']['sweep']) == len(d['schemes'][0]['steps']) > 0, rows['lock_number']
 assert 'fixed' not in rows['lock_number'] and abs(rows['lock_number']['best_finite_difference'] - 1 / 16) < 1e-7, rows['lock_number']
 assert d['pass'], d" ; check "the fixed variable is checked against the chain rule alone, the other by differences" $?
 grep -q "k_beta is fixed (lower = upper = 0.21)" "$work/cg_fixed.txt"; check "the console says the fixed variable is checked by the chain rule alone" $?
