@@ -910,6 +910,49 @@ TEST(ForwardFlight, SlsqpAndIpoptReachTheSameOptimumBetterThanTheStart) {
   }
 }
 
+// The pitch mode of the flap-lag-pitch rotor at μ = 0.3, γ = 8 climbs with the cg offset, about
+// 370/rev per unit: 3.50/rev at cg 0.00114, 5.08/rev at 0.00568, where its harmonics are spread (the
+// dominant one carries a third of them). Ipopt stepped between those two designs: the constraint
+// took the branch nearest the previous frequency, 3.08/rev, two harmonics below the analysis's own
+// and below the branch followed in small steps, and Ipopt ended at a design it took to meet
+// pitch ≤ 3.5/rev whose pitch frequency was 5.5/rev.
+TEST(ForwardFlight, AFrequencyConstraintAcrossALargeStepIsTheBranchSmallStepsFollow) {
+  const io::OptimizeSpec spec = io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flap_lag_torsion_rotor",
+      "parameters": {"advance_ratio": 0.3, "lock_number": 8.0, "hinge_sequence": "flap_lag_pitch"}},
+    "floquet": {"azimuth_steps": 256},
+    "design": {"variables": [{"name": "cg_offset", "lower": -0.004, "upper": 0.009, "initial": 0.0}],
+               "objective": {"maximize": "decay_rate", "mode": "lag"},
+               "constraints": {"frequencies": [{"mode": "pitch", "at_most": 3.5}]}}})", "t"));
+  auto fresh = [&] {
+    DesignProblem problem = spec.problem;
+    problem.model = spec.problem.model->clone();  // no warm start shared
+    return problem;
+  };
+  auto pitchFrequency = [](const PointEvaluation& e) { return 3.5 - e.constraints(0); };
+  const double from = 0.0011358787304501974, to = 0.005681798217642075;  // Ipopt's step
+  DesignEvaluator stepping(fresh());
+  ASSERT_TRUE(stepping.evaluate(Vector::Constant(1, from)).ok);
+  const PointEvaluation across = stepping.evaluate(Vector::Constant(1, to));
+  ASSERT_TRUE(across.ok) << across.failure;
+  ASSERT_EQ(across.constraints.size(), 1);
+  double analysed = NAN;  // the analysis's pitch frequency (dominant branch)
+  for (Eigen::Index k = 0; k < across.conditions[0].exponents.size(); ++k)
+    if (across.conditions[0].labels[k] == "pitch" && across.conditions[0].exponents(k).imag() >= 0)
+      analysed = across.conditions[0].exponents(k).imag();
+  // The same frequency followed in 20 steps of about 0.08/rev each (no branch question arises).
+  DesignEvaluator walking(fresh());
+  double followed = NAN;
+  for (int i = 0; i <= 20; ++i) {
+    const PointEvaluation e = walking.evaluate(Vector::Constant(1, from + (to - from) * i / 20.0), false);
+    ASSERT_TRUE(e.ok) << e.failure;
+    if (i > 0) EXPECT_LT(std::abs(pitchFrequency(e) - followed), 0.25) << "step " << i;
+    followed = pitchFrequency(e);
+  }
+  EXPECT_GT(followed, 4.5);  // it climbed past 4.5/rev
+  EXPECT_NEAR(pitchFrequency(across), followed, 1e-9);
+  EXPECT_NEAR(pitchFrequency(across), analysed, 1e-12);
+}
+
 // An interrupted run resumed from its history (through the JSON lines) retraces the recorded
 // evaluations without computing them and ends exactly where the uninterrupted run ended.
 class Resume : public ::testing::TestWithParam<Algorithm> {};

@@ -56,8 +56,12 @@ Json historyLineJson(const design::DesignProblem& problem, const design::History
     Json mode = Json::array();
     for (Eigen::Index i = 0; i < state.mode_vector.size(); ++i)
       mode.push_back({finiteOrNull(state.mode_vector(i).real()), finiteOrNull(state.mode_vector(i).imag())});
+    Json designs = Json::object(), gradients = Json::object();
+    for (const auto& [label, x] : state.frequency_designs) designs[label] = vectorJson(x);
+    for (const auto& [label, g] : state.frequency_gradients) gradients[label] = vectorJson(g);
     carried.push_back({{"trim_unknowns", vectorJson(state.trim_unknowns)}, {"mode_vector", mode},
-                       {"frequencies", state.frequencies}});
+                       {"frequencies", state.frequencies}, {"frequency_designs", designs},
+                       {"frequency_gradients", gradients}});
   }
   line["carried"] = carried;
   line["constraint_names"] = h.constraint_names;
@@ -94,6 +98,12 @@ design::PointEvaluation historyLineEvaluation(const design::DesignProblem& probl
     carried.mode_vector.resize(mode.size());
     for (size_t i = 0; i < mode.size(); ++i) carried.mode_vector(i) = {numberOrNaN(mode[i][0]), numberOrNaN(mode[i][1])};
     carried.frequencies = state.at("frequencies").get<std::map<std::string, double>>();
+    // Absent in a history written before they were recorded: the continuity rule then applies
+    // across any step, as it did.
+    if (state.contains("frequency_designs"))
+      for (const auto& [label, x] : state.at("frequency_designs").items()) carried.frequency_designs[label] = vectorFrom(x);
+    if (state.contains("frequency_gradients"))
+      for (const auto& [label, g] : state.at("frequency_gradients").items()) carried.frequency_gradients[label] = vectorFrom(g);
     e.carried.push_back(std::move(carried));
   }
   for (const auto& c : line.at("conditions")) {

@@ -34,6 +34,9 @@ struct CarriedState {
   Vector trim_unknowns;                        ///< empty: none (the next trim starts cold)
   ComplexVector mode_vector;                   ///< empty: none yet
   std::map<std::string, double> frequencies;   ///< label → last frequency used in a constraint
+  /// label → the design that frequency is from, and its gradient there (d Im λ/dx; empty without
+  /// gradients): the continuity rule applies only across a step that moves it little.
+  std::map<std::string, Vector> frequency_designs, frequency_gradients;
 };
 
 struct PointEvaluation {
@@ -117,6 +120,8 @@ class DesignEvaluator {
   /// Per condition and label, the last frequency used in a constraint: the integer branch of
   /// Im λ is chosen nearest to it, so a change of the dominant harmonic does not jump the constraint.
   std::vector<std::map<std::string, double>> previous_frequencies_;
+  /// Per condition and label, the design and the gradient that frequency is from (CarriedState).
+  std::vector<std::map<std::string, Vector>> previous_frequency_designs_, previous_frequency_gradients_;
   long trims_ = 0, floquet_analyses_ = 0;
 };
 
