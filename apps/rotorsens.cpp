@@ -613,7 +613,10 @@ int runOptimize(const Arguments& args) {
     std::cout << "\n";
     if (optimality.available) {
       std::cout << "first-order optimality (KKT): stationarity " << std::scientific << std::setprecision(2)
-                << optimality.stationarity << (optimality.first_order_optimal ? " (optimal)" : " (NOT first-order optimal)")
+                << optimality.stationarity << (optimality.first_order_optimal ? " (optimal)" : " (NOT first-order optimal)");
+      if (optimality.constraint_violation > spec.optimizer.constraint_tolerance)
+        std::cout << ", at a design that violates a constraint by " << optimality.constraint_violation;
+      std::cout
                 << "\n";
       for (const auto& a : optimality.active)
         std::cout << "  active: " << a.name << ", multiplier " << a.multiplier << "\n";

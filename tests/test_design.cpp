@@ -546,6 +546,13 @@ TEST(Feasibility, AnInfeasibleProblemIsNotASuccessAndKeepsTheLeastViolatingDesig
     ASSERT_EQ(result.x.size(), 1);
     EXPECT_NEAR(result.x(0), 0.5, 1e-4) << algorithmName(algorithm);
     EXPECT_NE(result.message.find("no evaluated design satisfies the constraints"), std::string::npos) << result.message;
+    // Not a KKT point either, though the objective is flat there (stationarity 0): the design
+    // violates the constraint, by 1.5 − √(1.5 − (6/16)²) (closed form). The check said
+    // first_order_optimal, with a multiplier on the violated constraint.
+    const OptimalityCheck check = checkOptimality(problem, result, options.constraint_tolerance);
+    ASSERT_TRUE(check.available) << check.reason;
+    EXPECT_FALSE(check.first_order_optimal) << algorithmName(algorithm) << ": stationarity " << check.stationarity;
+    EXPECT_NEAR(check.constraint_violation, 1.5 - std::sqrt(1.5 - 36.0 / 256.0), 1e-4) << algorithmName(algorithm);
   }
 }
 

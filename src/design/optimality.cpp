@@ -170,7 +170,12 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
   }
   out.active = std::move(active);
   out.available = true;
-  out.first_order_optimal = out.stationarity <= kFirstOrderOptimalStationarity;
+  // The least violating design of an infeasible problem is no optimum, however stationary: there a
+  // violated constraint took a multiplier (183, for a decay margin 0.025 short), and the check said
+  // first_order_optimal.
+  if (at->constraints.size() > 0) out.constraint_violation = std::max(0.0, -at->constraints.minCoeff());
+  out.first_order_optimal = out.stationarity <= kFirstOrderOptimalStationarity &&
+                            out.constraint_violation <= constraint_tolerance;
   return out;
 }
 

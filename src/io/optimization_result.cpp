@@ -70,6 +70,7 @@ Json optimizationResultJson(OptimizeSpec& spec, const design::OptimizationResult
       active.push_back({{"name", a.name}, {"value", a.value}, {"multiplier", a.multiplier}});
     check["first_order_optimal"] = optimality.first_order_optimal;
     check["stationarity"] = optimality.stationarity;
+    check["constraint_violation"] = optimality.constraint_violation;
     check["active"] = active;
   } else {
     check["unavailable"] = optimality.reason;

@@ -34,7 +34,11 @@ struct OptimalityCheck {
   /// largest of: the terms of the sum, the objective's gradient at the first design, and |f|
   /// (see checkOptimality); with several conditions, the larger of that and |1 − Σ μ_c|.
   double stationarity = 0;
-  /// stationarity ≤ kFirstOrderOptimalStationarity.
+  /// The largest violation of a constraint at the design (−min g_i, 0 if none is violated):
+  /// KKT needs a feasible design, where a violated constraint's multiplier fits any gradient.
+  double constraint_violation = 0;
+  /// stationarity ≤ kFirstOrderOptimalStationarity at a design whose constraint_violation is
+  /// within the constraint tolerance.
   bool first_order_optimal = false;
   std::vector<ActiveConstraint> active;
 };
