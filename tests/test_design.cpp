@@ -515,6 +515,23 @@ TEST(Failures, AfterAFailedDesignTheRestartReusesTheBestDesignInsteadOfEvaluatin
   }
 }
 
+// Every design above the start fails (the objective γ/16 climbs with γ): each NLopt run stops at its
+// first step, and the restarts run out with the budget unspent: 10 runs, the start's and 9 restarts
+// (docs/failure_modes.md). The message counted 10 restarts, one that was set up and never ran.
+TEST(Failures, TheMessageCountsTheRestartsThatRan) {
+  DesignProblem problem = closedFormProblem(0.21, 0.9);
+  problem.model = std::make_shared<FailingModel>(4.0);
+  DesignEvaluator evaluator(problem);
+  OptimizerOptions options;
+  options.algorithm = Algorithm::NloptSlsqp;
+  options.max_evaluations = 50;
+  const OptimizationResult result = optimize(evaluator, options);
+  EXPECT_EQ(result.status, "NLOPT_FORCED_STOP");
+  ASSERT_LT(static_cast<int>(result.history.size()), options.max_evaluations);  // the runs ran out, not the budget
+  for (size_t i = 1; i < result.history.size(); ++i) EXPECT_FALSE(result.history[i].ok);  // every step failed
+  EXPECT_NE(result.message.find("(after 9 restart(s)"), std::string::npos) << result.message;
+}
+
 // The flapping blade in hover at γ = 6 with k_β the design variable and the flap frequency ≥
 // omega_min: decay γ/16 whatever k_β, frequency √(1 + k_β − (6/16)²).
 DesignProblem flapStiffnessProblem(double lower, double upper, double initial, double omega_min) {

@@ -296,6 +296,7 @@ void runNlopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
   std::vector<double> box_lower = lower, box_upper = upper;
   int retries = 0;
   for (int attempt = 0; attempt < 10; ++attempt) {
+    retries = attempt;  // the restarts that ran (the last one set up may not run: 10 runs at most)
     double best = 0;
     bool failed_point = false;
     try {
@@ -353,7 +354,6 @@ void runNlopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
     opt.set_lower_bounds(box_lower);
     opt.set_upper_bounds(box_upper);
     opt.set_maxeval(options.max_evaluations - used);
-    ++retries;
   }
   if (retries > 0)
     result.message += " (after " + std::to_string(retries) + " restart(s) in a trust-region box, because a design point could not be evaluated)";
