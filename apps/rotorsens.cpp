@@ -762,9 +762,16 @@ int runCheckGradients(const Arguments& args) {
     // the function over a variable's scale) relative to the largest such entry of the function's
     // gradient: a derivative that is tiny beside the others is checked against the gradient's size,
     // not against itself.
+    // A fixed variable's scale is no design range (max(|initial|, 1), design_spec.cpp): its entry
+    // would set the size the others are checked against (a fixed cg_offset's 71 made a 10% error
+    // in the torque offset's derivative pass), so it counts only where every variable is fixed,
+    // and it is checked against the larger of that size and its own entry.
+    bool all_fixed = true;
+    for (const auto& v : spec.problem.variables) all_fixed = all_fixed && v.fixed();
     double gradient_size = 1e-12;
     for (int i = 0; i < P; ++i)
-      gradient_size = std::max(gradient_size, std::abs(g_analytic[f](i)) * spec.problem.variables[i].scale);
+      if (all_fixed || !spec.problem.variables[i].fixed())
+        gradient_size = std::max(gradient_size, std::abs(g_analytic[f](i)) * spec.problem.variables[i].scale);
     // A gradient that is zero (or round-off) has no size to be relative to: the floor is the
     // finite differences' own rounding noise at the largest step, accuracy · |f| / step, so that an
     // analytic zero passes when the differences agree with it to that noise. The function is
@@ -784,7 +791,8 @@ int runCheckGradients(const Arguments& args) {
     for (int i = 0; i < P; ++i) {
       const double a = g_analytic[f](i), c = g_chain[f](i);
       const double unit = spec.problem.variables[i].scale;
-      const double scale = gradient_size / unit;
+      const double scale =
+          (spec.problem.variables[i].fixed() ? std::max(gradient_size, std::abs(a) * unit) : gradient_size) / unit;
       Json sweep = Json::array();
       double best = INFINITY, best_value = NAN;
       for (size_t s = 0; s < spec.check_steps.size() && !spec.problem.variables[i].fixed(); ++s) {

@@ -376,6 +376,28 @@ assert len(rows['lock_number']['sweep']) == len(d['schemes'][0]['steps']) > 0, r
 assert 'fixed' not in rows['lock_number'] and abs(rows['lock_number']['best_finite_difference'] - 1 / 16) < 1e-7, rows['lock_number']
 assert d['pass'], d" ; check "the fixed variable is checked against the chain rule alone, the other by differences" $?
 grep -q "k_beta is fixed (lower = upper = 0.21)" "$work/cg_fixed.txt"; check "the console says the fixed variable is checked by the chain rule alone" $?
+# A fixed variable's scale (max(|initial|, 1)) is no design range: its entry must not set the size
+# the other variables' errors are relative to. The flap frequency's dk_beta (0.47 × 1) outweighed
+# dlock_number × 15 (0.22), and every error of lock_number was reported 2.1 times too small.
+printf '{"model": {"type": "flapping_blade", "parameters": {"k_beta": 0.21, "advance_ratio": 0.0}}, "floquet": {"azimuth_steps": 64},
+ "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4},
+  {"name": "k_beta", "lower": 0.21, "upper": 0.21, "initial": 0.21}], "objective": {"maximize": "decay_rate", "mode": "flap"},
+  "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}}}' > "$work/cg_fixed2.json"
+"$bin" check-gradients "$work/cg_fixed2.json" -o "$work/cg_fixed2_result.json" > /dev/null 2>&1; rc=$?
+check "check-gradients with a fixed variable and a frequency constraint passes (got $rc)" $rc
+python3 -c "
+import json, math; d = json.load(open('$work/cg_fixed2_result.json'))
+rows = {(c['function'], c['variable']): c for c in d['checks']}
+f = [k for k in rows if k[0].startswith('frequency')][0][0]
+lock, beta = rows[(f, 'lock_number')], rows[(f, 'k_beta')]
+# closed form: frequency sqrt(1 + k_beta - (gamma/16)^2): d/dgamma = -gamma/256/nu, d/dk_beta = 1/(2 nu)
+nu = math.sqrt(1.21 - (4 / 16) ** 2)
+assert abs(lock['analytic'] + 4 / 256 / nu) < 1e-8 and abs(beta['analytic'] - 0.5 / nu) < 1e-8, (lock, beta)
+size = abs(lock['analytic']) * 15  # the range of lock_number: its scale
+for s in lock['sweep']:
+  assert abs(s['relative_error'] - abs(s['finite_difference'] - lock['analytic']) * 15 / size) <= 1e-9 * s['relative_error'] + 1e-15, (s, size)
+assert abs(beta['relative_error_chain_rule'] - abs(beta['chain_rule'] - beta['analytic']) / max(size, abs(beta['analytic']))) < 1e-15, beta
+" ; check "the errors of a free variable are relative to the free variables' gradient, not to a fixed one's entry" $?
 
 # check-gradients of the trimmed rotor with a loose trim.tolerance (1e-3, the spec allows it): the
 # differenced designs are trimmed tighter, so their differences are those of the rotor trimmed to
