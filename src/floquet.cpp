@@ -455,6 +455,16 @@ struct Spectrum {
 };
 
 // `system`: a time-invariant system's eigen-decomposed A, else null (alignRepeatedEigenvectors).
+// The cyclic eigenproblem's roots did not come in one orbit of m per multiplier: a multiplier
+// below round-off even per segment gives m roots of noise at |z| ~ 1e-15, not m equally spaced
+// ones (the flap-lag-pitch rotor at μ = 0.3, cg_offset 0.0149, Lock number 8.9 has a root near
+// −100/rev: each of 17 segments decays it by e^{−37}, and 3 of its 17 roots fell in the principal
+// window, 8 for 6 multipliers). Segments short enough resolve it (analyzeFloquet doubles them).
+class UnresolvedCyclicRoots : public IntegrationError {
+ public:
+  using IntegrationError::IntegrationError;
+};
+
 Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T, const SystemEigen* system) {
   const int m = static_cast<int>(history.segment_transitions.size());
   const int n = static_cast<int>(history.segment_transitions.front().rows());
@@ -485,7 +495,19 @@ Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T, const 
     std::ostringstream message;
     message << "the cyclic eigenproblem of " << m << " segment transitions gave " << kept.size()
             << " principal roots for " << n << " multipliers";
-    throw IntegrationError(message.str());
+    if (static_cast<int>(kept.size()) > n) {
+      // The surplus is the noise of a multiplier below round-off over one segment: the smallest
+      // kept roots, the largest of which bounds that mode's root per segment.
+      std::vector<double> sizes;
+      for (int i : kept) sizes.push_back(std::abs(roots(i)));
+      std::sort(sizes.begin(), sizes.end());
+      const double noise = sizes[kept.size() - n], largest = sizes.back();
+      if (noise > 0 && largest > 0)
+        message << ": a mode decays faster than " << m << " segments resolve (its multiplier over 1/" << m
+                << " of the period is lost in round-off, so Re λ is below about " << std::setprecision(3)
+                << std::log(noise / largest) * m / T << ")";
+    }
+    throw UnresolvedCyclicRoots(message.str());
   }
   const ComplexMatrix Y = X.partialPivLu().inverse();
   out.multipliers.resize(n);
@@ -723,18 +745,28 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
   // critically damped hover blade's singular values 2.4e-2 and 1.5e-4 beside |Λ| = 1.9e-3), and
   // segments would take away the Jordan basis it needs (D-9).
   const double floor = absoluteResolutionScale(options.integrator);
+  bool unresolved_roots = false;  // the last pass's cyclic roots were no orbits (UnresolvedCyclicRoots)
   for (int m = 1;;) {
-    const bool resolved = m == 1 ? segmentRatio(spectrum.multipliers, 1, floor) >= kSegmentTrigger
-                                 : segmentRatio(spectrum.multipliers, m, floor) >= kSegmentAccept &&
-                                       segmentFloorRatio(history.segment_transitions, floor) >= kSegmentAccept;
+    const bool resolved = !unresolved_roots &&
+                          (m == 1 ? segmentRatio(spectrum.multipliers, 1, floor) >= kSegmentTrigger
+                                  : segmentRatio(spectrum.multipliers, m, floor) >= kSegmentAccept &&
+                                        segmentFloorRatio(history.segment_transitions, floor) >= kSegmentAccept);
     if (resolved || m == kMaxSegments) break;
     int next = 2 * m;
-    while (next < kMaxSegments && !(segmentRatio(spectrum.multipliers, next, floor) >= kSegmentAim)) ++next;
+    // The multipliers the aim is computed from are those of the last pass that gave them.
+    while (!unresolved_roots && next < kMaxSegments && !(segmentRatio(spectrum.multipliers, next, floor) >= kSegmentAim))
+      ++next;
     m = std::min(kMaxSegments, next);
     history = integrateTransitionMatrix(system, options.integrator, N, nullptr, transition.get(), m);
     rhs_evaluations += history.rhs_evaluations;
     steps += history.steps;
-    spectrum = periodSpectrum(history, T, system_eigen.get());
+    try {
+      spectrum = periodSpectrum(history, T, system_eigen.get());
+      unresolved_roots = false;
+    } catch (const UnresolvedCyclicRoots&) {
+      if (m == kMaxSegments) throw;
+      unresolved_roots = true;
+    }
   }
   const int segments = static_cast<int>(history.segment_transitions.size());
 

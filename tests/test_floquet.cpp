@@ -171,6 +171,27 @@ TEST(HeavilyDampedModes, NegativeRealMultipliersStayRealWhateverTheSettings) {
   }
 }
 
+// A multiplier below round-off over each of the segments first chosen (e^{−36.6} over 1/17 of
+// the period) gave no orbit of roots in the cyclic eigenproblem, and the analysis failed ("3
+// principal roots for 4 multipliers"); more segments resolve it, to the closed form
+// λ = −ζω ± iω√(1 − ζ²) of the constant oscillator.
+TEST(HeavilyDampedModes, AMultiplierBelowRoundOffPerSegmentIsResolvedByMoreSegments) {
+  AutoDiffSystem<ConstantOscillators> system;
+  system.setParameter("frequency_2", 100.0);
+  system.setParameter("damping_2", 0.99);
+  const FloquetAnalysis analysis = analyzeFloquet(system);
+  EXPECT_GT(analysis.diagnostics.segments, 17);
+  const std::array<Complex, 2> expected = {Complex(-99.0, 100.0 * std::sqrt(1 - 0.99 * 0.99)),
+                                           Complex(-0.05 * 0.7, 0.7 * std::sqrt(1 - 0.05 * 0.05))};
+  ASSERT_EQ(analysis.modes.size(), 4u);
+  for (const Complex& lambda : expected)
+    for (const Complex& root : {lambda, std::conj(lambda)}) {
+      double nearest = INFINITY;
+      for (const auto& mode : analysis.modes) nearest = std::min(nearest, std::abs(mode.exponent - root));
+      EXPECT_LT(nearest, 1e-8 * std::abs(root)) << root;
+    }
+}
+
 TEST(HeavilyDampedModes, FlappingBladeExponentsSatisfyLiouvilleAtHighLockNumbers) {
   for (double lock : {25.0, 40.0, 50.0})
     for (double mu : {0.3, 0.7}) {
