@@ -454,10 +454,26 @@ Spectrum periodSpectrum(const TransitionMatrixHistory& history, double T, const 
     constexpr double kRealMultiplierAngle = 1e-9;
     if (std::abs(out.multipliers(k).imag()) <= kRealMultiplierAngle * std::abs(out.multipliers(k)))
       out.multipliers(k) = Complex(out.multipliers(k).real(), 0.0);
-    out.principal_exponents(k) = std::log(out.multipliers(k)) / T;
     out.S.col(k) = out.cyclic_right.col(k).head(n);
     root_exponents(k) = std::log(roots(i)) * (double(m) / T);  // the blocks' branch
   }
+  // Φ(T) is real, so its multipliers are closed under conjugation: one whose conjugate lies nearer
+  // to itself than to any other multiplier has no partner and is real, however far z^m's error
+  // turned it off the axis. That error is the kept root's, m times over, and an ill-conditioned
+  // root's exceeds kRealMultiplierAngle: the rotor at c/R = 0.2, μ = 0.3 (17 segments) had its
+  // pitch multiplier −4.06e-29 at arg off the axis by 1.6e-7 (frequency 0.49999997/rev, not real,
+  // and finite differences of that round-off wrote d Im λ/dp = 1.2e-3 for a locked frequency).
+  {
+    const ComplexVector computed = out.multipliers;
+    for (int k = 0; k < n; ++k) {
+      if (computed(k).imag() == 0.0) continue;
+      double nearest_other = std::numeric_limits<double>::infinity();
+      for (int j = 0; j < n; ++j)
+        if (j != k) nearest_other = std::min(nearest_other, std::abs(std::conj(computed(k)) - computed(j)));
+      if (2 * std::abs(computed(k).imag()) < nearest_other) out.multipliers(k) = Complex(computed(k).real(), 0.0);
+    }
+  }
+  for (int k = 0; k < n; ++k) out.principal_exponents(k) = std::log(out.multipliers(k)) / T;
   alignRepeatedEigenvectors(out.multipliers, out.S, T, system, &out.cyclic_right, &out.cyclic_left);
   out.segment_floquet_forms.assign(m, ComplexMatrix(n, n));
   for (int s = 0; s < m; ++s)

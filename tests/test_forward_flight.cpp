@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -730,6 +731,52 @@ TEST(Stability, TheBladeCountHasNoEffectAtAGivenSolidityAndANoteSaysSo) {
   request.parameters = {"lock_number"};
   for (const auto& outcome : runAnalysis(a, request).methods)
     EXPECT_EQ(std::count(outcome.exponents.notes.begin(), outcome.exponents.notes.end(), bladeCountNote()), 0);
+}
+
+// Φ(T) is real, so its multipliers are closed under conjugation: one whose conjugate lies nearer
+// to itself than to any other multiplier has no partner and is real (a negative one locks the
+// exponent at +1/2 per rev exactly). With c/R = 0.2 at μ = 0.3 (and κ = 8 at μ = 0.5) the two pitch
+// roots are real and negative, one at −10.4 (|Λ| = 4e-29), resolved in 17 segments; its multiplier
+// came out of the segments' cyclic eigenproblem as −4.06e-29 + 6.5e-36i (arg off the axis by
+// 1.6e-7, its segment root being ill-conditioned), kept complex, at frequency 0.49999997 and
+// not flagged real, and finite differences of that round-off gave d Im λ/dp = 1.2e-3 where a
+// locked frequency does not move.
+TEST(Stability, AnUnpairedMultiplierOfManySegmentsIsRealAndLockedAtHalfARev) {
+  for (const auto& [mu, chord, kappa] : {std::tuple{0.3, 0.2, 1.0}, std::tuple{0.5, 0.055, 8.0}}) {
+    RotorParameters p = rotorAt(mu);
+    p.chord = chord;
+    p.noncirculatory_pitch_damping = kappa;
+    TrimmedBladeSystem system(p, TrimOptions{});
+    AnalysisRequest request;
+    request.parameters = {"precone"};
+    request.methods = {SensitivityMethod::Adjoint, SensitivityMethod::FiniteDifference};
+    const AnalysisReport report = runAnalysis(system, request);
+    const auto& modes = report.floquet.modes;
+    ASSERT_GT(report.floquet.diagnostics.segments, 1) << "mu " << mu;
+    int locked_pitch = 0;
+    for (size_t k = 0; k < modes.size(); ++k) {
+      const Complex z = modes[k].multiplier;
+      double nearest_other = INFINITY;
+      for (size_t j = 0; j < modes.size(); ++j)
+        if (j != k) nearest_other = std::min(nearest_other, std::abs(std::conj(z) - modes[j].multiplier));
+      if (2 * std::abs(z.imag()) >= nearest_other) continue;  // conjugate partner present
+      EXPECT_TRUE(modes[k].real_multiplier) << "mu " << mu << " mode " << k << " " << z;
+      EXPECT_EQ(z.imag(), 0.0) << "mu " << mu << " mode " << k;
+      if (modes[k].label == "pitch" && z.real() < 0) {
+        ++locked_pitch;
+        EXPECT_EQ(modes[k].exponent.imag(), 0.5 + modes[k].branch_shift) << "mu " << mu << " mode " << k;
+        for (const auto& outcome : report.methods) {
+          ASSERT_TRUE(outcome.ok) << outcome.error;
+          const Complex d = outcome.exponents.d_exponent(k, 0);
+          if (outcome.method == SensitivityMethod::FiniteDifference)  // differences of exact 1/2s
+            EXPECT_EQ(d.imag(), 0.0) << "mu " << mu << " mode " << k;
+          else  // the quadrature's round-off
+            EXPECT_LE(std::abs(d.imag()), 1e-5 * std::abs(d)) << "mu " << mu << " mode " << k;
+        }
+      }
+    }
+    EXPECT_EQ(locked_pitch, 2) << "mu " << mu << ": both pitch roots are negative real multipliers";
+  }
 }
 
 TEST(Stability, EigenvectorDerivativesResolveTheReverseFlowFeaturesAtEverySample) {
