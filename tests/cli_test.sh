@@ -358,6 +358,14 @@ assert [s['scheme'] for s in d['schemes'][1]['steps']] == expected['k_beta'], d[
 assert d['pass'], d" ; check "its steps stay within the bounds, one-sided there, and give the closed form" $?
 grep -q "lock_number = 0.01 lies within a step of its bounds" "$work/cg_bound.txt"; check "the console names the one-sided variable" $?
 
+# A trim tolerance below what the trim's integration resolves (rtol 1e-6 against the default
+# 1e-10): the line search fails on the integration's noise, and the message says that is why
+# (it said only "line search failed").
+printf '{"model": {"type": "flap_lag_torsion_rotor", "parameters": {"advance_ratio": 0.5}}, "trim": {"integrator": {"relative_tolerance": 1e-6}}}' > "$work/loose_trim.json"
+"$bin" trim "$work/loose_trim.json" -o "$work/loose_trim_out.json" > /dev/null 2> "$work/loose_trim.err"; rc=$?
+[ $rc -eq 1 ] && grep -q "trim.tolerance 1e-10 is below what it resolves" "$work/loose_trim.err"
+check "a trim tolerance below the integration's resolution fails (exit 1, got $rc) saying so" $?
+
 # check-gradients with a fixed variable (lower = upper, allowed): no step fits within its bounds,
 # so it is checked against the chain rule alone; it failed every check (nan inf FAIL), exit 1.
 # The hovering blade's decay rate is gamma/16: d/dk_beta = 0 and d/dlock_number = 1/16.

@@ -299,6 +299,9 @@ TrimOptions differencingTrimOptions(TrimOptions options) {
 
 namespace {
 
+// A residual within this factor of the trim integrator's relative tolerance is at its resolution.
+constexpr double kResolutionFactor = 1e3;
+
 // Newton–Raphson from z = `start` (the blade-element guess where null).
 TrimResult newtonTrim(const RotorParameters& parameters, const TrimOptions& options, const Vector9* start) {
   TrimResult result;
@@ -401,6 +404,13 @@ TrimResult newtonTrim(const RotorParameters& parameters, const TrimOptions& opti
         std::ostringstream why;
         why << "line search failed: no step reduced the residual (the Newton step, max-norm " << std::setprecision(3)
             << step.lpNorm<Eigen::Infinity>() << ", and its halvings down to 1/128 of it were tried)";
+        // Near the integration's resolution the residual is noise no step reduces: with rtol 1e-6
+        // a trim to 1e-10 stopped at |R| ~ 1e-7 with this message alone.
+        if (record.residual_norm <= kResolutionFactor * options.integrator.relative_tolerance)
+          why << "; the residual " << record.residual_norm << " is within " << static_cast<long>(kResolutionFactor)
+              << " × the trim integrator's relative tolerance " << options.integrator.relative_tolerance
+              << " of zero, where it is that integration's error: trim.tolerance " << options.tolerance
+              << " is below what it resolves (tighten trim.integrator.relative_tolerance or loosen trim.tolerance)";
         return fail(why.str()), result;
       }
       record.step_norm = (fraction * 2.0) * step.lpNorm<Eigen::Infinity>();
