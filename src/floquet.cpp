@@ -457,9 +457,9 @@ struct Spectrum {
 // `system`: a time-invariant system's eigen-decomposed A, else null (alignRepeatedEigenvectors).
 // The cyclic eigenproblem's roots did not come in one orbit of m per multiplier: a multiplier
 // below round-off even per segment gives m roots of noise at |z| ~ 1e-15, not m equally spaced
-// ones (the flap-lag-pitch rotor at μ = 0.3, cg_offset 0.0149, Lock number 8.9 has a root near
-// −100/rev: each of 17 segments decays it by e^{−37}, and 3 of its 17 roots fell in the principal
-// window, 8 for 6 multipliers). Segments short enough resolve it (analyzeFloquet doubles them).
+// ones (the constant oscillator at ω = 100, ζ = 0.99, λ = −99 ± 14.1i: e^{−36.6} over each of 17
+// segments, and 3 roots fell in the principal window for 4 multipliers). Segments short enough
+// resolve it (analyzeFloquet doubles them, up to kMaxSegments).
 class UnresolvedCyclicRoots : public IntegrationError {
  public:
   using IntegrationError::IntegrationError;
