@@ -146,8 +146,6 @@ std::vector<CarriedState> DesignEvaluator::carriedState() const {
     state[c].trim_unknowns = problem_.model->warmStart(static_cast<int>(c));
     if (c < previous_mode_vectors_.size()) state[c].mode_vector = previous_mode_vectors_[c];
     if (c < previous_frequencies_.size()) state[c].frequencies = previous_frequencies_[c];
-    if (c < previous_frequency_designs_.size()) state[c].frequency_designs = previous_frequency_designs_[c];
-    if (c < previous_frequency_gradients_.size()) state[c].frequency_gradients = previous_frequency_gradients_[c];
   }
   return state;
 }
@@ -156,14 +154,10 @@ void DesignEvaluator::restore(const std::vector<CarriedState>& state) {
   if (state.empty()) return;
   previous_mode_vectors_.resize(state.size());
   previous_frequencies_.resize(state.size());
-  previous_frequency_designs_.resize(state.size());
-  previous_frequency_gradients_.resize(state.size());
   for (size_t c = 0; c < state.size(); ++c) {
     problem_.model->setWarmStart(static_cast<int>(c), state[c].trim_unknowns);
     previous_mode_vectors_[c] = state[c].mode_vector;
     previous_frequencies_[c] = state[c].frequencies;
-    previous_frequency_designs_[c] = state[c].frequency_designs;
-    previous_frequency_gradients_[c] = state[c].frequency_gradients;
   }
 }
 
@@ -184,10 +178,6 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
     previous_mode_vectors_.resize(problem_.conditions.size());
   if (previous_frequencies_.size() < problem_.conditions.size())
     previous_frequencies_.resize(problem_.conditions.size());
-  if (previous_frequency_designs_.size() < problem_.conditions.size())
-    previous_frequency_designs_.resize(problem_.conditions.size());
-  if (previous_frequency_gradients_.size() < problem_.conditions.size())
-    previous_frequency_gradients_.resize(problem_.conditions.size());
   // The tracked eigenvectors move on only with a design that evaluated completely: a failed one
   // (a trim, a non-finite measure) must not become the reference of the next design's tracking.
   std::vector<ComplexVector> tracked_vectors = previous_mode_vectors_;
@@ -321,28 +311,24 @@ PointEvaluation DesignEvaluator::evaluatePoint(const Vector& x, SensitivityMetho
         // members at −(k + 1/2)/rev), its frequency |Im λ|.
         double f = analysis.modes[k].exponent.imag();
         if (analysis.modes[k].real_multiplier) f = std::abs(f);
-        auto& previous = previous_frequencies_[c];
-        auto& previous_design = previous_frequency_designs_[c];
-        auto& previous_gradient = previous_frequency_gradients_[c];
+        const auto previous = previous_frequencies_[c].find(fc.mode);
+        const bool tracked = previous != previous_frequencies_[c].end();
         const double harmonic = kTwoPi / analysis.period;
         const bool unambiguous = problem_.floquet.branch == BranchRule::Dominant &&
                                  analysis.modes[k].dominant_harmonic_fraction > 0.5;
         const Vector df = d.row(k).transpose().imag();
         const bool has_rate = with_gradients && gradient_failure.empty() && df.allFinite();
         double predicted_change = 0;  // |∇f · Δx| by the gradients known at either end
-        if (previous_design.count(fc.mode) && previous_design[fc.mode].size() == P) {
-          const Vector step = x - previous_design[fc.mode];
+        if (tracked && previous->second.design.size() == P) {
+          const Vector step = x - previous->second.design;
           if (has_rate) predicted_change = std::abs(df.dot(step));
-          const auto rate = previous_gradient.find(fc.mode);
-          if (rate != previous_gradient.end() && rate->second.size() == P && rate->second.allFinite())
-            predicted_change = std::max(predicted_change, std::abs(rate->second.dot(step)));
+          const Vector& rate = previous->second.gradient;
+          if (rate.size() == P && rate.allFinite()) predicted_change = std::max(predicted_change, std::abs(rate.dot(step)));
         }
-        if (!unambiguous && previous.count(fc.mode) && std::abs(f - previous[fc.mode]) > 0.75 * harmonic &&
+        if (!unambiguous && tracked && std::abs(f - previous->second.value) > 0.75 * harmonic &&
             predicted_change <= 0.25 * harmonic)
-          f -= harmonic * std::round((f - previous[fc.mode]) / harmonic);
-        previous[fc.mode] = f;
-        previous_design[fc.mode] = x;
-        previous_gradient[fc.mode] = has_rate ? df : Vector();
+          f -= harmonic * std::round((f - previous->second.value) / harmonic);
+        previous_frequencies_[c][fc.mode] = {f, x, has_rate ? df : Vector()};
         if (std::isfinite(fc.at_least)) addConstraint("frequency[" + fc.mode + "] >= " + std::to_string(fc.at_least) + at, f - fc.at_least, df);
         if (std::isfinite(fc.at_most)) addConstraint("frequency[" + fc.mode + "] <= " + std::to_string(fc.at_most) + at, fc.at_most - f, -df);
       }

@@ -56,11 +56,14 @@ Json historyLineJson(const design::DesignProblem& problem, const design::History
     Json mode = Json::array();
     for (Eigen::Index i = 0; i < state.mode_vector.size(); ++i)
       mode.push_back({finiteOrNull(state.mode_vector(i).real()), finiteOrNull(state.mode_vector(i).imag())});
-    Json designs = Json::object(), gradients = Json::object();
-    for (const auto& [label, x] : state.frequency_designs) designs[label] = vectorJson(x);
-    for (const auto& [label, g] : state.frequency_gradients) gradients[label] = vectorJson(g);
+    Json frequencies = Json::object(), designs = Json::object(), gradients = Json::object();
+    for (const auto& [label, tracked] : state.frequencies) {
+      frequencies[label] = tracked.value;
+      if (tracked.design.size() > 0) designs[label] = vectorJson(tracked.design);
+      if (tracked.design.size() > 0) gradients[label] = vectorJson(tracked.gradient);
+    }
     carried.push_back({{"trim_unknowns", vectorJson(state.trim_unknowns)}, {"mode_vector", mode},
-                       {"frequencies", state.frequencies}, {"frequency_designs", designs},
+                       {"frequencies", frequencies}, {"frequency_designs", designs},
                        {"frequency_gradients", gradients}});
   }
   line["carried"] = carried;
@@ -97,13 +100,16 @@ design::PointEvaluation historyLineEvaluation(const design::DesignProblem& probl
     const Json& mode = state.at("mode_vector");
     carried.mode_vector.resize(mode.size());
     for (size_t i = 0; i < mode.size(); ++i) carried.mode_vector(i) = {numberOrNaN(mode[i][0]), numberOrNaN(mode[i][1])};
-    carried.frequencies = state.at("frequencies").get<std::map<std::string, double>>();
+    for (const auto& [label, value] : state.at("frequencies").get<std::map<std::string, double>>())
+      carried.frequencies[label].value = value;
     // Absent in a history written before they were recorded: the continuity rule then applies
     // across any step, as it did.
     if (state.contains("frequency_designs"))
-      for (const auto& [label, x] : state.at("frequency_designs").items()) carried.frequency_designs[label] = vectorFrom(x);
+      for (const auto& [label, x] : state.at("frequency_designs").items())
+        if (carried.frequencies.count(label)) carried.frequencies[label].design = vectorFrom(x);
     if (state.contains("frequency_gradients"))
-      for (const auto& [label, g] : state.at("frequency_gradients").items()) carried.frequency_gradients[label] = vectorFrom(g);
+      for (const auto& [label, g] : state.at("frequency_gradients").items())
+        if (carried.frequencies.count(label)) carried.frequencies[label].gradient = vectorFrom(g);
     e.carried.push_back(std::move(carried));
   }
   for (const auto& c : line.at("conditions")) {

@@ -30,13 +30,18 @@ struct ConditionResult {
 /// that warm-start the next trim, the tracked mode's eigenvector, and the frequencies on their
 /// continuous branch. Recorded with every evaluation so that a resumed optimization continues
 /// from exactly the state the interrupted one had.
+/// The last frequency a constraint used for a mode label, where it is from and how it moves there:
+/// the next design's Im λ takes the branch nearest it only across a step that moves it little.
+struct TrackedFrequency {
+  double value = 0;
+  Vector design;    ///< the design it is from; empty: not recorded (a history written before)
+  Vector gradient;  ///< d Im λ/dx there; empty without gradients
+};
+
 struct CarriedState {
   Vector trim_unknowns;                        ///< empty: none (the next trim starts cold)
   ComplexVector mode_vector;                   ///< empty: none yet
-  std::map<std::string, double> frequencies;   ///< label → last frequency used in a constraint
-  /// label → the design that frequency is from, and its gradient there (d Im λ/dx; empty without
-  /// gradients): the continuity rule applies only across a step that moves it little.
-  std::map<std::string, Vector> frequency_designs, frequency_gradients;
+  std::map<std::string, TrackedFrequency> frequencies;  ///< label → last frequency used in a constraint
 };
 
 struct PointEvaluation {
@@ -119,9 +124,7 @@ class DesignEvaluator {
   std::vector<ComplexVector> previous_mode_vectors_;  ///< per condition: eigenvector of the tracked mode
   /// Per condition and label, the last frequency used in a constraint: the integer branch of
   /// Im λ is chosen nearest to it, so a change of the dominant harmonic does not jump the constraint.
-  std::vector<std::map<std::string, double>> previous_frequencies_;
-  /// Per condition and label, the design and the gradient that frequency is from (CarriedState).
-  std::vector<std::map<std::string, Vector>> previous_frequency_designs_, previous_frequency_gradients_;
+  std::vector<std::map<std::string, TrackedFrequency>> previous_frequencies_;
   long trims_ = 0, floquet_analyses_ = 0;
 };
 
