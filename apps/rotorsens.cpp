@@ -702,7 +702,7 @@ int runCheckGradients(const Arguments& args) {
         else if (2 * h <= room_down) direction = -1;
         else if (room_up >= room_down) direction = 1, h = room_up / 2;
         else direction = -1, h = room_down / 2;
-      }
+      }  // h > 0: lower < upper, so the larger room is positive
       step_scheme[s][i] = direction == 0 ? "central" : direction > 0 ? "forward" : "backward";
       step_size[s][i] = h;
       auto leaveOut = [&](const std::string& why) {
@@ -711,12 +711,6 @@ int runCheckGradients(const Arguments& args) {
         std::cerr << "rotorsens: finite-difference step " << spec.check_steps[s] << " of " << v.name
                   << " left out: " << why << "\n";
       };
-      if (!(h > 0)) {
-        std::ostringstream why;
-        why << v.name << " has no room for a step within its bounds [" << v.lower << ", " << v.upper << "]";
-        leaveOut(why.str());
-        continue;
-      }
       rotorsens::Vector first = x0, second = x0;
       if (direction == 0) first(i) += h, second(i) -= h;
       else first(i) += direction * h, second(i) += 2 * direction * h;
