@@ -542,6 +542,7 @@ ExponentSensitivity adjointExponentSensitivity(const PeriodicSystem& system,
   }
   markDefectiveRoots(analysis, out);
   noteLeftEigenvectorAccuracy(analysis, left, out);
+  noteEigenvectorRangeAccuracy(analysis, out.notes);
   // A defective root whose chains' starts stay eigenvectors moves linearly: Eq. 24 on the cluster's
   // Jordan basis (docs/models.md D-8).
   out.rhs_evaluations += resolveDefectiveRoots(

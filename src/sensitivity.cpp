@@ -285,6 +285,33 @@ void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* me
   throw IllConditionedModesError(message.str());
 }
 
+void noteEigenvectorRangeAccuracy(const FloquetAnalysis& analysis, std::vector<std::string>& notes) {
+  std::vector<bool> defective(analysis.modes.size(), false);
+  for (const auto& cluster : defectiveClusters(analysis))
+    for (int k : cluster) defective[k] = true;
+  int worst = -1;
+  for (size_t k = 0; k < analysis.modes.size(); ++k) {
+    const double range = analysis.modes[k].eigenvector_range;
+    if (defective[k] || !(range > kEigenvectorRangeNote) || !(range <= kPeriodicConditionLimit)) continue;
+    if (worst < 0 || range > analysis.modes[worst].eigenvector_range) worst = static_cast<int>(k);
+  }
+  if (worst < 0) return;
+  // Measured on the forward-flight blade as chord grows (R from 3e3 to 9.6e5): the adjoint's
+  // largest departure from the chain rule was 1.3e-13 to 2.0e-12 of R, relative to each
+  // parameter's largest derivative; the note states a bound above those.
+  constexpr double kRelativeErrorPerRange = 5e-12;
+  const FloquetMode& mode = analysis.modes[worst];
+  std::ostringstream note;
+  note << "mode " << worst << " (" << mode.label << ", λ = " << mode.exponent.real()
+       << (mode.exponent.imag() < 0 ? " - " : " + ") << std::abs(mode.exponent.imag()) << "i) has eigenvector range "
+       << std::setprecision(2) << mode.eigenvector_range
+       << " (docs/models.md N-8): its round-off reaches the left vectors V = U⁻ᵀ of every mode, and the adjoint "
+          "derivatives are accurate only to about "
+       << std::setprecision(1) << std::scientific << kRelativeErrorPerRange * mode.eigenvector_range
+       << " of each parameter's largest derivative (the chain rule does not lose this)";
+  notes.push_back(note.str());
+}
+
 void markIllConditionedModes(const FloquetAnalysis& analysis, ExponentSensitivity& sensitivity) {
   const std::vector<int> modes = illConditionedModes(analysis);
   if (modes.empty()) return;

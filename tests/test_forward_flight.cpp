@@ -639,6 +639,50 @@ TEST(PeriodicCondition, AModeSpanningThirteenDecadesRefusesTheAnalyticMethods) {
   EXPECT_LT(nominal.diagnostics.max_eigenvector_range, 10.0);
 }
 
+TEST(PeriodicCondition, ARangeBelowTheLimitKeepsTheAdjointAndStatesTheAccuracyItCosts) {
+  // docs/models.md N-8: at chord 0.2 the pitch mode's eigenvector range is about 1e6, just below
+  // the limit. Its round-off in U reaches every mode's V = U⁻ᵀ: the adjoint is given, with a note
+  // whose stated accuracy must hold against the chain rule (Φ(T)'s eigenvectors, which do not
+  // lose it). At the nominal chord there is nothing to note.
+  auto run = [](double chord) {
+    RotorParameters p = rotorAt(0.3);
+    p.chord = chord;
+    TrimmedBladeSystem system(p, TrimOptions{});
+    FloquetOptions options;
+    options.azimuth_steps = 128;
+    const FloquetAnalysis analysis = analyzeFloquet(system, options);
+    const auto selection = selectParameters(system, {"precone", "torque_offset", "thrust_coefficient"});
+    return std::make_tuple(analysis, adjointExponentSensitivity(system, analysis, selection),
+                           chainRuleExponentSensitivity(system, analysis, selection, options.integrator));
+  };
+  auto rangeNote = [](const ExponentSensitivity& s) {
+    for (const auto& note : s.notes)
+      if (note.find("has eigenvector range") != std::string::npos) return note;
+    return std::string();
+  };
+  const auto [analysis, adjoint, chain] = run(0.2);
+  const double range = analysis.diagnostics.max_eigenvector_range;
+  ASSERT_GT(range, kEigenvectorRangeNote);
+  ASSERT_LE(range, kPeriodicConditionLimit);
+  const std::string note = rangeNote(adjoint);
+  ASSERT_FALSE(note.empty());
+  const size_t at = note.find("accurate only to about ");
+  ASSERT_NE(at, std::string::npos) << note;
+  const double stated = std::stod(note.substr(at + 23));
+  EXPECT_GT(stated, 1e-8) << note;
+  double worst = 0;
+  for (int i = 0; i < chain.d_exponent.cols(); ++i) {
+    const double size = chain.d_exponent.col(i).cwiseAbs().maxCoeff();
+    for (Eigen::Index k = 0; k < chain.d_exponent.rows(); ++k)
+      worst = std::max(worst, std::abs(adjoint.d_exponent(k, i) - chain.d_exponent(k, i)) / size);
+  }
+  EXPECT_LE(worst, stated) << note;
+  EXPECT_GT(worst, 1e-3 * stated) << "the note overstates the loss a thousandfold: " << note;
+  const auto [nominal, nominal_adjoint, nominal_chain] = run(rotorAt(0.3).chord);
+  EXPECT_LT(nominal.diagnostics.max_eigenvector_range, kEigenvectorRangeNote);
+  EXPECT_EQ(rangeNote(nominal_adjoint), "");
+}
+
 TEST(Stability, AdjointResolvesTheReverseFlowFeaturesFromFewAzimuthNodes) {
   // docs/models.md N-5: reverse flow gives Eq. 24's integrand features about 0.004 rad wide; the
   // trapezoid rule on N = 128 nodes put the lag decay's derivative by the torque offset 20% off.

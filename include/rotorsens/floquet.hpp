@@ -75,9 +75,14 @@ struct FloquetOptions {
 
 /// Above this eigenvector range (N-8) a mode's eigenvectors vary over the period by more
 /// than the modal matrices can carry: the adjoint and chain-rule derivatives of every mode, which
-/// are built from them, are refused (their errors grow like 1e-13 of it), and finite differences
-/// of that mode are not written.
+/// are built from them, are refused (their errors grow like 1e-13 to 2e-12 of it), and finite
+/// differences of that mode are not written.
 constexpr double kPeriodicConditionLimit = 1e6;
+
+/// Above this eigenvector range (and up to kPeriodicConditionLimit) the adjoint's derivatives are
+/// still given, with a note on their accuracy (up to about 5e-12 of the range relative to each
+/// parameter's largest derivative, beyond 1e-8 from here; docs/models.md N-8).
+constexpr double kEigenvectorRangeNote = 1e4;
 
 /// One Floquet mode.
 struct FloquetMode {

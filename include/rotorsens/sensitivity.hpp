@@ -120,6 +120,13 @@ struct IllConditionedModesError : std::runtime_error {
 };
 void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* method);
 
+/// The adjoint's left vectors V = U⁻ᵀ carry the round-off of every mode's U: a mode whose
+/// eigenvector range R is above kEigenvectorRangeNote (not refused) costs every mode's adjoint
+/// derivative up to about 5e-12·R of its parameter's largest derivative. Adds a note naming the mode,
+/// R and that accuracy (docs/models.md N-8); the chain rule, from Φ(T)'s eigenvectors, does not
+/// lose it.
+void noteEigenvectorRangeAccuracy(const FloquetAnalysis& analysis, std::vector<std::string>& notes);
+
 /// Eigenvector derivatives (every method) of the modes whose periodic eigenvector is not unique:
 /// a frequency-locked or repeated pair (one multiplier, a plane of eigenvectors: Eq. 27a has no
 /// unique periodic solution, and a finite difference of the eigenvectors the solver happens to pick
