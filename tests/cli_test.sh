@@ -88,6 +88,17 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"lock_number": 6, "a
 "$bin" optimize "$work/infeasible.json" -o "$work/infeasible" > /dev/null; rc=$?
 check_exit 1 $rc "an infeasible optimization exits 1"
 grep -q '"feasible": false' "$work/infeasible/result.json"; check "its result says feasible: false" $?
+# COBYLA with a fixed variable (lower = upper): NLopt refused its zero initial step, and the run
+# failed ("zero step size", exit 1) with a history but no result.json
+printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0}}, "floquet": {"azimuth_steps": 64},
+ "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1},
+                          {"name": "k_beta", "lower": 0.21, "upper": 0.21, "initial": 0.21}],
+            "objective": {"mode": "flap"}, "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}},
+ "optimizer": {"algorithm": "nlopt_cobyla", "max_evaluations": 200, "relative_tolerance": 1e-10}}' > "$work/cobyla_fixed.json"
+"$bin" optimize "$work/cobyla_fixed.json" -o "$work/cobyla_fixed" > "$work/cobyla_fixed.txt" 2>&1; rc=$?
+check_exit 0 $rc "COBYLA with a fixed variable exits 0"
+grep -q "lock_number = 10.1192" "$work/cobyla_fixed.txt" && grep -q '"k_beta": 0.21' "$work/cobyla_fixed/result.json"
+check "COBYLA with a fixed variable reaches gamma* = 16 sqrt(0.4), k_beta held" $?
 # a mode the model does not have is bad input, named by its path
 sed 's/"objective": {"mode": "flap"}/"objective": {"mode": "lag"}/' "$work/infeasible.json" > "$work/nomode.json"
 "$bin" optimize "$work/nomode.json" -o "$work/nomode" > /dev/null 2> "$work/err5.txt"; rc=$?

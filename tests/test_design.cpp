@@ -836,6 +836,30 @@ TEST(Spec, AFixedDesignVariableDoesNotStopTheOptimizerEarly) {
   }
 }
 
+// COBYLA with a fixed design variable: its initial step, a tenth of the bounds' width, was 0,
+// which NLopt refuses ("zero step size", thrown after the initial design: the run failed with no
+// result). The closed form γ* = 16√(1 + k_β − ω²) with k_β held at 0.21 (COBYLA to 1e-4, as
+// ClosedForm.GradientFreeCobylaReachesTheSameOptimum; Ipopt, which took it, to 1e-6).
+TEST(Spec, AFixedDesignVariableIsHeldByCobylaAndIpopt) {
+  for (const char* algorithm : {"nlopt_cobyla", "ipopt"}) {
+    const std::string text = std::string(R"({"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0}},
+      "floquet": {"azimuth_steps": 64},
+      "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1},
+                               {"name": "k_beta", "lower": 0.21, "upper": 0.21, "initial": 0.21}],
+                 "objective": {"maximize": "decay_rate", "mode": "flap"},
+                 "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}},
+      "optimizer": {"algorithm": ")") + algorithm + R"(", "max_evaluations": 200, "relative_tolerance": 1e-10}})";
+    const auto spec = io::parseOptimizeSpec(io::parseJsonText(text, "t"));
+    DesignEvaluator evaluator(spec.problem);
+    OptimizationResult result;
+    ASSERT_NO_THROW(result = optimize(evaluator, spec.optimizer)) << algorithm;
+    EXPECT_TRUE(result.success) << algorithm << ": " << result.message;
+    ASSERT_EQ(result.x.size(), 2);
+    EXPECT_NEAR(result.x(0), 16.0 * std::sqrt(1.21 - 0.81), std::string(algorithm) == "ipopt" ? 1e-6 : 1e-4) << algorithm;
+    EXPECT_EQ(result.x(1), 0.21) << algorithm;
+  }
+}
+
 // A label the model never gives is found when the spec is read, before anything runs or is
 // written (it was found by the first evaluation, after spec.json and a history line were written);
 // the rotor-body, which has no "flap" (its flap is "rotor flap"), must be told its mode.

@@ -286,7 +286,14 @@ void runNlopt(ScaledProblem& problem, DesignEvaluator& evaluator, const Optimize
   opt.set_maxeval(options.max_evaluations);
   if (algorithm == nlopt::LN_COBYLA) {
     std::vector<double> step(n);
-    for (int i = 0; i < n; ++i) step[i] = std::isfinite(upper[i] - lower[i]) ? 0.1 * (upper[i] - lower[i]) : 0.1;
+    // NLopt refuses a zero initial step, which a fixed design variable (lower = upper) had: it
+    // threw "zero step size" after the initial design's evaluation, and the run failed with no
+    // result.json. It takes 0.1 in the optimizer's units, as an unbounded one: its bounds
+    // hold it, and every design is clamped to them before it is evaluated.
+    for (int i = 0; i < n; ++i) {
+      const double width = upper[i] - lower[i];
+      step[i] = std::isfinite(width) && width > 0 ? 0.1 * width : 0.1;
+    }
     opt.set_initial_step(step);
   }
   OptimizationResult& result = problem.result();
