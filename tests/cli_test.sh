@@ -99,6 +99,17 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0}}
 check_exit 0 $rc "COBYLA with a fixed variable exits 0"
 grep -q "lock_number = 10.1192" "$work/cobyla_fixed.txt" && grep -q '"k_beta": 0.21' "$work/cobyla_fixed/result.json"
 check "COBYLA with a fixed variable reaches gamma* = 16 sqrt(0.4), k_beta held" $?
+# a decay margin of 0 on the hover rotor-body, whose free body's roots are zero (gradients of
+# round-off): SLSQP "converged" back at its start, gamma = 5, where the objective still grows at
+# 0.027 per unit; the KKT fit balanced that with multipliers of 6e14 on the free body's margins
+# and it passed as an optimum, exit 0
+printf '{"model": {"type": "rotor_body_hover"}, "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 10, "initial": 5}],
+ "objective": {"maximize": "decay_rate", "mode": "rotor flap"}, "constraints": {"decay_margin": 0}},
+ "optimizer": {"max_evaluations": 100, "relative_tolerance": 1e-10}}' > "$work/free_body.json"
+"$bin" optimize "$work/free_body.json" -o "$work/free_body" > "$work/free_body.txt" 2>&1; rc=$?
+check_exit 1 $rc "an optimum contradicted by round-off multipliers exits 1"
+grep -q "not a first-order optimum" "$work/free_body.txt" && grep -q '"first_order_optimal": false' "$work/free_body/result.json"
+check "the free body's round-off gradients take no multiplier" $?
 # a mode the model does not have is bad input, named by its path
 sed 's/"objective": {"mode": "flap"}/"objective": {"mode": "lag"}/' "$work/infeasible.json" > "$work/nomode.json"
 "$bin" optimize "$work/nomode.json" -o "$work/nomode" > /dev/null 2> "$work/err5.txt"; rc=$?

@@ -125,6 +125,46 @@ TEST(Optimality, InteriorStartsFixedVariablesAndInactiveConstraints) {
   EXPECT_NEAR(check.stationarity, 0.1 / 0.25, 1e-12);
 }
 
+// A constraint whose gradient is round-off cannot balance the objective's gradient. The hover
+// rotor-body under a decay margin of 0 (its free body's roots are zero: −Re λ = −1.06e-16 and
+// −3.5e-17, gradients −1.8e-17 and −3.5e-17 per unit of Lock number), at γ = 5 where the objective
+// (the least damped rotor flap root, 0.1519) grows at 0.0269 per unit: the fit gave them
+// multipliers of 3e14 and 6e14, and this start passed as a first-order optimum. All of ∇f is left,
+// relative to f: 0.0269 / 0.1519. A constraint whose gradient is small but real (1e-3) still takes
+// its multiplier, ∇f / 1e-3 = 26.9.
+TEST(Optimality, AConstraintWithARoundOffGradientTakesNoMultiplier) {
+  DesignProblem problem;
+  problem.variables = {{"lock_number", 1.0, 10.0, 5.0, 1.0}};
+  HistoryEntry h;
+  h.ok = h.has_gradients = true;
+  h.x = Vector::Constant(1, 5.0);
+  h.objective = 0.15192022035027314;
+  h.measures = {h.objective};
+  h.measure_gradients = {Vector::Constant(1, 0.026917549563849823)};
+  h.constraints = Vector(2);
+  h.constraints << -1.060184893821172e-16, -3.5339496460705737e-17;
+  h.constraint_names = {"decay_rate[body pitch 0]", "decay_rate[body roll 0]"};
+  h.constraint_gradients = Matrix(2, 1);
+  h.constraint_gradients << -1.817045277210773e-17, -3.5216570548926424e-17;
+  OptimizationResult result;
+  result.history = {h};
+  result.x = h.x;
+  const OptimalityCheck check = checkOptimality(problem, result, 1e-8);
+  ASSERT_TRUE(check.available);
+  EXPECT_FALSE(check.first_order_optimal) << check.stationarity;
+  EXPECT_NEAR(check.stationarity, 0.026917549563849823 / 0.15192022035027314, 1e-12);
+  ASSERT_EQ(check.active.size(), 2u);  // at their boundary, reported, with no multiplier
+  for (const auto& a : check.active) EXPECT_EQ(a.multiplier, 0.0) << a.name;
+
+  result.history[0].constraint_gradients(1, 0) = -1e-3;
+  const OptimalityCheck real = checkOptimality(problem, result, 1e-8);
+  EXPECT_TRUE(real.first_order_optimal) << real.stationarity;
+  ASSERT_EQ(real.active.size(), 2u);
+  EXPECT_EQ(real.active[0].name, "decay_rate[body roll 0]");
+  EXPECT_NEAR(real.active[0].multiplier, 0.026917549563849823 / 1e-3, 1e-9);
+  EXPECT_EQ(real.active[1].multiplier, 0.0);
+}
+
 // NLopt's relative-change tests also pass when its steps stall: a run "converged" at a design the
 // first-order check rejects is not a success (here every step from the start was infeasible, so
 // the start itself is the reported design); a confirmed one, or a gradient-free one, is left alone.

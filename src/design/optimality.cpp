@@ -113,14 +113,31 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
       activate(column, "condition " + name, gap, 1.0, gap, gap <= threshold(scaled, kActiveWindow));
     }
   }
+  // The objective's size, which a constraint's gradient is measured against: the objective's
+  // gradient here and at the first design, and its value (an interior optimum has ∇f → 0).
+  double objective_size = std::max(g.head(P).lpNorm<Eigen::Infinity>(), std::abs(at->objective));
+  if (first && hasGradients(*first))
+    for (const auto& gradient : first->measure_gradients)
+      objective_size = std::max(objective_size, gradient.cwiseProduct(s).lpNorm<Eigen::Infinity>());
+  std::vector<ActiveConstraint> flat;  // at their boundary, with a gradient of round-off: no multiplier
   for (Eigen::Index k = 0; k < at->constraints.size(); ++k) {
     const Vector scaled = at->constraint_gradients.row(k).transpose().cwiseProduct(s);
     const double value = at->constraints(k);
     if (value > threshold(scaled, kCandidateWindow)) continue;
+    const std::string name =
+        k < static_cast<Eigen::Index>(at->constraint_names.size()) ? at->constraint_names[k] : std::to_string(k);
+    // A constraint whose gradient is round-off (a root that does not move with the design: the
+    // free body of rotor_body_hover under a decay margin of 0, −Re λ = ±1e-16 with a gradient of
+    // 1e-17) has no direction to balance ∇f along: the fit gave it a multiplier of 6e14, whose
+    // product with that round-off equalled ∇f, and a start SLSQP never improved on passed as a
+    // first-order optimum (exit 0). It is reported active, with no multiplier.
+    if (scaled.lpNorm<Eigen::Infinity>() <= kRoundOffGradient * objective_size) {
+      if (value <= threshold(scaled, kActiveWindow)) flat.push_back({name, value, 0.0});
+      continue;
+    }
     Vector column = Vector::Zero(n);
     column.head(P) = scaled;
-    activate(column, k < static_cast<Eigen::Index>(at->constraint_names.size()) ? at->constraint_names[k] : std::to_string(k),
-             value, 1.0, value, value <= threshold(scaled, kActiveWindow));
+    activate(column, name, value, 1.0, value, value <= threshold(scaled, kActiveWindow));
   }
   for (int i = 0; i < P; ++i) {
     // A fixed variable (lower == upper) has both bounds active: its multiplier may have either sign.
@@ -151,11 +168,8 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
   // The size the residual is relative to: the largest term of the sum in the design variables,
   // the objective's gradient at the first design, and the objective itself per scaled variable
   // (an interior optimum has ∇f → 0, and the first design may be it).
-  double size = std::max(g.head(P).lpNorm<Eigen::Infinity>(), std::abs(at->objective));
+  double size = objective_size;
   for (size_t j = 0; j < columns.size(); ++j) size = std::max(size, mu(j) * B.col(j).head(P).lpNorm<Eigen::Infinity>());
-  if (first && hasGradients(*first))
-    for (const auto& gradient : first->measure_gradients)
-      size = std::max(size, gradient.cwiseProduct(s).lpNorm<Eigen::Infinity>());
   double complementarity = 0;
   for (int j = 0; j < m; ++j) complementarity = std::max(complementarity, mu(j) * slack[j]);
   out.stationarity = std::max(residual.head(P).lpNorm<Eigen::Infinity>(), complementarity) / std::max(size, 1e-300);
@@ -168,6 +182,7 @@ OptimalityCheck checkOptimality(const DesignProblem& problem, const Optimization
     if (tight[j] || mu(j) * B.col(j).head(P).lpNorm<Eigen::Infinity>() > 1e-8 * std::max(size, 1e-300))
       active.push_back(out.active[j]);
   }
+  active.insert(active.end(), flat.begin(), flat.end());
   out.active = std::move(active);
   out.available = true;
   // The least violating design of an infeasible problem is no optimum, however stationary: there a

@@ -56,6 +56,14 @@ constexpr double kFirstOrderOptimalStationarity = 1e-4;
 constexpr double kCandidateWindow = 1e-3;
 constexpr double kActiveWindow = 1e-6;
 
+/// A constraint whose gradient (max-norm, scaled variables) is at most this fraction of the
+/// objective's size (its gradient here or at the first design, or its value) is round-off: it
+/// takes no multiplier (reported active, with multiplier 0, where it is at its boundary): above the
+/// gradient of a root that does not move with the design (the hover rotor-body's free body: 1e-15
+/// of the objective's by the adjoint and chain rule, 2e-11 by finite differences), far below one
+/// the constraint could bind with (its multiplier would be 1e10 of the objective per unit).
+constexpr double kRoundOffGradient = 1e-10;
+
 /// The check at the result's design (its evaluation in the history must carry gradients). The
 /// multipliers μ ≥ 0 of the candidates minimize the stationarity residual and the complementarity
 /// residuals μ_j·slack_j together (a candidate off its boundary cannot take a multiplier for free:
