@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "rotorsens/design/optimality.hpp"
+#include "rotorsens/floquet.hpp"
 #include "rotorsens/design/optimizer.hpp"
 #include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/optimization_history.hpp"
@@ -333,6 +334,46 @@ TEST(ObjectiveMode, TheDampingRatioOfARootZeroToTheIntegrationsAccuracyIsUndefin
   const auto& neutral = decay.evaluate(Vector::Constant(1, 1.2));
   ASSERT_TRUE(neutral.ok) << neutral.failure;
   EXPECT_NEAR(neutral.objective, 0.0, 1e-12);
+}
+
+// A label several pairs share (the hover rotor-body's four "rotor flap" pairs): the objective
+// starts on the label's least damped root, and a frequency constraint of another label than the
+// objective's is on that label's least damped root, at every design: the largest Re λ of the
+// label's modes in the analysis itself. The analysis's first (highest |Im λ|) had been taken: at
+// γ = 7.5 and 9.3 the collective's, −γ/16 (0.469 at 7.5, where the least damped decays at 0.196).
+TEST(ObjectiveMode, ALabelSeveralPairsShareIsMeasuredOnItsLeastDampedRoot) {
+  for (double gamma : {5.0, 7.5, 9.3}) {
+    auto model = makePeriodicModel("rotor_body_hover");
+    model->setParameter("lock_number", gamma);
+    FloquetOptions options;
+    options.azimuth_steps = 64;
+    const FloquetAnalysis analysis = analyzeFloquet(*model, options);
+    int least = -1;
+    for (size_t k = 0; k < analysis.modes.size(); ++k)
+      if (analysis.modes[k].label == "rotor flap" &&
+          (least < 0 || analysis.modes[k].exponent.real() > analysis.modes[least].exponent.real()))
+        least = static_cast<int>(k);
+    ASSERT_GE(least, 0);
+    const Complex root = analysis.modes[least].exponent;
+    const auto problem = [gamma](const std::string& objective, const std::string& constraint) {
+      return io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "rotor_body_hover"},
+          "floquet": {"azimuth_steps": 64},
+          "design": {"variables": [{"name": "lock_number", "lower": 1.0, "upper": 10.0, "initial": )" +
+                                                         std::to_string(gamma) + R"(}],
+                     "objective": {"maximize": "decay_rate", "mode": ")" + objective + R"("},
+                     "constraints": {"frequencies": [{"mode": ")" + constraint + R"(", "at_least": 0}]}}})",
+                                                     "t")).problem;
+    };
+    DesignEvaluator flap(problem("rotor flap", "body pitch"));
+    const auto& start = flap.evaluate(Vector::Constant(1, gamma));
+    ASSERT_TRUE(start.ok) << start.failure;
+    EXPECT_NEAR(start.objective, -root.real(), 1e-9) << "γ " << gamma;
+    DesignEvaluator body(problem("body pitch", "rotor flap"));
+    const auto& other = body.evaluate(Vector::Constant(1, gamma));
+    ASSERT_TRUE(other.ok) << other.failure;
+    ASSERT_EQ(other.constraints.size(), 1);
+    EXPECT_NEAR(other.constraints(0), std::abs(root.imag()), 1e-9) << "γ " << gamma;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Optimizers, ClosedForm,

@@ -36,7 +36,12 @@ Vector measureGradient(Complex lambda, const ComplexVector& d, DampingMeasure me
 // The mode with `label` (Im ≥ 0) whose eigenvector s (of Φ(T)) overlaps most with `previous`. If
 // no mode has the label any more (labels come from participations: the cos/sin halves of a
 // cyclic pair, or strongly coupled modes, can trade it between nearby designs), the mode that
-// overlaps most with `previous`, whatever its label.
+// overlaps most with `previous`, whatever its label. Without `previous` (the first design; a
+// frequency constraint of another label than the objective's, at every design) the label's least
+// damped mode, the one that limits its stability. The first in the analysis's order (the highest
+// |Im λ|) had been taken, which jumps to another root where two of the label's frequencies cross:
+// the hover rotor-body's four "rotor flap" pairs, from γ = 7 to 7.5, went from the least damped
+// root (decay 0.196) to the collective's (γ/16 = 0.469), and an optimization's objective with it.
 int trackMode(const FloquetAnalysis& a, const std::string& label, const ComplexVector* previous) {
   // The label's Im ≥ 0 members; else any of its members (a frequency-locked pair on a branch with
   // both Im < 0); else, tracking, any mode.
@@ -44,12 +49,12 @@ int trackMode(const FloquetAnalysis& a, const std::string& label, const ComplexV
     const bool any_label = pass == 2, any_sign = pass >= 1;
     if (any_label && !previous) break;
     int best = -1;
-    double best_overlap = -1;
+    double best_score = -1;
     for (size_t k = 0; k < a.modes.size(); ++k) {
       if ((!any_label && a.modes[k].label != label) || (!any_sign && a.modes[k].exponent.imag() < 0)) continue;
-      const ComplexVector s = a.eigenvectors.col(k).normalized();
-      const double overlap = previous ? std::abs(previous->dot(s)) : -static_cast<double>(k);
-      if (best < 0 || overlap > best_overlap) best = static_cast<int>(k), best_overlap = overlap;
+      const double score = previous ? std::abs(previous->dot(a.eigenvectors.col(k).normalized()))
+                                      : a.modes[k].exponent.real();
+      if (best < 0 || score > best_score) best = static_cast<int>(k), best_score = score;
     }
     if (best >= 0) return best;
   }
