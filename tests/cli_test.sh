@@ -136,6 +136,12 @@ mkdir -p "$work/sw_unfinished" && cp "$work/sw_fail/points.jsonl" "$work/sw_fail
 "$bin" plot "$work/sw_unfinished" 2> "$work/err_unfinished.txt"; rc=$?
 check_exit 2 $rc "plot of a study that did not finish exits 2"
 grep -q -- "sweep --resume -o $work/sw_unfinished" "$work/err_unfinished.txt"; check "the message says how to finish the study" $?
+# sweep --mode with a label the model never gives: bad input before a point runs (the study ran,
+# then "no figures", exit 0)
+"$bin" sweep "$work/sw_fail.json" -o "$work/sw_badmode" --mode lag > /dev/null 2> "$work/err6b.txt"; rc=$?
+check_exit 2 $rc "sweep --mode with a label the model does not give exits 2"
+grep -q -- "--mode lag: found a label the model constant_oscillators does not give, expected one of 'oscillator 1', 'oscillator 2'" "$work/err6b.txt" && [ ! -e "$work/sw_badmode" ]
+check "the sweep's unknown mode is named before anything is written" $?
 "$bin" plot "$work/sw_fail" --mode lagg -o "$work/sw_fail_plots" 2> "$work/err6.txt"; rc=$?
 check_exit 2 $rc "plot --mode with a label no track has exits 2"
 grep -q -- "--mode lagg" "$work/err6.txt"; check "the unknown plot mode is named" $?
