@@ -88,6 +88,28 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"lock_number": 6, "a
 "$bin" optimize "$work/infeasible.json" -o "$work/infeasible" > /dev/null; rc=$?
 check_exit 1 $rc "an infeasible optimization exits 1"
 grep -q '"feasible": false' "$work/infeasible/result.json"; check "its result says feasible: false" $?
+# COBYLA with a fixed variable (lower = upper): NLopt refused its zero initial step, and the run
+# failed ("zero step size", exit 1) with a history but no result.json
+printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0}}, "floquet": {"azimuth_steps": 64},
+ "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1},
+                          {"name": "k_beta", "lower": 0.21, "upper": 0.21, "initial": 0.21}],
+            "objective": {"mode": "flap"}, "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}},
+ "optimizer": {"algorithm": "nlopt_cobyla", "max_evaluations": 200, "relative_tolerance": 1e-10}}' > "$work/cobyla_fixed.json"
+"$bin" optimize "$work/cobyla_fixed.json" -o "$work/cobyla_fixed" > "$work/cobyla_fixed.txt" 2>&1; rc=$?
+check_exit 0 $rc "COBYLA with a fixed variable exits 0"
+grep -q "lock_number = 10.1192" "$work/cobyla_fixed.txt" && grep -q '"k_beta": 0.21' "$work/cobyla_fixed/result.json"
+check "COBYLA with a fixed variable reaches gamma* = 16 sqrt(0.4), k_beta held" $?
+# a decay margin of 0 on the hover rotor-body, whose free body's roots are zero (gradients of
+# round-off): SLSQP "converged" back at its start, gamma = 5, where the objective still grows at
+# 0.027 per unit; the KKT fit balanced that with multipliers of 6e14 on the free body's margins
+# and it passed as an optimum, exit 0
+printf '{"model": {"type": "rotor_body_hover"}, "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 10, "initial": 5}],
+ "objective": {"maximize": "decay_rate", "mode": "rotor flap"}, "constraints": {"decay_margin": 0}},
+ "optimizer": {"max_evaluations": 100, "relative_tolerance": 1e-10}}' > "$work/free_body.json"
+"$bin" optimize "$work/free_body.json" -o "$work/free_body" > "$work/free_body.txt" 2>&1; rc=$?
+check_exit 1 $rc "an optimum contradicted by round-off multipliers exits 1"
+grep -q "not a first-order optimum" "$work/free_body.txt" && grep -q '"first_order_optimal": false' "$work/free_body/result.json"
+check "the free body's round-off gradients take no multiplier" $?
 # a mode the model does not have is bad input, named by its path
 sed 's/"objective": {"mode": "flap"}/"objective": {"mode": "lag"}/' "$work/infeasible.json" > "$work/nomode.json"
 "$bin" optimize "$work/nomode.json" -o "$work/nomode" > /dev/null 2> "$work/err5.txt"; rc=$?
@@ -114,6 +136,12 @@ mkdir -p "$work/sw_unfinished" && cp "$work/sw_fail/points.jsonl" "$work/sw_fail
 "$bin" plot "$work/sw_unfinished" 2> "$work/err_unfinished.txt"; rc=$?
 check_exit 2 $rc "plot of a study that did not finish exits 2"
 grep -q -- "sweep --resume -o $work/sw_unfinished" "$work/err_unfinished.txt"; check "the message says how to finish the study" $?
+# sweep --mode with a label the model never gives: bad input before a point runs (the study ran,
+# then "no figures", exit 0)
+"$bin" sweep "$work/sw_fail.json" -o "$work/sw_badmode" --mode lag > /dev/null 2> "$work/err6b.txt"; rc=$?
+check_exit 2 $rc "sweep --mode with a label the model does not give exits 2"
+grep -q -- "--mode lag: found a label the model constant_oscillators does not give, expected one of 'oscillator 1', 'oscillator 2'" "$work/err6b.txt" && [ ! -e "$work/sw_badmode" ]
+check "the sweep's unknown mode is named before anything is written" $?
 "$bin" plot "$work/sw_fail" --mode lagg -o "$work/sw_fail_plots" 2> "$work/err6.txt"; rc=$?
 check_exit 2 $rc "plot --mode with a label no track has exits 2"
 grep -q -- "--mode lagg" "$work/err6.txt"; check "the unknown plot mode is named" $?

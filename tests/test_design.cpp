@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "rotorsens/design/optimality.hpp"
+#include "rotorsens/floquet.hpp"
 #include "rotorsens/design/optimizer.hpp"
 #include "rotorsens/io/design_spec.hpp"
 #include "rotorsens/io/optimization_history.hpp"
@@ -123,6 +124,46 @@ TEST(Optimality, InteriorStartsFixedVariablesAndInactiveConstraints) {
   const OptimalityCheck check = checkOptimality(problem, moving, 1e-8);
   EXPECT_FALSE(check.first_order_optimal);
   EXPECT_NEAR(check.stationarity, 0.1 / 0.25, 1e-12);
+}
+
+// A constraint whose gradient is round-off cannot balance the objective's gradient. The hover
+// rotor-body under a decay margin of 0 (its free body's roots are zero: −Re λ = −1.06e-16 and
+// −3.5e-17, gradients −1.8e-17 and −3.5e-17 per unit of Lock number), at γ = 5 where the objective
+// (the least damped rotor flap root, 0.1519) grows at 0.0269 per unit: the fit gave them
+// multipliers of 3e14 and 6e14, and this start passed as a first-order optimum. All of ∇f is left,
+// relative to f: 0.0269 / 0.1519. A constraint whose gradient is small but real (1e-3) still takes
+// its multiplier, ∇f / 1e-3 = 26.9.
+TEST(Optimality, AConstraintWithARoundOffGradientTakesNoMultiplier) {
+  DesignProblem problem;
+  problem.variables = {{"lock_number", 1.0, 10.0, 5.0, 1.0}};
+  HistoryEntry h;
+  h.ok = h.has_gradients = true;
+  h.x = Vector::Constant(1, 5.0);
+  h.objective = 0.15192022035027314;
+  h.measures = {h.objective};
+  h.measure_gradients = {Vector::Constant(1, 0.026917549563849823)};
+  h.constraints = Vector(2);
+  h.constraints << -1.060184893821172e-16, -3.5339496460705737e-17;
+  h.constraint_names = {"decay_rate[body pitch 0]", "decay_rate[body roll 0]"};
+  h.constraint_gradients = Matrix(2, 1);
+  h.constraint_gradients << -1.817045277210773e-17, -3.5216570548926424e-17;
+  OptimizationResult result;
+  result.history = {h};
+  result.x = h.x;
+  const OptimalityCheck check = checkOptimality(problem, result, 1e-8);
+  ASSERT_TRUE(check.available);
+  EXPECT_FALSE(check.first_order_optimal) << check.stationarity;
+  EXPECT_NEAR(check.stationarity, 0.026917549563849823 / 0.15192022035027314, 1e-12);
+  ASSERT_EQ(check.active.size(), 2u);  // at their boundary, reported, with no multiplier
+  for (const auto& a : check.active) EXPECT_EQ(a.multiplier, 0.0) << a.name;
+
+  result.history[0].constraint_gradients(1, 0) = -1e-3;
+  const OptimalityCheck real = checkOptimality(problem, result, 1e-8);
+  EXPECT_TRUE(real.first_order_optimal) << real.stationarity;
+  ASSERT_EQ(real.active.size(), 2u);
+  EXPECT_EQ(real.active[0].name, "decay_rate[body roll 0]");
+  EXPECT_NEAR(real.active[0].multiplier, 0.026917549563849823 / 1e-3, 1e-9);
+  EXPECT_EQ(real.active[1].multiplier, 0.0);
 }
 
 // NLopt's relative-change tests also pass when its steps stall: a run "converged" at a design the
@@ -293,6 +334,46 @@ TEST(ObjectiveMode, TheDampingRatioOfARootZeroToTheIntegrationsAccuracyIsUndefin
   const auto& neutral = decay.evaluate(Vector::Constant(1, 1.2));
   ASSERT_TRUE(neutral.ok) << neutral.failure;
   EXPECT_NEAR(neutral.objective, 0.0, 1e-12);
+}
+
+// A label several pairs share (the hover rotor-body's four "rotor flap" pairs): the objective
+// starts on the label's least damped root, and a frequency constraint of another label than the
+// objective's is on that label's least damped root, at every design: the largest Re λ of the
+// label's modes in the analysis itself. The analysis's first (highest |Im λ|) had been taken: at
+// γ = 7.5 and 9.3 the collective's, −γ/16 (0.469 at 7.5, where the least damped decays at 0.196).
+TEST(ObjectiveMode, ALabelSeveralPairsShareIsMeasuredOnItsLeastDampedRoot) {
+  for (double gamma : {5.0, 7.5, 9.3}) {
+    auto model = makePeriodicModel("rotor_body_hover");
+    model->setParameter("lock_number", gamma);
+    FloquetOptions options;
+    options.azimuth_steps = 64;
+    const FloquetAnalysis analysis = analyzeFloquet(*model, options);
+    int least = -1;
+    for (size_t k = 0; k < analysis.modes.size(); ++k)
+      if (analysis.modes[k].label == "rotor flap" &&
+          (least < 0 || analysis.modes[k].exponent.real() > analysis.modes[least].exponent.real()))
+        least = static_cast<int>(k);
+    ASSERT_GE(least, 0);
+    const Complex root = analysis.modes[least].exponent;
+    const auto problem = [gamma](const std::string& objective, const std::string& constraint) {
+      return io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "rotor_body_hover"},
+          "floquet": {"azimuth_steps": 64},
+          "design": {"variables": [{"name": "lock_number", "lower": 1.0, "upper": 10.0, "initial": )" +
+                                                         std::to_string(gamma) + R"(}],
+                     "objective": {"maximize": "decay_rate", "mode": ")" + objective + R"("},
+                     "constraints": {"frequencies": [{"mode": ")" + constraint + R"(", "at_least": 0}]}}})",
+                                                     "t")).problem;
+    };
+    DesignEvaluator flap(problem("rotor flap", "body pitch"));
+    const auto& start = flap.evaluate(Vector::Constant(1, gamma));
+    ASSERT_TRUE(start.ok) << start.failure;
+    EXPECT_NEAR(start.objective, -root.real(), 1e-9) << "γ " << gamma;
+    DesignEvaluator body(problem("body pitch", "rotor flap"));
+    const auto& other = body.evaluate(Vector::Constant(1, gamma));
+    ASSERT_TRUE(other.ok) << other.failure;
+    ASSERT_EQ(other.constraints.size(), 1);
+    EXPECT_NEAR(other.constraints(0), std::abs(root.imag()), 1e-9) << "γ " << gamma;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Optimizers, ClosedForm,
@@ -832,6 +913,30 @@ TEST(Spec, AFixedDesignVariableDoesNotStopTheOptimizerEarly) {
     EXPECT_TRUE(result.success) << algorithm << ": " << result.message;
     ASSERT_EQ(result.x.size(), 2);
     EXPECT_NEAR(result.x(0), expected, 1e-6) << algorithm;
+    EXPECT_EQ(result.x(1), 0.21) << algorithm;
+  }
+}
+
+// COBYLA with a fixed design variable: its initial step, a tenth of the bounds' width, was 0,
+// which NLopt refuses ("zero step size", thrown after the initial design: the run failed with no
+// result). The closed form γ* = 16√(1 + k_β − ω²) with k_β held at 0.21 (COBYLA to 1e-4, as
+// ClosedForm.GradientFreeCobylaReachesTheSameOptimum; Ipopt, which took it, to 1e-6).
+TEST(Spec, AFixedDesignVariableIsHeldByCobylaAndIpopt) {
+  for (const char* algorithm : {"nlopt_cobyla", "ipopt"}) {
+    const std::string text = std::string(R"({"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0}},
+      "floquet": {"azimuth_steps": 64},
+      "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1},
+                               {"name": "k_beta", "lower": 0.21, "upper": 0.21, "initial": 0.21}],
+                 "objective": {"maximize": "decay_rate", "mode": "flap"},
+                 "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}},
+      "optimizer": {"algorithm": ")") + algorithm + R"(", "max_evaluations": 200, "relative_tolerance": 1e-10}})";
+    const auto spec = io::parseOptimizeSpec(io::parseJsonText(text, "t"));
+    DesignEvaluator evaluator(spec.problem);
+    OptimizationResult result;
+    ASSERT_NO_THROW(result = optimize(evaluator, spec.optimizer)) << algorithm;
+    EXPECT_TRUE(result.success) << algorithm << ": " << result.message;
+    ASSERT_EQ(result.x.size(), 2);
+    EXPECT_NEAR(result.x(0), 16.0 * std::sqrt(1.21 - 0.81), std::string(algorithm) == "ipopt" ? 1e-6 : 1e-4) << algorithm;
     EXPECT_EQ(result.x(1), 0.21) << algorithm;
   }
 }
