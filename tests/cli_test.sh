@@ -198,6 +198,28 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0
 "$bin" plot "$work/sw_map/sweep.json" -o "$work/sw_map_plots" --optimum "$work/opt/result.json" --mode flap > /dev/null 2> "$work/plot.err"; rc=$?
 check_exit 2 $rc "an optimum without the study's parameters exits 2"
 grep -q "k_beta" "$work/plot.err"; check "the message names the missing parameter" $?
+# the sweep's CSV cells are its JSON's numbers (points.csv those of points.jsonl, tracks.csv those of
+# sweep.json's tracks), the same doubles read back: they were rounded to 12 digits (−0.375 for
+# −0.3749999999998886), unlike analyze's per-mode table
+python3 -c "
+import csv, json
+pts = {p['point']: p for p in map(json.loads, open('$work/sw_map/points.jsonl'))}
+methods = json.load(open('$work/sw_map/spec.json')).get('sensitivity', {}).get('methods', ['adjoint'])
+n = 0
+for r in csv.DictReader(open('$work/sw_map/points.csv')):
+  p = pts[int(r['point'])]; m = p['modes'][int(r['mode'])]
+  for name, v in p['values'].items(): assert float(r[name]) == v, (r, name)
+  pairs = [('exponent', m['exponent']), ('multiplier', m['multiplier'])]
+  pairs += [('d_%s_%s' % (meth, par), z) for meth in methods for par, z in m['d_exponent'][meth].items()]
+  for col, z in pairs:
+    for part, x in zip(('_re', '_im'), z): assert float(r[col + part]) == x, (r['point'], col + part, r[col + part], x); n += 1
+  assert float(r['decay_rate']) == m['decay_rate'] and float(r['frequency_per_rev']) == m['frequency_per_rev'], r
+s = json.load(open('$work/sw_map/sweep.json'))
+for r in csv.DictReader(open('$work/sw_map/tracks.csv')):
+  z = s['tracks'][int(r['track'])]['exponent'][int(r['point'])]
+  assert [float(r['exponent_re']), float(r['exponent_im'])] == z, (r, z); n += 1
+assert n > 100, n
+"; check "the sweep's CSV numbers are its JSON's, exactly" $?
 [ ! -e "$work/sw_map_plots" ]; check "a bad --optimum is found before any figure is written" $?
 "$bin" plot "$work/blade.json" 2> /dev/null; rc=$?
 check_exit 2 $rc "plot of a non-sweep result exits 2"
