@@ -893,6 +893,7 @@ int runSweep(const Arguments& args) {
   if (!args.output_path.empty()) options.directory = args.output_path;
   options.resume = args.resume;
   options.threads = args.threads;
+  options.plot_mode = args.mode_label;
   Json spec;
   if (!args.spec_path.empty()) spec = rotorsens::io::readJsonFile(args.spec_path);
   else if (args.resume) spec = rotorsens::io::readJsonFile((std::filesystem::path(options.directory) / "spec.json").string());

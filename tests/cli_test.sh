@@ -220,6 +220,12 @@ for r in csv.DictReader(open('$work/sw_map/tracks.csv')):
   assert [float(r['exponent_re']), float(r['exponent_im'])] == z, (r, z); n += 1
 assert n > 100, n
 "; check "the sweep's CSV numbers are its JSON's, exactly" $?
+# a --mode the model's modes never take is found before the study runs: it ran every point (a rotor
+# study can take hours), then made no figures, exit 0
+"$bin" sweep "$work/sw_map.json" -o "$work/sw_badmode" --mode lagg > /dev/null 2> "$work/sw_badmode.err"; rc=$?
+check_exit 2 $rc "sweep --mode with a label the model does not have exits 2"
+grep -q -- "--mode lagg: .*one of 'flap'" "$work/sw_badmode.err"; check "the sweep's unknown --mode is named with the model's labels" $?
+[ ! -e "$work/sw_badmode" ]; check "a sweep with an unknown --mode leaves no directory" $?
 [ ! -e "$work/sw_map_plots" ]; check "a bad --optimum is found before any figure is written" $?
 "$bin" plot "$work/blade.json" 2> /dev/null; rc=$?
 check_exit 2 $rc "plot of a non-sweep result exits 2"

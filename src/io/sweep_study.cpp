@@ -14,6 +14,16 @@ SweepStudyOutcome runSweepStudy(const Json& spec_json, const SweepStudyOptions& 
   SweepSpec spec = parseSweepSpec(spec_json);
   if (options.threads >= 0) spec.request.threads = options.threads;
   const study::SweepRequest& request = spec.request;
+  // A --mode no mode of the model can take (a typo) was found only when the figures were made,
+  // after every point had run, and the study then had none (exit 0): it is bad input, found here.
+  if (!options.plot_mode.empty()) {
+    const std::vector<std::string> labels = request.model->possibleModeLabels();
+    if (std::find(labels.begin(), labels.end(), options.plot_mode) == labels.end()) {
+      std::string listed;
+      for (const auto& label : labels) listed += (listed.empty() ? "'" : ", '") + label + "'";
+      throw SpecError({{"--mode " + options.plot_mode, "a label the model's modes do not have", "one of " + listed}});
+    }
+  }
   SweepJournal journal(options.directory, spec_json, request, options.resume);
   SweepStudyOutcome outcome;
   outcome.points = static_cast<int>(request.plan.points.size());

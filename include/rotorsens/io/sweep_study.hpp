@@ -19,6 +19,9 @@ struct SweepStudyOptions {
   std::string directory = "rotorsens-sweep";
   bool resume = false;
   int threads = -1;  ///< ≥ 0 overrides the spec's sweep.threads (0: all cores)
+  /// The contour map's mode (--mode), if given: it must be one of the model's labels, checked
+  /// before any point runs (SpecError naming `--mode LABEL`).
+  std::string plot_mode;
 };
 
 /// What the study did (the numbers are in the directory's files).
