@@ -941,6 +941,10 @@ int runSweep(const Arguments& args) {
             << std::fixed << std::setprecision(1) << elapsed << " s), " << outcome.failed << " failed, "
             << outcome.locked_regions << " frequency-locked region(s); results in " << options.directory << "/\n";
   for (const auto& note : outcome.common_notes) std::cerr << "rotorsens: note (at every point): " << note << "\n";
+  if (outcome.floquet_note_points > 0)
+    std::cerr << "rotorsens: note: the Floquet analysis has notes at " << outcome.floquet_note_points
+              << " point(s) (floquet_notes in points.jsonl and sweep.json); the first, at point "
+              << outcome.first_floquet_note_point << ": " << outcome.first_floquet_note << "\n";
   if (!outcome.complete) {
     std::cerr << "rotorsens: the sweep was interrupted; finish it with: rotorsens sweep --resume -o " << options.directory << "\n";
     return kRunFailure;

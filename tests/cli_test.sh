@@ -226,6 +226,26 @@ assert n > 100, n
 check_exit 2 $rc "sweep --mode with a label the model does not have exits 2"
 grep -q -- "--mode lagg: .*one of 'flap'" "$work/sw_badmode.err"; check "the sweep's unknown --mode is named with the model's labels" $?
 [ ! -e "$work/sw_badmode" ]; check "a sweep with an unknown --mode leaves no directory" $?
+# the Floquet analysis's notes at a point (the forward-flight rotor's caveat above mu = 0.55, which
+# analyze writes in floquet.notes) are in the study's files and said on the console; they were lost
+printf '{"model": {"type": "flap_lag_torsion_rotor"}, "floquet": {"azimuth_steps": 64},
+ "sweep": {"threads": 1, "parameters": [{"name": "advance_ratio", "values": [0.3, 0.6]}]}}' > "$work/sw_caveat.json"
+"$bin" sweep "$work/sw_caveat.json" -o "$work/sw_caveat" > /dev/null 2> "$work/sw_caveat.err"; rc=$?
+check "a rotor sweep beyond mu = 0.55 runs (got $rc)" $rc
+python3 -c "
+import json, subprocess
+pts = sorted(map(json.loads, open('$work/sw_caveat/points.jsonl')), key=lambda p: p['point'])
+assert pts[0]['floquet_notes'] == [], pts[0]['floquet_notes']
+spec = json.load(open('$work/sw_caveat.json')); spec.pop('sweep'); spec['model']['parameters'] = {'advance_ratio': 0.6}
+json.dump(spec, open('$work/caveat_point.json', 'w'))
+single = json.loads(subprocess.run(['$bin', 'analyze', '$work/caveat_point.json', '--json'], capture_output=True, text=True).stdout)
+assert any('above 0.55' in n for n in single['floquet']['notes']), single['floquet']['notes']
+assert pts[1]['floquet_notes'] == single['floquet']['notes'], (pts[1]['floquet_notes'], single['floquet']['notes'])
+s = json.load(open('$work/sw_caveat/sweep.json'))
+assert [(n['point'], n['note']) for n in s['floquet_notes']] == [(1, x) for x in single['floquet']['notes']], s['floquet_notes']
+"; check "a point's Floquet notes are in points.jsonl and sweep.json, as analyze's floquet.notes" $?
+grep -q "rotorsens: note: the Floquet analysis has notes at 1 point(s) .*; the first, at point 1: advance_ratio 0.6 is above 0.55" "$work/sw_caveat.err"
+check "the sweep's console names the Floquet notes" $?
 [ ! -e "$work/sw_map_plots" ]; check "a bad --optimum is found before any figure is written" $?
 "$bin" plot "$work/blade.json" 2> /dev/null; rc=$?
 check_exit 2 $rc "plot of a non-sweep result exits 2"

@@ -41,6 +41,7 @@ Json sweepPointJson(const SweepPointResult& point, const SweepRequest& request) 
   if (!point.ok) return out;
   out["max_condition_number"] = finiteOrNull(point.max_condition_number);
   out["rhs_evaluations"] = point.rhs_evaluations;
+  out["floquet_notes"] = point.floquet_notes;
   Json methods = Json::object();
   for (const auto& m : point.methods) {
     methods[methodName(m.method)] = {{"ok", m.ok}};
@@ -104,6 +105,8 @@ SweepPointResult sweepPointFromJson(const Json& line, const SweepRequest& reques
   if (!point.ok) return point;
   point.max_condition_number = numberOrNaN(line.at("max_condition_number"));
   point.rhs_evaluations = line.at("rhs_evaluations").get<long>();
+  if (line.contains("floquet_notes"))  // journals before it: none
+    point.floquet_notes = line.at("floquet_notes").get<std::vector<std::string>>();
   const Json& modes = line.at("modes");
   const auto& parameters = request.analysis.parameters;
   for (const auto& [name, m] : line.at("methods").items()) {
@@ -236,6 +239,7 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
   int finished = 0;
   Json failed = Json::array();
   Json notes = Json::array();
+  Json floquet_notes = Json::array();
   Json values = Json::array();
   for (size_t i = 0; i < plan.points.size(); ++i) {
     values.push_back(std::vector<double>(plan.points[i].data(), plan.points[i].data() + plan.points[i].size()));
@@ -244,6 +248,7 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
     if (!points[i].ok) failed.push_back({{"point", i}, {"failure", points[i].failure}});
     for (const auto& m : points[i].methods)  // the explanation of a null derivative at a point
       for (const auto& note : m.notes) notes.push_back({{"point", i}, {"method", methodName(m.method)}, {"note", note}});
+    for (const auto& note : points[i].floquet_notes) floquet_notes.push_back({{"point", i}, {"note", note}});
   }
   Json track_list = Json::array();
   for (size_t t = 0; t < tracks.labels.size(); ++t) {
@@ -287,6 +292,7 @@ Json sweepSummaryJson(const Json& spec, const SweepRequest& request, const std::
               {"finished", finished},
               {"failed", failed},
               {"notes", notes},
+              {"floquet_notes", floquet_notes},
               {"point_values", values},
               {"tracking_root", tracks.root},
               {"tracking_parent", tracks.parent},

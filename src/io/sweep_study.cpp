@@ -49,6 +49,10 @@ SweepStudyOutcome runSweepStudy(const Json& spec_json, const SweepStudyOptions& 
   bool first = true;
   for (const auto& point : points) {
     if (point.index < 0 || !point.ok) continue;
+    if (!point.floquet_notes.empty() && outcome.floquet_note_points++ == 0) {
+      outcome.first_floquet_note_point = point.index;
+      outcome.first_floquet_note = point.floquet_notes.front();
+    }
     std::vector<std::string> here;
     for (const auto& method : point.methods)
       for (const auto& note : method.notes)

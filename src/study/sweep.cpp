@@ -56,6 +56,7 @@ SweepPointResult analyzeSweepPoint(const SweepRequest& request, int index) {
                              outcome.ok ? outcome.exponents.notes : std::vector<std::string>{}});
     out.max_condition_number = floquet.diagnostics.max_condition_number;
     out.rhs_evaluations = floquet.diagnostics.rhs_evaluations;
+    out.floquet_notes = floquet.notes;  // a caveat at μ > 0.55 was lost here: analyze writes it
     out.ok = true;
   } catch (const std::exception& failure) {
     out.modes.clear();

@@ -38,6 +38,11 @@ struct SweepStudyOutcome {
   /// depend on: number_of_blades of the forward-flight rotor): a property of the whole study, which
   /// the console says once; sweep.json has every point's notes.
   std::vector<std::string> common_notes;
+  /// Points whose Floquet analysis made notes (SweepPointResult::floquet_notes), and the first of
+  /// them with its first note (-1 and empty when none), which the console says once.
+  int floquet_note_points = 0;
+  int first_floquet_note_point = -1;
+  std::string first_floquet_note;
   Json summary;                ///< sweep.json
 };
 

@@ -76,6 +76,9 @@ struct SweepPointResult {
   std::optional<SweepTrim> trim;
   double max_condition_number = 0;
   long rhs_evaluations = 0;
+  /// FloquetAnalysis::notes at the point (analyze's floquet.notes): the model's caveats at its
+  /// parameters, e.g. the forward-flight rotor above its adequate advance ratio.
+  std::vector<std::string> floquet_notes;
 };
 
 struct SweepRequest {
