@@ -226,6 +226,54 @@ printf '{"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0
 "$bin" plot "$work/sw_map/sweep.json" -o "$work/sw_map_plots" --optimum "$work/opt/result.json" --mode flap > /dev/null 2> "$work/plot.err"; rc=$?
 check_exit 2 $rc "an optimum without the study's parameters exits 2"
 grep -q "k_beta" "$work/plot.err"; check "the message names the missing parameter" $?
+# the sweep's CSV cells are its JSON's numbers (points.csv those of points.jsonl, tracks.csv those of
+# sweep.json's tracks), the same doubles read back: they were rounded to 12 digits (−0.375 for
+# −0.3749999999998886), unlike analyze's per-mode table
+python3 -c "
+import csv, json
+pts = {p['point']: p for p in map(json.loads, open('$work/sw_map/points.jsonl'))}
+methods = json.load(open('$work/sw_map/spec.json')).get('sensitivity', {}).get('methods', ['adjoint'])
+n = 0
+for r in csv.DictReader(open('$work/sw_map/points.csv')):
+  p = pts[int(r['point'])]; m = p['modes'][int(r['mode'])]
+  for name, v in p['values'].items(): assert float(r[name]) == v, (r, name)
+  pairs = [('exponent', m['exponent']), ('multiplier', m['multiplier'])]
+  pairs += [('d_%s_%s' % (meth, par), z) for meth in methods for par, z in m['d_exponent'][meth].items()]
+  for col, z in pairs:
+    for part, x in zip(('_re', '_im'), z): assert float(r[col + part]) == x, (r['point'], col + part, r[col + part], x); n += 1
+  assert float(r['decay_rate']) == m['decay_rate'] and float(r['frequency_per_rev']) == m['frequency_per_rev'], r
+s = json.load(open('$work/sw_map/sweep.json'))
+for r in csv.DictReader(open('$work/sw_map/tracks.csv')):
+  z = s['tracks'][int(r['track'])]['exponent'][int(r['point'])]
+  assert [float(r['exponent_re']), float(r['exponent_im'])] == z, (r, z); n += 1
+assert n > 100, n
+"; check "the sweep's CSV numbers are its JSON's, exactly" $?
+# a --mode the model's modes never take is found before the study runs: it ran every point (a rotor
+# study can take hours), then made no figures, exit 0
+"$bin" sweep "$work/sw_map.json" -o "$work/sw_badmode" --mode lagg > /dev/null 2> "$work/sw_badmode.err"; rc=$?
+check_exit 2 $rc "sweep --mode with a label the model does not have exits 2"
+grep -q -- "--mode lagg: .*one of 'flap'" "$work/sw_badmode.err"; check "the sweep's unknown --mode is named with the model's labels" $?
+[ ! -e "$work/sw_badmode" ]; check "a sweep with an unknown --mode leaves no directory" $?
+# the Floquet analysis's notes at a point (the forward-flight rotor's caveat above mu = 0.55, which
+# analyze writes in floquet.notes) are in the study's files and said on the console; they were lost
+printf '{"model": {"type": "flap_lag_torsion_rotor"}, "floquet": {"azimuth_steps": 64},
+ "sweep": {"threads": 1, "parameters": [{"name": "advance_ratio", "values": [0.3, 0.6]}]}}' > "$work/sw_caveat.json"
+"$bin" sweep "$work/sw_caveat.json" -o "$work/sw_caveat" > /dev/null 2> "$work/sw_caveat.err"; rc=$?
+check "a rotor sweep beyond mu = 0.55 runs (got $rc)" $rc
+python3 -c "
+import json, subprocess
+pts = sorted(map(json.loads, open('$work/sw_caveat/points.jsonl')), key=lambda p: p['point'])
+assert pts[0]['floquet_notes'] == [], pts[0]['floquet_notes']
+spec = json.load(open('$work/sw_caveat.json')); spec.pop('sweep'); spec['model']['parameters'] = {'advance_ratio': 0.6}
+json.dump(spec, open('$work/caveat_point.json', 'w'))
+single = json.loads(subprocess.run(['$bin', 'analyze', '$work/caveat_point.json', '--json'], capture_output=True, text=True).stdout)
+assert any('above 0.55' in n for n in single['floquet']['notes']), single['floquet']['notes']
+assert pts[1]['floquet_notes'] == single['floquet']['notes'], (pts[1]['floquet_notes'], single['floquet']['notes'])
+s = json.load(open('$work/sw_caveat/sweep.json'))
+assert [(n['point'], n['note']) for n in s['floquet_notes']] == [(1, x) for x in single['floquet']['notes']], s['floquet_notes']
+"; check "a point's Floquet notes are in points.jsonl and sweep.json, as analyze's floquet.notes" $?
+grep -q "rotorsens: note: the Floquet analysis has notes at 1 point(s) .*; the first, at point 1: advance_ratio 0.6 is above 0.55" "$work/sw_caveat.err"
+check "the sweep's console names the Floquet notes" $?
 [ ! -e "$work/sw_map_plots" ]; check "a bad --optimum is found before any figure is written" $?
 "$bin" plot "$work/blade.json" 2> /dev/null; rc=$?
 check_exit 2 $rc "plot of a non-sweep result exits 2"

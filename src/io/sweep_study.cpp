@@ -14,6 +14,16 @@ SweepStudyOutcome runSweepStudy(const Json& spec_json, const SweepStudyOptions& 
   SweepSpec spec = parseSweepSpec(spec_json);
   if (options.threads >= 0) spec.request.threads = options.threads;
   const study::SweepRequest& request = spec.request;
+  // A --mode no mode of the model can take (a typo) was found only when the figures were made,
+  // after every point had run, and the study then had none (exit 0): it is bad input, found here.
+  if (!options.plot_mode.empty()) {
+    const std::vector<std::string> labels = request.model->possibleModeLabels();
+    if (std::find(labels.begin(), labels.end(), options.plot_mode) == labels.end()) {
+      std::string listed;
+      for (const auto& label : labels) listed += (listed.empty() ? "'" : ", '") + label + "'";
+      throw SpecError({{"--mode " + options.plot_mode, "a label the model's modes do not have", "one of " + listed}});
+    }
+  }
   SweepJournal journal(options.directory, spec_json, request, options.resume);
   SweepStudyOutcome outcome;
   outcome.points = static_cast<int>(request.plan.points.size());
@@ -39,6 +49,10 @@ SweepStudyOutcome runSweepStudy(const Json& spec_json, const SweepStudyOptions& 
   bool first = true;
   for (const auto& point : points) {
     if (point.index < 0 || !point.ok) continue;
+    if (!point.floquet_notes.empty() && outcome.floquet_note_points++ == 0) {
+      outcome.first_floquet_note_point = point.index;
+      outcome.first_floquet_note = point.floquet_notes.front();
+    }
     std::vector<std::string> here;
     for (const auto& method : point.methods)
       for (const auto& note : method.notes)

@@ -19,6 +19,9 @@ struct SweepStudyOptions {
   std::string directory = "rotorsens-sweep";
   bool resume = false;
   int threads = -1;  ///< ≥ 0 overrides the spec's sweep.threads (0: all cores)
+  /// The contour map's mode (--mode), if given: it must be one of the model's labels, checked
+  /// before any point runs (SpecError naming `--mode LABEL`).
+  std::string plot_mode;
 };
 
 /// What the study did (the numbers are in the directory's files).
@@ -35,6 +38,11 @@ struct SweepStudyOutcome {
   /// depend on: number_of_blades of the forward-flight rotor): a property of the whole study, which
   /// the console says once; sweep.json has every point's notes.
   std::vector<std::string> common_notes;
+  /// Points whose Floquet analysis made notes (SweepPointResult::floquet_notes), and the first of
+  /// them with its first note (-1 and empty when none), which the console says once.
+  int floquet_note_points = 0;
+  int first_floquet_note_point = -1;
+  std::string first_floquet_note;
   Json summary;                ///< sweep.json
 };
 
