@@ -899,22 +899,6 @@ int runSweep(const Arguments& args) {
   if (!args.spec_path.empty()) spec = rotorsens::io::readJsonFile(args.spec_path);
   else if (args.resume) spec = rotorsens::io::readJsonFile((std::filesystem::path(options.directory) / "spec.json").string());
   else throw rotorsens::io::SpecError({{"", "no spec", "a spec file: rotorsens sweep SPEC.json [-o DIR]"}});
-  // --mode names the label of the contour map: one the model never gives is bad input, found
-  // before a point runs (after the spec's own problems). It was found once every point had run,
-  // the figures left out with "no figures: … --mode", exit 0.
-  if (!args.mode_label.empty()) {
-    const auto parsed = rotorsens::io::parseSweepSpec(spec);
-    const std::vector<std::string> labels =
-        parsed.base.rotor ? rotorsens::trim::bladeModeLabels() : parsed.base.system->possibleModeLabels();
-    if (std::find(labels.begin(), labels.end(), args.mode_label) == labels.end()) {
-      std::string listed;
-      for (const auto& label : labels) listed += (listed.empty() ? "'" : ", '") + label + "'";
-      throw rotorsens::io::SpecError(
-          {{"--mode " + args.mode_label, "a label the model " + parsed.base.model_type + " does not give",
-            "one of " + listed}});
-    }
-  }
-
   const bool terminal = ::isatty(STDERR_FILENO);
   const auto start = std::chrono::steady_clock::now();
   int done_now = 0;  // points finished in this run (the rate behind "time left")

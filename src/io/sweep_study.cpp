@@ -21,7 +21,8 @@ SweepStudyOutcome runSweepStudy(const Json& spec_json, const SweepStudyOptions& 
     if (std::find(labels.begin(), labels.end(), options.plot_mode) == labels.end()) {
       std::string listed;
       for (const auto& label : labels) listed += (listed.empty() ? "'" : ", '") + label + "'";
-      throw SpecError({{"--mode " + options.plot_mode, "a label the model's modes do not have", "one of " + listed}});
+      throw SpecError({{"--mode " + options.plot_mode, "a label the model " + spec.base.model_type + " does not give",
+                        "one of " + listed}});
     }
   }
   SweepJournal journal(options.directory, spec_json, request, options.resume);
