@@ -830,6 +830,36 @@ TEST(Spec, DesignBoundsAndFlightConditionsMustBePhysical) {
   }
 }
 
+// docs/spec_format.md: a variable's scale is within 1e6 of its range (or, fixed, of max(|initial|, 1)).
+// scale 1e308 made NLopt fail on subnormal bounds and check-gradients fail a correct gradient.
+TEST(Spec, AScaleFarFromTheDesignRangeIsBadInput) {
+  auto issuePaths = [](const std::string& variables) {
+    std::vector<std::string> paths;
+    try {
+      io::parseOptimizeSpec(io::parseJsonText(R"({"model": {"type": "flapping_blade"}, "design": {"variables": [)" +
+                                                  variables + "]}}",
+                                              "t"));
+    } catch (const io::SpecError& error) {
+      for (const auto& issue : error.issues()) paths.push_back(issue.path);
+    }
+    return paths;
+  };
+  using Paths = std::vector<std::string>;
+  // lock_number's range is 15: 1.6e7 and 1.4e-5 are beyond a factor of 1e6, 1.5e6 and 1.5e-5 are not.
+  EXPECT_EQ(issuePaths(R"({"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1e308})"),
+            Paths{"/design/variables/0/scale"});
+  EXPECT_EQ(issuePaths(R"({"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1.6e7})"),
+            Paths{"/design/variables/0/scale"});
+  EXPECT_EQ(issuePaths(R"({"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1.4e-5})"),
+            Paths{"/design/variables/0/scale"});
+  EXPECT_EQ(issuePaths(R"({"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1.5e6})"), Paths{});
+  EXPECT_EQ(issuePaths(R"({"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1.5e-5})"), Paths{});
+  // A fixed variable: against max(|initial|, 1) = 4.
+  EXPECT_EQ(issuePaths(R"({"name": "lock_number", "lower": 4, "upper": 4, "initial": 4, "scale": 1e7})"),
+            Paths{"/design/variables/0/scale"});
+  EXPECT_EQ(issuePaths(R"({"name": "lock_number", "lower": 4, "upper": 4, "initial": 4, "scale": 1e6})"), Paths{});
+}
+
 // docs/spec_format.md: lower <= initial <= upper, all required; bad check steps one issue each.
 TEST(Spec, ADesignVariableNeedsItsInitialValueAndEachBadStepIsNamed) {
   try {

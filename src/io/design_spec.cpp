@@ -118,6 +118,7 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
       // scaling it by 1e-12 made it ~1e12 in the optimizer's units, which swamped NLopt's
       // relative step test ‖Δy‖ < tol·‖y‖ (it stopped after 2-4 evaluations, far from the optimum).
       const double width = std::abs(var.upper - var.lower);
+      constexpr double kScaleRatio = 1e6;
       var.scale = v.number("scale", width > 0 ? width : std::max(std::abs(var.initial), 1.0), 0.0, INFINITY, false, true);
       // Checked only where both bounds were read: a missing or bad one is its own issue (it was
       // reported again, as "upper >= lower" and "initial within [lower, upper]", against the
@@ -131,6 +132,16 @@ OptimizeSpec parseOptimizeSpec(const Json& json) {
                              formatNumber(var.lower) + ")");
       else if (bounds_read && v.has("initial") && (var.initial < var.lower || var.initial > var.upper))
         v.issue("initial", "a value within [lower, upper] = [" + formatNumber(var.lower) + ", " + formatNumber(var.upper) + "]");
+      // A unit far from the design range leaves the optimizer nothing to resolve: scale 1e308 made
+      // NLopt fail on subnormal bounds (3e-308) and check-gradients' steps all collapse onto the
+      // bounds' room, so that it failed a correct gradient.
+      else if (bounds_read && v.has("scale") && std::isfinite(var.scale) && var.scale > 0) {
+        const double unit = width > 0 ? width : std::max(std::abs(var.initial), 1.0);
+        if (var.scale > kScaleRatio * unit || var.scale < unit / kScaleRatio)
+          v.issue("scale", "a unit within a factor of 1e6 of the variable's " +
+                               std::string(width > 0 ? "range upper - lower = " : "magnitude max(|initial|, 1) = ") +
+                               formatNumber(unit));
+      }
       for (const auto& other : problem.variables)
         if (other.name == var.name) v.issue("name", "a parameter not already a design variable");
       problem.variables.push_back(var);
