@@ -276,7 +276,7 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
   // differences' disagreement |D+ − D−| (= h|λ''| + O(h³) for a smooth root).
   auto centralDifference = [&](const std::string& name, double value, double h, ComplexVector* d_exponent,
                                std::vector<ComplexMatrix>* dU, Eigen::VectorXd* spread, Eigen::VectorXd* rough) {
-    const Perturbed plus = perturbedAnalysis(system, name, value + h, base, unfolded_base, base_left, cluster_members, semisimple, perturbed_options);
+    Perturbed plus = perturbedAnalysis(system, name, value + h, base, unfolded_base, base_left, cluster_members, semisimple, perturbed_options);
     out.rhs_evaluations += plus.analysis.diagnostics.rhs_evaluations;
     Perturbed minus;
     if (central) {
@@ -309,6 +309,42 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
                           exponentOnBaseBranch(minus, base, unfolded_base, b) - base.modes[b].exponent);
         }, minus_of);
       }
+    // A semi-simple cluster's split roots go to its modes by assignSplitRoots (as the adjoint's and the
+    // chain rule's block eigenvalues do: applyDegenerateBlock), its ties by the split values' order.
+    // Those values are the differences, not the +h side's offsets (matchWeighted): an offset also
+    // holds the curvature h·λ''/2, common to the split roots, which decides |Im| descending where the
+    // derivatives tie. Two identical oscillators' coupling splits ±0.3866i at −0.13 + 1.2935i
+    // (shares 1/√2 each) differ in |Im| of their offsets by 1.2e-9 at h = 1e-4, beyond the tie's
+    // 1e-6 of the split; mode 0 took −0.3866i where the adjoint and the chain rule give +0.3866i.
+    const ComplexMatrix overlap = clusters.empty() ? ComplexMatrix() : ComplexMatrix(base_left * plus.analysis.eigenvectors);
+    for (const auto& cluster : clusters) {
+      if (!std::all_of(cluster.begin(), cluster.end(), [&](int k) { return semisimple[k]; })) continue;
+      const int m = static_cast<int>(cluster.size());
+      Matrix share(m, m);  // base mode cluster[i] in the root now taken by cluster[j] (matchWeighted's)
+      ComplexVector split(m);
+      for (int j = 0; j < m; ++j) {
+        const int k = cluster[j];
+        double total = 0;
+        for (int c : cluster) total += std::norm(overlap(c, plus.match[k]));
+        for (int i = 0; i < m; ++i)
+          share(i, j) = std::abs(overlap(cluster[i], plus.match[k])) / std::max(std::sqrt(total), 1e-300);
+        const Complex up = exponentOnBaseBranch(plus, base, unfolded_base, k) - base.modes[k].exponent;
+        const Complex down = central ? base.modes[minus_of[k]].exponent -
+                                           exponentOnBaseBranch(minus, base, unfolded_base, minus_of[k])
+                                     : Complex(0);
+        split(j) = (up + down) / span;
+      }
+      const auto within = assignSplitRoots(share, split, central ? 1e-6 : 1e-3);
+      std::vector<int> plus_match(m), minus_partner(m);
+      for (int i = 0; i < m; ++i) {
+        plus_match[i] = plus.match[cluster[within[i]]];
+        minus_partner[i] = minus_of[cluster[within[i]]];
+      }
+      for (int i = 0; i < m; ++i) {
+        plus.match[cluster[i]] = plus_match[i];
+        minus_of[cluster[i]] = minus_partner[i];
+      }
+    }
     spread->setConstant(n, NAN);
     rough->setConstant(n, NAN);
     for (int k = 0; k < n; ++k) {

@@ -1,4 +1,5 @@
 #include "rotorsens/floquet.hpp"
+#include "rotorsens/scaled_inverse.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -671,6 +672,19 @@ Complex systemEigenvalue(const Matrix& A, const ComplexVector& s, Complex princi
 
 }  // namespace
 
+ComplexMatrix inverseOfScaledColumns(const ComplexMatrix& F) {
+  // The largest |entry| of each column (|·| is a hypot): a column's 2-norm squares its entries,
+  // and e^{−99σ_s}² underflows too.
+  Vector norm(F.cols());
+  for (Eigen::Index k = 0; k < norm.size(); ++k) {
+    norm(k) = F.col(k).cwiseAbs().maxCoeff();
+    if (!(norm(k) > 0) || !std::isfinite(norm(k))) norm(k) = 1.0;  // nothing to scale (left as is)
+  }
+  ComplexMatrix inverse = ComplexMatrix(F * norm.cwiseInverse().asDiagonal()).inverse();
+  for (Eigen::Index k = 0; k < norm.size(); ++k) inverse.row(k) /= norm(k);
+  return inverse;
+}
+
 double distanceModuloHarmonics(Complex a, Complex b, double period, int* harmonic) {
   const double omega = kTwoPi / period;
   const Complex d = a - b;
@@ -997,7 +1011,7 @@ FloquetAnalysis analyzeFloquet(const PeriodicSystem& system, const FloquetOption
     // once per segment (F_0 = S: W).
     std::vector<Matrix> Wt(segments, Matrix(n, 2 * n));  // [Re F_s⁻ᵀ, Im F_s⁻ᵀ]: one solve for both parts
     for (int s = 0; s < segments; ++s) {
-      const ComplexMatrix inverse = s == 0 ? W : ComplexMatrix(result.segment_floquet_forms[s].inverse());
+      const ComplexMatrix inverse = s == 0 ? W : inverseOfScaledColumns(result.segment_floquet_forms[s]);
       Wt[s] << inverse.transpose().real(), inverse.transpose().imag();
     }
     Matrix X(n, 2 * n);

@@ -12,6 +12,7 @@
 
 #include "rotorsens/gauss_kronrod.hpp"
 #include "rotorsens/panel_map.hpp"
+#include "rotorsens/scaled_inverse.hpp"
 #include "rotorsens/transition_matrix.hpp"
 
 namespace rotorsens {
@@ -191,7 +192,7 @@ class ModalMatricesBetweenSamples {
     for (size_t s = 1; s < analysis.segment_floquet_forms.size(); ++s) {
       ComplexMatrix U = analysis.segment_floquet_forms[s];
       for (int k = 0; k < analysis.dimension; ++k) U.col(k) *= S.col(k).dot(U_0.col(k)) / S.col(k).squaredNorm();
-      V_start_.push_back(U.inverse().transpose());
+      V_start_.push_back(inverseOfScaledColumns(U).transpose());  // U's columns carry e^{λσ_s}
       U_start_.push_back(std::move(U));
     }
   }

@@ -104,7 +104,7 @@ void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& 
   for (int a = 0; a < m; ++a) d_exponent(cluster[a], parameter) = split(match[a]);
 }
 
-std::vector<int> assignSplitRoots(const Matrix& share, const ComplexVector& split) {
+std::vector<int> assignSplitRoots(const Matrix& share, const ComplexVector& split, double tie) {
   const int m = static_cast<int>(split.size());
   std::vector<int> rank(m);
   {
@@ -113,7 +113,7 @@ std::vector<int> assignSplitRoots(const Matrix& share, const ComplexVector& spli
     const double scale = split.cwiseAbs().maxCoeff();
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
       const Complex x = split(a), y = split(b);
-      const double tol = 1e-6 * scale;  // the split values' own accuracy (finite differences')
+      const double tol = tie * scale;  // the split values' own accuracy
       if (std::abs(std::abs(x.imag()) - std::abs(y.imag())) > tol) return std::abs(x.imag()) > std::abs(y.imag());
       if (std::abs(x.imag() - y.imag()) > tol) return x.imag() > y.imag();
       return x.real() > y.real() + tol;

@@ -1087,6 +1087,80 @@ TEST(RepeatedRoot, EveryMethodPutsASplitRootOnTheModeItContinues) {
   EXPECT_EQ(labelled[1], 2);
 }
 
+// Two identical oscillators, differentiated by their coupling κ at κ = 0: each of the two repeated
+// multipliers splits into the symmetric and antisymmetric motions, λ = −ζω ± i√(ω²(1 − ζ²) ± κ), so
+// dλ/dκ = ±i/(2ω_d), and both split roots hold the two oscillators equally (1/√2 each): the tie goes
+// by the split values' order (assignSplitRoots), the same in every method. Finite differences took
+// it from their one-sided offsets, whose common curvature h·λ''/2 made the −i/(2ω_d) root the larger
+// |Im| at +1.29i: mode by mode they gave the adjoint's and the chain rule's values with the sign
+// flipped there.
+TEST(RepeatedRoot, ASplitThatHoldsBothModesEquallyGoesToTheSameModeInEveryMethod) {
+  AutoDiffSystem<ConstantOscillators> system;
+  const double omega = 1.3, zeta = 0.1;
+  for (const char* name : {"frequency_1", "frequency_2"}) system.setParameter(name, omega);
+  for (const char* name : {"damping_1", "damping_2"}) system.setParameter(name, zeta);
+  const FloquetOptions options = tightOptions();
+  const FloquetAnalysis analysis = analyzeFloquet(system, options);
+  ASSERT_EQ(repeatedMultiplierClusters(analysis).size(), 2u);
+  const auto coupling = selectParameters(system, {"coupling"});
+  FiniteDifferenceOptions forward;
+  forward.scheme = FiniteDifferenceOptions::Scheme::Forward;
+  const auto adjoint = adjointExponentSensitivity(system, analysis, coupling);
+  std::vector<std::pair<std::string, ExponentSensitivity>> methods;
+  methods.emplace_back("chain rule", chainRuleExponentSensitivity(system, analysis, coupling, options.integrator));
+  methods.emplace_back("central differences", finiteDifferenceExponentSensitivity(system, analysis, coupling, options));
+  methods.emplace_back("Richardson", finiteDifferenceExponentSensitivity(system, analysis, coupling, options, richardson()));
+  methods.emplace_back("forward differences", finiteDifferenceExponentSensitivity(system, analysis, coupling, options, forward));
+  const double split = 1.0 / (2.0 * omega * std::sqrt(1.0 - zeta * zeta));
+  for (const auto& cluster : repeatedMultiplierClusters(analysis)) {
+    ASSERT_EQ(cluster.size(), 2u);
+    // The adjoint's pair is the closed form's, ±i/(2ω_d), one on each mode.
+    EXPECT_LE(std::abs(adjoint.d_exponent(cluster[0], 0) + adjoint.d_exponent(cluster[1], 0)), 1e-9);
+    EXPECT_LE(std::abs(std::abs(adjoint.d_exponent(cluster[0], 0).imag()) - split), 1e-9);
+    EXPECT_LE(std::abs(adjoint.d_exponent(cluster[0], 0).real()), 1e-9);
+    for (int k : cluster)
+      for (const auto& [method, sensitivity] : methods)
+        EXPECT_LE(std::abs(sensitivity.d_exponent(k, 0) - adjoint.d_exponent(k, 0)), 1e-5)
+            << method << ", mode " << k << " (" << analysis.modes[k].label << ", λ = " << analysis.modes[k].exponent
+            << "): " << sensitivity.d_exponent(k, 0) << ", adjoint " << adjoint.d_exponent(k, 0);
+  }
+}
+
+// The constant oscillator at ω = 100, ζ = 0.99, λ = −99 ± 14.106736i (e^{λT} = 1e-270, 64 segments,
+// docs/models.md N-7): each segment's Floquet form Φ(σ_s)S has that mode's column at e^{−99σ_s}
+// (1e-160 at σ_s = 3.7) beside O(1) ones, and its inverse, taken as it was, divided by |pivot|²,
+// which underflows: V was NaN from ψ = 3.73 on and the adjoint failed ("non-finite derivative")
+// from ζω ≈ 59.5 on, on the samples' trapezoid rule (N = 128) and on the panels (N = 9) alike.
+// Against the closed form λ = −ζω ± iω√(1 − ζ²).
+TEST(HeavilyDampedModes, AModeDecayingByE270PerPeriodHasItsAdjointDerivatives) {
+  AutoDiffSystem<ConstantOscillators> system;
+  const double omega = 100.0, zeta = 0.99;
+  system.setParameter("frequency_1", omega);
+  system.setParameter("damping_1", zeta);
+  const auto all = selectParameters(system, {"frequency_1", "damping_1", "frequency_2"});
+  for (int N : {128, 9}) {
+    FloquetOptions options = tightOptions();
+    options.azimuth_steps = N;
+    const FloquetAnalysis analysis = analyzeFloquet(system, options);
+    for (int j = 0; j < N; ++j) ASSERT_TRUE(analysis.V[j].allFinite()) << "N = " << N << ", sample " << j;
+    const auto adjoint = adjointExponentSensitivity(system, analysis, all);
+    const double root = std::sqrt(1 - zeta * zeta);
+    int checked = 0;
+    for (size_t k = 0; k < analysis.modes.size(); ++k) {
+      if (analysis.modes[k].label != "oscillator 1") continue;
+      ++checked;
+      const Complex lambda = analysis.modes[k].exponent;
+      ASSERT_LE(std::abs(lambda.real() + zeta * omega), 1e-8);
+      const double side = lambda.imag() > 0 ? 1.0 : -1.0;
+      const Complex exact[] = {Complex(-zeta, side * root), Complex(-omega, -side * omega * zeta / root), Complex(0.0)};
+      for (int i = 0; i < all.size(); ++i)
+        EXPECT_LE(std::abs(adjoint.d_exponent(k, i) - exact[i]), 1e-7 * std::max(1.0, std::abs(exact[i])))
+            << "N = " << N << ", mode " << k << ", " << all.names[i] << ": " << adjoint.d_exponent(k, i) << " for " << exact[i];
+    }
+    EXPECT_EQ(checked, 2);
+  }
+}
+
 // The rotating-frame hover rotor at ν_β = 1: the blades' triple root is one multiplier, whose
 // eigenspace basis is the single blades (each 1/√3 of every split root), so no mode is nearer one
 // split root than another. The methods must still agree mode by mode (the tie goes by the split

@@ -90,7 +90,10 @@ void applyDegenerateBlock(const std::vector<int>& cluster, const ComplexMatrix& 
 /// 1/√m of every split root) go in the order of the split values, |Im| descending, then +Im
 /// first, then Re descending, the i-th member taking the i-th. applyDegenerateBlock and finite
 /// differences both assign by it, so the three methods put a split root on the same mode.
-std::vector<int> assignSplitRoots(const Matrix& share, const ComplexVector& split);
+/// `tie`: split values closer than this relative to the largest are equal in that order (their
+/// accuracy: 1e-6 for block eigenvalues and central differences; a forward difference carries
+/// the root's curvature h·λ''/2, and is compared to 1e-3).
+std::vector<int> assignSplitRoots(const Matrix& share, const ComplexVector& split, double tie = 1e-6);
 
 /// The note both analytic methods attach for each cluster.
 std::string degenerateClusterNote(const std::vector<int>& cluster);
