@@ -494,14 +494,23 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
       const Level fine = schemeDifference(i, name, value, h / 8.0);
       for (int k = 0; k < n; ++k) {
         if (!retry[k] || unchecked[k]) continue;
-        const bool smooth = !(fine.rough(k) > 1.0);
-        const int near_at_fine = nearerThanTheStepMoves(fine, k);
         const bool rough_at_h = level.rough(k) > 1.0;
+        // A smooth root that bends sharply within ±h, not a lock or a crossing: its one-sided
+        // differences disagree by h|λ''|, 8× less at h/8, where a jump of the derivative keeps
+        // the disagreement. The blade at γ = 16.0001, k_β = 0, μ = 0 (dλ/dμ = 0 by symmetry,
+        // λ'' ≈ 1e3) disagreed by 0.101 at h and 0.0126 at h/8, and was written null. Its central
+        // differences at h and h/8 share the h² error term: extrapolated, (64 D(h/8) − D(h))/63.
+        const bool bends = rough_at_h && std::abs(8.0 * fine.spread(k) / level.spread(k) - 1.0) <= kBendingShrink;
+        const bool extrapolate = bends && fd.scheme == FiniteDifferenceOptions::Scheme::Central;
+        const bool smooth = !(fine.rough(k) > 1.0) || bends;
+        const int near_at_fine = nearerThanTheStepMoves(fine, k);
         const Complex central_at_h = level.d(k);  // the note quotes it; level.d(k) may take h/8's below
         if (smooth && near_at_fine < 0) {
-          level.d(k) = fine.d(k);
+          level.d(k) = extrapolate ? (64.0 * fine.d(k) - central_at_h) / 63.0 : fine.d(k);
           if (eigenvectors)
-            for (int s = 0; s < N; ++s) level.dU[s].col(k) = fine.dU[s].col(k);
+            for (int s = 0; s < N; ++s)
+              level.dU[s].col(k) = extrapolate ? ComplexVector((64.0 * fine.dU[s].col(k) - level.dU[s].col(k)) / 63.0)
+                                               : ComplexVector(fine.dU[s].col(k));
           if (!rough_at_h && near_at_h[k] < 0) continue;  // a member of a retried cluster: its pairing moved
         }
         std::ostringstream note;
@@ -526,6 +535,12 @@ ExponentSensitivity finiteDifferenceExponentSensitivity(const PeriodicSystem& sy
           level.d(k) = fine.d(k);
           if (eigenvectors)
             for (int s = 0; s < N; ++s) level.dU[s].col(k) = fine.dU[s].col(k);
+        } else if (bends) {
+          note << "at h/8 they disagree 8 times less (by " << std::setprecision(3) << fine.spread(k)
+               << "): the root is smooth and bends within ±h, and "
+               << (extrapolate ? "the central differences at h and h/8, extrapolated (Richardson), give "
+                               : "its difference at h/8 is ")
+               << complexText(level.d(k)) << " (reported)";
         } else {
           note << "at h/8 that is resolved, and its central difference there, " << complexText(fine.d(k)) << ", is reported";
         }

@@ -197,6 +197,32 @@ TEST(HeavilyDampedModes, AdjointChainRuleAndFiniteDifferencesAgreeInForwardFligh
     }
 }
 
+// Just past critical damping (γ = 16.0001, k_β = 0, hover) the two real roots bend sharply in μ
+// (λ'' ≈ 1e3) while dλ/dμ = 0 by symmetry: the one-sided differences disagreed by 0.101 at the
+// default h and 0.0126 at h/8 — h|λ''|, smooth — and the central scheme wrote null. A disagreement
+// that shrinks 8× with the step is a smooth root's: its differences are given, with a note.
+TEST(FiniteDifferenceSmoothness, ARootThatBendsWithinTheStepIsDifferencedNotNulled) {
+  AutoDiffSystem<FlappingBlade> blade;
+  blade.setParameter("lock_number", 16.0001);
+  blade.setParameter("k_beta", 0.0);
+  blade.setParameter("advance_ratio", 0.0);
+  const FloquetOptions options;
+  const FloquetAnalysis analysis = analyzeFloquet(blade, options);
+  ASSERT_EQ(analysis.modes.size(), 2u);
+  for (const auto& mode : analysis.modes) EXPECT_EQ(mode.exponent.imag(), 0.0);
+  const ParameterSelection mu = selectParameters(blade, {"advance_ratio"});
+  const auto adjoint = adjointExponentSensitivity(blade, analysis, mu);
+  const auto fd = finiteDifferenceExponentSensitivity(blade, analysis, mu, options, FiniteDifferenceOptions{});
+  bool noted = false;
+  for (const auto& note : fd.notes) noted = noted || note.find("bends within ±h") != std::string::npos;
+  EXPECT_TRUE(noted);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LE(std::abs(adjoint.d_exponent(k, 0)), 1e-10) << "mode " << k;  // the symmetry's 0
+    ASSERT_TRUE(std::isfinite(std::abs(fd.d_exponent(k, 0)))) << "mode " << k;
+    EXPECT_LE(std::abs(fd.d_exponent(k, 0)), 1e-6) << "mode " << k;
+  }
+}
+
 // The hover blade at γ = 16, k_β = 0 is critically damped: λ² + 2λ + 1 = 0 has the double,
 // defective root −1 (one eigenvector), where λ(k_β) = −1 ± i√k_β has no derivative. The three
 // methods gave unrelated finite numbers there; now each writes NaN (null) with a note, and the

@@ -29,6 +29,10 @@ namespace rotorsens {
 /// 1/(10δ) of the parameter's scale (branch point within about 5h, where the central difference is
 /// off by 0.5% or more), or a step across a jump of the derivative by a tenth.
 constexpr double kFiniteDifferenceSmoothness = 0.1;
+/// A mode whose one-sided differences disagree at h is smooth, though it bends within ±h, when
+/// their disagreement at h/8 is 1/8 of it to within this fraction (h|λ''| scales with h; the jump
+/// of the derivative at a lock or crossing does not).
+constexpr double kBendingShrink = 0.25;
 /// An exponent's integration error, in units of the integrator's relative tolerance times
 /// max(|λ|, 1 per rev).
 constexpr double kFiniteDifferenceIntegrationNoise = 100.0;
