@@ -926,33 +926,12 @@ TEST(Spec, EveryDesignListIsTypedAndTheWholeDesignSpaceIsAValidRotor) {
 
 // A fixed design variable (lower = upper) with the default scale: it was scaled by 1e-12, so
 // NLopt's relative step test ‖Δy‖ < tol·‖y‖ passed at once and SLSQP, MMA and CCSAQ stopped after
-// 2-4 evaluations at a design the KKT check rejects. The closed form γ* = 16√(1 + k_β − ω²) holds.
-TEST(Spec, AFixedDesignVariableDoesNotStopTheOptimizerEarly) {
-  for (const char* algorithm : {"nlopt_slsqp", "nlopt_mma", "nlopt_ccsaq"}) {
-    const std::string text = std::string(R"({"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0}},
-      "floquet": {"azimuth_steps": 64},
-      "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1},
-                               {"name": "k_beta", "lower": 0.21, "upper": 0.21, "initial": 0.21}],
-                 "objective": {"maximize": "decay_rate", "mode": "flap"},
-                 "constraints": {"frequencies": [{"mode": "flap", "at_least": 0.9}]}},
-      "optimizer": {"algorithm": ")") + algorithm + R"(", "max_evaluations": 100, "relative_tolerance": 1e-10}})";
-    const auto spec = io::parseOptimizeSpec(io::parseJsonText(text, "t"));
-    DesignEvaluator evaluator(spec.problem);
-    const OptimizationResult result = optimize(evaluator, spec.optimizer);
-    const double expected = 16.0 * std::sqrt(1.21 - 0.81);
-    EXPECT_TRUE(result.success) << algorithm << ": " << result.message;
-    ASSERT_EQ(result.x.size(), 2);
-    EXPECT_NEAR(result.x(0), expected, 1e-6) << algorithm;
-    EXPECT_EQ(result.x(1), 0.21) << algorithm;
-  }
-}
-
-// COBYLA with a fixed design variable: its initial step, a tenth of the bounds' width, was 0,
-// which NLopt refuses ("zero step size", thrown after the initial design: the run failed with no
-// result). The closed form γ* = 16√(1 + k_β − ω²) with k_β held at 0.21 (COBYLA to 1e-4, as
-// ClosedForm.GradientFreeCobylaReachesTheSameOptimum; Ipopt, which took it, to 1e-6).
-TEST(Spec, AFixedDesignVariableIsHeldByCobylaAndIpopt) {
-  for (const char* algorithm : {"nlopt_cobyla", "ipopt"}) {
+// 2-4 evaluations at a design the KKT check rejects. COBYLA's initial step, a tenth of the bounds'
+// width, was 0, which NLopt refuses ("zero step size", thrown after the initial design: the run
+// failed with no result). The closed form γ* = 16√(1 + k_β − ω²) holds with k_β at 0.21 (COBYLA to
+// 1e-4, as ClosedForm.GradientFreeCobylaReachesTheSameOptimum; the others to 1e-6).
+TEST(Spec, AFixedDesignVariableIsHeldByEveryAlgorithmWithoutStoppingIt) {
+  for (const char* algorithm : {"nlopt_slsqp", "nlopt_mma", "nlopt_ccsaq", "nlopt_cobyla", "ipopt"}) {
     const std::string text = std::string(R"({"model": {"type": "flapping_blade", "parameters": {"advance_ratio": 0.0}},
       "floquet": {"azimuth_steps": 64},
       "design": {"variables": [{"name": "lock_number", "lower": 1, "upper": 16, "initial": 4, "scale": 1},
@@ -966,7 +945,8 @@ TEST(Spec, AFixedDesignVariableIsHeldByCobylaAndIpopt) {
     ASSERT_NO_THROW(result = optimize(evaluator, spec.optimizer)) << algorithm;
     EXPECT_TRUE(result.success) << algorithm << ": " << result.message;
     ASSERT_EQ(result.x.size(), 2);
-    EXPECT_NEAR(result.x(0), 16.0 * std::sqrt(1.21 - 0.81), std::string(algorithm) == "ipopt" ? 1e-6 : 1e-4) << algorithm;
+    EXPECT_NEAR(result.x(0), 16.0 * std::sqrt(1.21 - 0.81), std::string(algorithm) == "nlopt_cobyla" ? 1e-4 : 1e-6)
+        << algorithm;
     EXPECT_EQ(result.x(1), 0.21) << algorithm;
   }
 }
