@@ -291,7 +291,10 @@ int runTrim(const Arguments& args) {
   rotorsens::trim::TrimResult trim;
   if (!trimSpecRotor(args, *spec.rotor, &trim)) return kRunFailure;
   writeResult(args, rotorsens::io::trimRunJson("trim", spec.rotor->parameters, trim, spec.rotor->trim));
-  if (!args.json_to_stdout) printTrimSummary(trim, std::cout);
+  if (!args.json_to_stdout) {
+    printTrimSummary(trim, std::cout);
+    for (const auto& note : rotorsens::trim::rotorModelNotes(spec.rotor->parameters)) std::cout << "  note: " << note << "\n";
+  }
   return kSuccess;
 }
 

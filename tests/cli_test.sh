@@ -851,5 +851,20 @@ check_exit 2 $rc "an unknown objective mode in a run's directory exits 2"
 md5sum -c --quiet "$work/reruns.md5" && [ ! -e "$work/reruns/previous.3" ]
 check "an unknown objective mode leaves the run's directory as it was" $?
 
+# trim alone gives the model's caveats, as analyze does in floquet.notes: above advance_ratio 0.55
+# the reverse-flow aerodynamics are not adequate (μ = 0.9 trimmed with no word)
+python3 -c "
+import json; s = json.load(open('$problems/forward_flight_rotor.json')); s['model']['parameters']['advance_ratio'] = 0.6
+json.dump(s, open('$work/trim_fast.json', 'w'))"
+"$bin" trim "$work/trim_fast.json" -o "$work/trim_fast_out.json" > "$work/trim_fast.out" 2>&1; rc=$?
+check "trim at advance_ratio 0.6 runs (got $rc)" $rc
+python3 -c "
+import json; d = json.load(open('$work/trim_fast_out.json')); assert d['trim']['converged']
+assert len(d['notes']) == 1 and 'above 0.55' in d['notes'][0], d['notes']" && grep -q "note: advance_ratio 0.6 is above 0.55" "$work/trim_fast.out"
+check "trim at advance_ratio 0.6 writes and prints the reverse-flow caveat" $?
+"$bin" trim "$problems/forward_flight_rotor.json" -o "$work/trim_nominal_out.json" > /dev/null 2>&1
+python3 -c "import json; assert json.load(open('$work/trim_nominal_out.json'))['notes'] == []"
+check "trim at the nominal advance ratio has no caveat" $?
+
 echo "$passed passed, $failed failed"
 [ $failed = 0 ]

@@ -51,6 +51,9 @@ Json trimRunJson(const std::string& command, const trim::RotorParameters& parame
   out["rotorsens"] = programJson(command);
   out["model"] = rotorModelJson(parameters);
   out["trim"] = trimResultJson(trim, options);
+  // The model's caveats, which analyze writes in floquet.notes: a trim alone was given without
+  // them (μ = 0.9 trimmed to a 45.7° collective with no word).
+  out["notes"] = trim::rotorModelNotes(parameters);
   return out;
 }
 

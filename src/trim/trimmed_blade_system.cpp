@@ -16,10 +16,12 @@ constexpr int kLabelState[kLabels] = {1, 3, 5};
 
 std::vector<std::string> bladeModeLabels() { return {kLabelNames, kLabelNames + kLabels}; }
 
-std::vector<std::string> TrimmedBladeSystem::modelNotes() const {
-  if (parameters_.advance_ratio <= kAdequateAdvanceRatio) return {};
+std::vector<std::string> TrimmedBladeSystem::modelNotes() const { return rotorModelNotes(parameters_); }
+
+std::vector<std::string> rotorModelNotes(const RotorParameters& parameters) {
+  if (parameters.advance_ratio <= kAdequateAdvanceRatio) return {};
   std::ostringstream note;
-  note << "advance_ratio " << parameters_.advance_ratio << " is above " << kAdequateAdvanceRatio
+  note << "advance_ratio " << parameters.advance_ratio << " is above " << kAdequateAdvanceRatio
        << ", beyond which the model's reverse-flow aerodynamics are not adequate (no reverse-flow "
           "correction: the noncirculatory pitch moment turns into anti-damping where U_T < 0; "
           "docs/forward_flight_model.md, What is neglected): the numbers are those of the model, "

@@ -23,6 +23,10 @@ std::vector<std::string> bladeModeLabels();
 /// (docs/forward_flight_model.md, "What is neglected"); specs accept up to 0.9, with a note beyond.
 constexpr double kAdequateAdvanceRatio = 0.55;
 
+/// The caveats of the model at these parameters (above kAdequateAdvanceRatio: its reverse-flow
+/// aerodynamics are not adequate), for a trim as for the analysis (TrimmedBladeSystem::modelNotes).
+std::vector<std::string> rotorModelNotes(const RotorParameters& parameters);
+
 class TrimmedBladeSystem final : public PeriodicSystem {
  public:
   /// Trims at `parameters`; throws TrimFailure (with the trim's reason) if the trim does not converge.
