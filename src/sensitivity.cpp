@@ -244,13 +244,21 @@ void markUnavailableEigenvectors(const FloquetAnalysis& analysis, EigenvectorSen
       mark(mode, "a defective repeated root (its eigenvectors coincide with another mode's): no eigenvector derivative");
 }
 
+namespace {
+// Per mode, whether it belongs to a defective cluster (markDefectiveRoots' to handle).
+std::vector<bool> defectiveModes(const FloquetAnalysis& analysis) {
+  std::vector<bool> defective(analysis.modes.size(), false);
+  for (const auto& cluster : defectiveClusters(analysis))
+    for (int k : cluster) defective[k] = true;
+  return defective;
+}
+}  // namespace
+
 // A defective cluster's modes have unbounded κ by nature (their eigenvectors coalesce); they are
 // markDefectiveRoots' to mark, and the other modes' left vectors do not depend on how the pair's
 // two are split within their span.
 std::vector<int> illConditionedModes(const FloquetAnalysis& analysis) {
-  std::vector<bool> defective(analysis.modes.size(), false);
-  for (const auto& cluster : defectiveClusters(analysis))
-    for (int k : cluster) defective[k] = true;
+  const std::vector<bool> defective = defectiveModes(analysis);
   std::vector<int> modes;
   for (size_t k = 0; k < analysis.modes.size(); ++k)
     if (!defective[k] && !(analysis.modes[k].eigenvector_range <= kPeriodicConditionLimit))
@@ -286,9 +294,7 @@ void requireWellConditionedModes(const FloquetAnalysis& analysis, const char* me
 }
 
 void noteEigenvectorRangeAccuracy(const FloquetAnalysis& analysis, std::vector<std::string>& notes) {
-  std::vector<bool> defective(analysis.modes.size(), false);
-  for (const auto& cluster : defectiveClusters(analysis))
-    for (int k : cluster) defective[k] = true;
+  const std::vector<bool> defective = defectiveModes(analysis);
   int worst = -1;
   for (size_t k = 0; k < analysis.modes.size(); ++k) {
     const double range = analysis.modes[k].eigenvector_range;
